@@ -1,0 +1,92 @@
+//! Flags shared by the commands that integrate the flow, and their resolution against a
+//! world's `[run]` table: a flag wins over the table, the table over the built-in default.
+
+use clap::{Args, ValueEnum};
+use navfield::world::RunSpec;
+use navfield::{Error, Field, FieldKind, FlowParams, Result};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum FieldArg {
+    Navigation,
+    Corrected,
+}
+
+impl From<FieldArg> for FieldKind {
+    fn from(f: FieldArg) -> FieldKind {
+        match f {
+            FieldArg::Navigation => FieldKind::Navigation,
+            FieldArg::Corrected => FieldKind::Corrected,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct FlowArgs {
+    /// The field to follow [default: the world's [run] field]
+    #[arg(long, value_enum)]
+    pub field: Option<FieldArg>,
+    /// Include the workspace barrier beta0 in the field [default: on for navigation, off for corrected]
+    #[arg(long, value_enum)]
+    pub outer_barrier: Option<OnOff>,
+    /// The navigation parameter k [default: the world's [run] k]
+    #[arg(long)]
+    pub k: Option<f64>,
+    /// Step size [default: 0.01]
+    #[arg(long)]
+    pub eta: Option<f64>,
+    /// Normalization constant in g / (|g| + eps) [default: 1e-4]
+    #[arg(long)]
+    pub eps: Option<f64>,
+    /// Step budget [default: 50000]
+    #[arg(long)]
+    pub max_steps: Option<u32>,
+    /// Success radius around the target [default: eta]
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Turn off stall detection: trapped agents run to the step limit
+    #[arg(long)]
+    pub no_stall: bool,
+}
+
+impl FlowArgs {
+    pub fn resolve(&self, run: &RunSpec) -> Result<(Field, FlowParams)> {
+        let kind: FieldKind = match (self.field, run.field) {
+            (Some(f), _) => f.into(),
+            (None, Some(f)) => f,
+            (None, None) => return Err(Error::Input("no field: pass --field navigation|corrected".into())),
+        };
+        let k = self.k.or(run.k).ok_or_else(|| Error::Input("no k: pass --k K".into()))?;
+        if !(k.is_finite() && k > 0.0) {
+            return Err(Error::Input(format!("--k must be a positive number, found {k}")));
+        }
+        let outer = self.outer_barrier.map(|o| matches!(o, OnOff::On)).or(run.outer_barrier);
+        let defaults = FlowParams::default();
+        let eta = self.eta.or(run.eta).unwrap_or(defaults.eta);
+        let flow = FlowParams {
+            eta,
+            eps: self.eps.or(run.eps).unwrap_or(defaults.eps),
+            max_steps: self.max_steps.or(run.max_steps).unwrap_or(defaults.max_steps),
+            tol: self.tol.or(run.tol).unwrap_or(eta),
+            stall: !self.no_stall && run.stall.unwrap_or(true),
+        };
+        if let Some(problem) = flow.problem() {
+            return Err(Error::Input(problem));
+        }
+        Ok((Field::new(kind, outer, k), flow))
+    }
+}
+
+/// Parses `X,Y` or `X,Y,Z`.
+pub fn parse_point(s: &str) -> std::result::Result<Vec<f64>, String> {
+    let v: std::result::Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if (v.len() == 2 || v.len() == 3) && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(format!("'{s}' is not a point: expected X,Y or X,Y,Z with finite numbers")),
+    }
+}

@@ -1,0 +1,190 @@
+//! `navfield simulate`: run the flow from given starts in one world.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Args;
+use navfield::flow::run_agent_with;
+use navfield::{Agent, AgentResult, Backend, Batch, CpuBackend, Error, Job, Result, Scene, World};
+use rayon::prelude::*;
+
+use super::args::{FlowArgs, parse_point};
+use super::output::{check_writable, write_atomic};
+
+/// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
+/// where it ends.
+#[derive(Args, Debug)]
+#[command(
+    allow_negative_numbers = true,
+    after_help = "Examples:
+  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5 --start 12,-9
+  navfield simulate world.toml --field navigation --k 20 --starts starts.csv --out results.csv
+  navfield simulate worlds/flat.toml --field navigation --k 10 --start 0,-15 --trajectory traj.csv --every 10
+
+The results CSV has the header index,outcome,steps,obstacle,x,y (and z in 3-D): the outcome by
+name (converged, obstacle, boundary, step-limit, stalled, invalid-start), the index of the
+obstacle entered (empty otherwise) and the final position."
+)]
+pub struct SimulateArgs {
+    /// The world file (TOML)
+    pub world: PathBuf,
+    #[command(flatten)]
+    pub flow: FlowArgs,
+    /// A start position X,Y or X,Y,Z; repeat for several [default: the world's [run] start]
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true, conflicts_with = "starts")]
+    pub start: Vec<Vec<f64>>,
+    /// A CSV file of starts with the header x,y (or x,y,z)
+    #[arg(long)]
+    pub starts: Option<PathBuf>,
+    /// Write the results CSV here instead of standard output
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write every agent's path as CSV (index,step,x,y[,z]), traced by the f64 reference flow
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// With --trajectory: keep every N-th step (the start and the end are always kept)
+    #[arg(long, default_value_t = 10, requires = "trajectory", value_parser = clap::value_parser!(u32).range(1..))]
+    pub every: u32,
+}
+
+fn read_starts(path: &Path, dim: usize) -> Result<Vec<Vec<f64>>> {
+    let bad = |msg: String| Error::Input(format!("{}: {msg}", path.display()));
+    let mut rdr =
+        csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::io(path, e))?;
+    let header: Vec<String> =
+        rdr.headers().map_err(|e| bad(e.to_string()))?.iter().map(str::to_string).collect();
+    let expected: Vec<&str> = ["x", "y", "z"][..dim].to_vec();
+    if header != expected {
+        return Err(bad(format!(
+            "the header must be {} for a {dim}-D world, found {}",
+            expected.join(","),
+            header.join(",")
+        )));
+    }
+    let mut starts = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let line = i + 2;
+        let rec = rec.map_err(|e| bad(format!("line {line}: {e}")))?;
+        let p: Vec<f64> = rec
+            .iter()
+            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
+            .collect::<Option<_>>()
+            .ok_or_else(|| bad(format!("line {line}: not {dim} finite numbers")))?;
+        starts.push(p);
+    }
+    if starts.is_empty() {
+        return Err(bad("no starts".into()));
+    }
+    Ok(starts)
+}
+
+fn write_results(w: &mut dyn Write, results: &[AgentResult], dim: usize) -> std::io::Result<()> {
+    let axes = &["x", "y", "z"][..dim];
+    writeln!(w, "index,outcome,steps,obstacle,{}", axes.join(","))?;
+    for (i, r) in results.iter().enumerate() {
+        let obstacle = r.obstacle.map(|o| o.to_string()).unwrap_or_default();
+        write!(w, "{i},{},{},{obstacle}", r.outcome, r.steps)?;
+        for v in &r.position[..dim] {
+            write!(w, ",{v:?}")?;
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+/// Every agent's path, sampled every `every` steps, in agent order.
+fn trace(scene: &Scene, job: &Job, starts: &[[f64; 3]], dim: usize, every: u32) -> Vec<Vec<(u32, [f64; 3])>> {
+    starts
+        .par_iter()
+        .map(|s| {
+            let mut path = Vec::new();
+            let mut keep = |t: u32, x: &[f64]| {
+                let mut p = [0.0; 3];
+                p[..x.len()].copy_from_slice(x);
+                path.push((t, p));
+            };
+            let result = match dim {
+                2 => run_agent_with::<2>(scene, &job.field, &job.flow, [s[0], s[1]], |t, x| {
+                    if t % every == 0 {
+                        keep(t, x)
+                    }
+                }),
+                _ => run_agent_with::<3>(scene, &job.field, &job.flow, *s, |t, x| {
+                    if t % every == 0 {
+                        keep(t, x)
+                    }
+                }),
+            };
+            if path.last().is_none_or(|(t, _)| *t != result.steps) {
+                path.push((result.steps, result.position));
+            }
+            path
+        })
+        .collect()
+}
+
+pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
+    let world = World::load(&args.world)?;
+    let dim = world.dim;
+    let run_defaults = world.run_defaults();
+    let (field, flow) = args.flow.resolve(&run_defaults)?;
+
+    let starts: Vec<Vec<f64>> = if let Some(path) = &args.starts {
+        read_starts(path, dim)?
+    } else if !args.start.is_empty() {
+        args.start.clone()
+    } else if let Some(s) = run_defaults.start {
+        vec![s]
+    } else {
+        return Err(Error::Input("no starts: pass --start X,Y or --starts FILE.csv".into()).into());
+    };
+    if let Some((i, s)) = starts.iter().enumerate().find(|(_, s)| s.len() != dim) {
+        return Err(
+            Error::Input(format!("start {i} has {} coordinates, the world is {dim}-D", s.len())).into()
+        );
+    }
+    for out in [&args.out, &args.trajectory].into_iter().flatten() {
+        check_writable(out)?;
+    }
+
+    let padded: Vec<[f64; 3]> = starts
+        .iter()
+        .map(|s| {
+            let mut p = [0.0; 3];
+            p[..dim].copy_from_slice(s);
+            p
+        })
+        .collect();
+    let scene = Scene::from_world(&world);
+    let job = Job { field, flow };
+    let agents = padded.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+    let batch = Batch::new(vec![scene.clone()], vec![job], agents)?;
+    let results = CpuBackend::default().run(&batch)?;
+
+    if let Some(path) = &args.trajectory {
+        let paths = trace(&scene, &job, &padded, dim, args.every);
+        write_atomic(path, |w| {
+            writeln!(w, "index,step,{}", ["x", "y", "z"][..dim].join(","))?;
+            for (i, path) in paths.iter().enumerate() {
+                for (t, p) in path {
+                    write!(w, "{i},{t}")?;
+                    for v in &p[..dim] {
+                        write!(w, ",{v:?}")?;
+                    }
+                    writeln!(w)?;
+                }
+            }
+            Ok(())
+        })?;
+    }
+    match &args.out {
+        Some(path) => write_atomic(path, |w| write_results(w, &results, dim))?,
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            write_results(&mut lock, &results, dim).map_err(|e| Error::io("standard output", e))?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,54 @@
+//! The CPU backend: the f64 oracle flow for every agent, in parallel with rayon. Agents are
+//! independent, so results do not depend on the number of threads.
+
+use rayon::prelude::*;
+
+use super::{Agent, Backend, Batch};
+use crate::error::{Error, Result};
+use crate::flow::{AgentResult, run_agent};
+
+#[derive(Clone, Debug, Default)]
+pub struct CpuBackend {
+    /// Worker threads; `None` uses rayon's global pool (one per core).
+    pub threads: Option<usize>,
+}
+
+impl CpuBackend {
+    pub fn with_threads(threads: usize) -> Self {
+        CpuBackend { threads: Some(threads) }
+    }
+
+    fn run_all(batch: &Batch) -> Vec<AgentResult> {
+        let one = |a: &Agent| {
+            let scene = &batch.scenes()[a.scene as usize];
+            let job = &batch.jobs()[a.job as usize];
+            match batch.dim() {
+                2 => run_agent::<2>(scene, &job.field, &job.flow, [a.start[0], a.start[1]]),
+                _ => run_agent::<3>(scene, &job.field, &job.flow, a.start),
+            }
+        };
+        // Trapped agents cost up to max_steps while others stop early: small chunks keep
+        // both cores busy.
+        batch.agents().par_iter().with_max_len(16).map(one).collect()
+    }
+}
+
+impl Backend for CpuBackend {
+    fn name(&self) -> String {
+        let threads = self.threads.unwrap_or_else(rayon::current_num_threads);
+        format!("cpu ({threads} threads)")
+    }
+
+    fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
+        match self.threads {
+            None => Ok(Self::run_all(batch)),
+            Some(n) => {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| Error::Internal(format!("cannot start {n} threads: {e}")))?;
+                Ok(pool.install(|| Self::run_all(batch)))
+            }
+        }
+    }
+}

@@ -1,0 +1,79 @@
+//! Backends that run batches of agents. A batch may mix many worlds and many parameter sets:
+//! every agent names its scene and its job.
+
+pub mod cpu;
+
+use crate::error::{Error, Result};
+use crate::field::{Field, Scene};
+use crate::flow::{AgentResult, FlowParams};
+
+/// What an agent follows: a field and the flow's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Job {
+    pub field: Field,
+    pub flow: FlowParams,
+}
+
+/// One agent of a batch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Agent {
+    pub scene: u32,
+    pub job: u32,
+    /// Start position, padded to 3-D (the third component is ignored in 2-D).
+    pub start: [f64; 3],
+}
+
+/// Agents over scenes of one dimension.
+#[derive(Clone, Debug)]
+pub struct Batch {
+    dim: usize,
+    scenes: Vec<Scene>,
+    jobs: Vec<Job>,
+    agents: Vec<Agent>,
+}
+
+impl Batch {
+    /// Checks that every scene has the same dimension and every index is in range.
+    pub fn new(scenes: Vec<Scene>, jobs: Vec<Job>, agents: Vec<Agent>) -> Result<Batch> {
+        let dim = scenes.first().map_or(2, |s| s.dim);
+        if let Some(s) = scenes.iter().position(|s| s.dim != dim) {
+            return Err(Error::Input(format!(
+                "a batch holds worlds of one dimension: world {s} is {}-D, world 0 is {dim}-D",
+                scenes[s].dim
+            )));
+        }
+        if let Some(problem) = jobs.iter().find_map(|j| j.flow.problem()) {
+            return Err(Error::Input(problem));
+        }
+        if let Some(j) = jobs.iter().find(|j| !(j.field.k.is_finite() && j.field.k > 0.0)) {
+            return Err(Error::Input(format!("k must be a positive number, found {}", j.field.k)));
+        }
+        for (i, a) in agents.iter().enumerate() {
+            if a.scene as usize >= scenes.len() || a.job as usize >= jobs.len() {
+                return Err(Error::Input(format!("agent {i} names a world or job that is not in the batch")));
+            }
+        }
+        Ok(Batch { dim, scenes, jobs, agents })
+    }
+
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+    pub fn scenes(&self) -> &[Scene] {
+        &self.scenes
+    }
+    pub fn jobs(&self) -> &[Job] {
+        &self.jobs
+    }
+    pub fn agents(&self) -> &[Agent] {
+        &self.agents
+    }
+}
+
+/// Something that runs a batch to the end: every agent to its outcome.
+pub trait Backend {
+    /// A short description for reports, e.g. `cpu (2 threads)`.
+    fn name(&self) -> String;
+    /// One result per agent, in the batch's order.
+    fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>>;
+}

@@ -1,0 +1,289 @@
+//! The two navigation fields in f64: the reference math every backend is checked against.
+//!
+//! Function for function this mirrors `shaders/field.wgsl` (same names, same argument order,
+//! same factored form, DESIGN.md §1). Worlds arrive as a `Scene`: flat arrays padded to three
+//! components, the layout the GPU buffers use, with the dimension `N` a const parameter so
+//! that a 2-D world does 2-D arithmetic.
+
+use serde::{Deserialize, Serialize};
+
+use crate::consts::SCALE_EXP;
+use crate::world::World;
+
+/// Which field the agent follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldKind {
+    /// Gradient dynamics of the Rimon–Koditschek function (paper eq. `old_dynamics`).
+    Navigation,
+    /// The curvature-corrected dynamics (paper eq. `our_dynamics`).
+    Corrected,
+}
+
+impl FieldKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FieldKind::Navigation => "navigation",
+            FieldKind::Corrected => "corrected",
+        }
+    }
+
+    /// The paper's choice: the navigation field carries the workspace barrier, the corrected
+    /// field does not.
+    pub fn default_outer_barrier(self) -> bool {
+        self == FieldKind::Navigation
+    }
+}
+
+impl std::str::FromStr for FieldKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "navigation" => Ok(FieldKind::Navigation),
+            "corrected" => Ok(FieldKind::Corrected),
+            _ => Err(format!("unknown field '{s}' (expected navigation or corrected)")),
+        }
+    }
+}
+
+/// A field with its parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Field {
+    pub kind: FieldKind,
+    /// Include the workspace barrier `beta0` in the field.
+    pub outer_barrier: bool,
+    pub k: f64,
+}
+
+impl Field {
+    /// `outer_barrier: None` takes the paper's default for the field.
+    pub fn new(kind: FieldKind, outer_barrier: Option<bool>, k: f64) -> Field {
+        Field { kind, outer_barrier: outer_barrier.unwrap_or(kind.default_outer_barrier()), k }
+    }
+}
+
+/// One obstacle, `beta_i(x) = 1/2 (x - c)^T A (x - c) - 1/2 r^2`, padded to 3-D.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObstacleData {
+    pub center: [f64; 3],
+    pub a: [[f64; 3]; 3],
+    pub r2: f64,
+}
+
+/// A world flattened for evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub dim: usize,
+    pub center0: [f64; 3],
+    pub radius0_sq: f64,
+    pub target: [f64; 3],
+    pub q: [[f64; 3]; 3],
+    pub obstacles: Vec<ObstacleData>,
+}
+
+fn pad(v: &[f64]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    out[..v.len()].copy_from_slice(v);
+    out
+}
+
+fn pad_matrix(m: &nalgebra::DMatrix<f64>) -> [[f64; 3]; 3] {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate().take(m.nrows()) {
+        for (j, v) in row.iter_mut().enumerate().take(m.ncols()) {
+            *v = m[(i, j)];
+        }
+    }
+    out
+}
+
+impl Scene {
+    pub fn from_world(w: &World) -> Scene {
+        Scene {
+            dim: w.dim,
+            center0: pad(w.center0.as_slice()),
+            radius0_sq: w.radius0 * w.radius0,
+            target: pad(w.target.as_slice()),
+            q: pad_matrix(&w.q),
+            obstacles: w
+                .obstacles
+                .iter()
+                .map(|o| ObstacleData {
+                    center: pad(o.center.as_slice()),
+                    a: pad_matrix(&o.a),
+                    r2: o.r * o.r,
+                })
+                .collect(),
+        }
+    }
+
+    pub fn point<const N: usize>(&self, v: &[f64; 3]) -> [f64; N] {
+        std::array::from_fn(|d| v[d])
+    }
+}
+
+fn sub<const N: usize>(x: &[f64; N], c: &[f64; 3]) -> [f64; N] {
+    std::array::from_fn(|d| x[d] - c[d])
+}
+
+fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    let mut s = 0.0;
+    for d in 0..N {
+        s += a[d] * b[d];
+    }
+    s
+}
+
+fn mat_vec<const N: usize>(m: &[[f64; 3]; 3], v: &[f64; N]) -> [f64; N] {
+    std::array::from_fn(|i| {
+        let mut s = 0.0;
+        for j in 0..N {
+            s += m[i][j] * v[j];
+        }
+        s
+    })
+}
+
+pub fn norm<const N: usize>(v: &[f64; N]) -> f64 {
+    dot(v, v).sqrt()
+}
+
+/// `beta0(x) = R0^2 - |x - c0|^2`, positive inside the workspace.
+pub fn beta0<const N: usize>(x: &[f64; N], scene: &Scene) -> f64 {
+    let d = sub(x, &scene.center0);
+    scene.radius0_sq - dot(&d, &d)
+}
+
+/// `beta_i(x) = 1/2 (x - c_i)^T A_i (x - c_i) - 1/2 r_i^2`, positive outside obstacle i.
+pub fn beta_i<const N: usize>(x: &[f64; N], ob: &ObstacleData) -> f64 {
+    let d = sub(x, &ob.center);
+    0.5 * (dot(&d, &mat_vec(&ob.a, &d)) - ob.r2)
+}
+
+/// `f0(x) = (x - x*)^T Q (x - x*)`.
+pub fn f0<const N: usize>(x: &[f64; N], scene: &Scene) -> f64 {
+    let d = sub(x, &scene.target);
+    dot(&d, &mat_vec(&scene.q, &d))
+}
+
+/// A product of positive factors as `mantissa * 2^exponent`, the mantissa kept within
+/// `[2^-SCALE_EXP, 2^SCALE_EXP]` by exact power-of-two rescaling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaledProduct {
+    pub mantissa: f64,
+    pub exponent: i32,
+}
+
+/// `2^SCALE_EXP` and its inverse, exact.
+const SCALE_UP: f64 = (1u128 << SCALE_EXP) as f64;
+const SCALE_DOWN: f64 = 1.0 / SCALE_UP;
+
+/// Multiplies a factor into the running product.
+pub fn scaled_mul(p: ScaledProduct, factor: f64) -> ScaledProduct {
+    let mut m = p.mantissa * factor;
+    let mut e = p.exponent;
+    if m > SCALE_UP {
+        m *= SCALE_DOWN;
+        e += SCALE_EXP;
+    } else if m < SCALE_DOWN {
+        m *= SCALE_UP;
+        e -= SCALE_EXP;
+    }
+    ScaledProduct { mantissa: m, exponent: e }
+}
+
+/// `eps / P` for `P = mantissa * 2^exponent`, without forming `P`. It underflows to 0
+/// harmlessly where `P` is huge.
+pub fn eps_over_p(eps: f64, p: ScaledProduct) -> f64 {
+    let mut v = eps / p.mantissa;
+    let mut e = p.exponent;
+    while e > 0 {
+        v *= SCALE_DOWN;
+        e -= SCALE_EXP;
+    }
+    while e < 0 {
+        v *= SCALE_UP;
+        e += SCALE_EXP;
+    }
+    v
+}
+
+/// The field in factored form `g = P h` (DESIGN.md §1): returns `h` and `P`. Valid in free
+/// space, where every factor of `P` is positive.
+pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([f64; N], ScaledProduct) {
+    let f = f0(x, scene);
+    let mut p = ScaledProduct { mantissa: 1.0, exponent: 0 };
+    // `rep` collects the repulsive sum in brackets, `h` the attractive term.
+    let mut rep = [0.0; N];
+    let mut h: [f64; N];
+    match field.kind {
+        FieldKind::Navigation => {
+            // -grad f0 = -2 Q (x - x*)
+            let qd = mat_vec(&scene.q, &sub(x, &scene.target));
+            h = std::array::from_fn(|d| -2.0 * qd[d]);
+            for ob in &scene.obstacles {
+                let b = beta_i(x, ob);
+                let ad = mat_vec(&ob.a, &sub(x, &ob.center));
+                for d in 0..N {
+                    rep[d] += ad[d] / b;
+                }
+                p = scaled_mul(p, b);
+            }
+            if field.outer_barrier {
+                let b0 = beta0(x, scene);
+                let d0 = sub(x, &scene.center0);
+                for d in 0..N {
+                    rep[d] += -2.0 * d0[d] / b0;
+                }
+                p = scaled_mul(p, b0);
+            }
+        }
+        FieldKind::Corrected => {
+            h = std::array::from_fn(|d| -(x[d] - scene.target[d]));
+            for ob in &scene.obstacles {
+                let b = beta_i(x, ob);
+                for d in 0..N {
+                    rep[d] += (x[d] - ob.center[d]) / b;
+                }
+                p = scaled_mul(p, b);
+            }
+            if field.outer_barrier {
+                let b0 = beta0(x, scene);
+                for d in 0..N {
+                    rep[d] -= (x[d] - scene.center0[d]) / b0;
+                }
+                p = scaled_mul(p, b0);
+            }
+        }
+    }
+    let coef = f / field.k;
+    for d in 0..N {
+        h[d] += coef * rep[d];
+    }
+    (h, p)
+}
+
+/// The paper's normalized step `x + eta g / (|g| + eps)`, written as
+/// `x + eta h / (|h| + eps / P)`.
+pub fn normalized_step<const N: usize>(x: &[f64; N], h: &[f64; N], eps_p: f64, eta: f64) -> [f64; N] {
+    let s = eta / (norm(h) + eps_p);
+    std::array::from_fn(|d| x[d] + s * h[d])
+}
+
+/// `log phi_k` of the Rimon–Koditschek function `phi_k = f0 / (f0^k + B)^(1/k)`, in log space
+/// so that large `k` neither overflows nor underflows: `log phi_k = -softplus(log B - k log f0) / k`,
+/// which is `log f0 - logaddexp(k log f0, log B) / k` without its cancellation. `B` carries
+/// `beta0` when the field's outer barrier is on.
+pub fn log_phi<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> f64 {
+    let lf = f0(x, scene).ln();
+    let mut lb = 0.0;
+    for ob in &scene.obstacles {
+        lb += beta_i(x, ob).ln();
+    }
+    if field.outer_barrier {
+        lb += beta0(x, scene).ln();
+    }
+    let z = lb - field.k * lf;
+    let softplus = if z > 0.0 { z + (-z).exp().ln_1p() } else { z.exp().ln_1p() };
+    -softplus / field.k
+}

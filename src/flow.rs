@@ -1,0 +1,237 @@
+//! The paper's discrete flow (eq. `discrete_new`), its outcomes, and one trajectory on the
+//! CPU in f64: the oracle for every faster path.
+
+use serde::{Deserialize, Serialize};
+
+use crate::consts::*;
+use crate::field::{Field, Scene, beta_i, beta0, eps_over_p, field_h, normalized_step};
+
+/// Where a trajectory ends. Codes and names are fixed by DESIGN.md §1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Outcome {
+    #[serde(rename = "converged")]
+    Converged,
+    #[serde(rename = "obstacle")]
+    Obstacle,
+    #[serde(rename = "boundary")]
+    Boundary,
+    #[serde(rename = "step-limit")]
+    StepLimit,
+    #[serde(rename = "stalled")]
+    Stalled,
+    #[serde(rename = "invalid-start")]
+    InvalidStart,
+}
+
+impl Outcome {
+    pub const ALL: [Outcome; 6] = [
+        Outcome::Converged,
+        Outcome::Obstacle,
+        Outcome::Boundary,
+        Outcome::StepLimit,
+        Outcome::Stalled,
+        Outcome::InvalidStart,
+    ];
+
+    pub fn code(self) -> u32 {
+        match self {
+            Outcome::Converged => OUTCOME_CONVERGED,
+            Outcome::Obstacle => OUTCOME_OBSTACLE,
+            Outcome::Boundary => OUTCOME_BOUNDARY,
+            Outcome::StepLimit => OUTCOME_STEP_LIMIT,
+            Outcome::Stalled => OUTCOME_STALLED,
+            Outcome::InvalidStart => OUTCOME_INVALID_START,
+        }
+    }
+
+    pub fn from_code(code: u32) -> Option<Outcome> {
+        Outcome::ALL.into_iter().find(|o| o.code() == code)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Converged => "converged",
+            Outcome::Obstacle => "obstacle",
+            Outcome::Boundary => "boundary",
+            Outcome::StepLimit => "step-limit",
+            Outcome::Stalled => "stalled",
+            Outcome::InvalidStart => "invalid-start",
+        }
+    }
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Outcome {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Outcome::ALL.into_iter().find(|o| o.name() == s).ok_or_else(|| format!("unknown outcome '{s}'"))
+    }
+}
+
+/// Parameters of the discrete flow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowParams {
+    pub eta: f64,
+    pub eps: f64,
+    pub max_steps: u32,
+    /// Success radius around the target.
+    pub tol: f64,
+    /// Stop agents trapped at a spurious equilibrium early, as `stalled`.
+    pub stall: bool,
+}
+
+impl Default for FlowParams {
+    fn default() -> Self {
+        FlowParams {
+            eta: DEFAULT_ETA,
+            eps: DEFAULT_EPS,
+            max_steps: DEFAULT_MAX_STEPS,
+            tol: DEFAULT_ETA,
+            stall: true,
+        }
+    }
+}
+
+impl FlowParams {
+    /// A description of the first bad value, if any.
+    pub fn problem(&self) -> Option<String> {
+        let positive = [("eta", self.eta), ("tol", self.tol)];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Some(format!("{name} must be a positive number, found {v}"));
+            }
+        }
+        if !(self.eps.is_finite() && self.eps >= 0.0) {
+            return Some(format!("eps must be a non-negative number, found {}", self.eps));
+        }
+        None
+    }
+}
+
+/// How one agent's flow ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AgentResult {
+    pub outcome: Outcome,
+    /// Steps taken (the `t` at which the outcome was decided).
+    pub steps: u32,
+    /// The obstacle entered, for `Outcome::Obstacle`.
+    pub obstacle: Option<u32>,
+    /// Final position, padded to 3-D.
+    pub position: [f64; 3],
+}
+
+/// The outcome test at one position, in DESIGN.md's order: converged, boundary, obstacle
+/// (the first one entered). `None` while the agent is in free space and away from the target.
+pub fn outcome_at<const N: usize>(x: &[f64; N], scene: &Scene, tol: f64) -> Option<(Outcome, Option<u32>)> {
+    let mut r2 = 0.0;
+    for d in 0..N {
+        let v = x[d] - scene.target[d];
+        r2 += v * v;
+    }
+    if r2.sqrt() < tol {
+        return Some((Outcome::Converged, None));
+    }
+    if beta0(x, scene) <= 0.0 {
+        return Some((Outcome::Boundary, None));
+    }
+    for (i, ob) in scene.obstacles.iter().enumerate() {
+        if beta_i(x, ob) <= 0.0 {
+            return Some((Outcome::Obstacle, Some(i as u32)));
+        }
+    }
+    None
+}
+
+/// True when `x` lies in the free space (strictly inside the workspace, outside every obstacle).
+pub fn in_free_space<const N: usize>(x: &[f64; N], scene: &Scene) -> bool {
+    beta0(x, scene) > 0.0 && scene.obstacles.iter().all(|ob| beta_i(x, ob) > 0.0)
+}
+
+/// Stall detection: every `STALL_WINDOW` steps, the position is compared with an anchor; an
+/// agent that stays within `STALL_RADIUS_ETAS * eta` of it for `STALL_WINDOWS` windows in a
+/// row is oscillating in place. Any excursion moves the anchor, so slow but steady progress
+/// never counts as a stall.
+#[derive(Clone, Copy, Debug)]
+pub struct StallDetector<const N: usize> {
+    anchor: [f64; N],
+    quiet_windows: u32,
+}
+
+impl<const N: usize> StallDetector<N> {
+    pub fn new(start: &[f64; N]) -> Self {
+        StallDetector { anchor: *start, quiet_windows: 0 }
+    }
+
+    /// Called before step `t` is taken; true when the agent is stalled.
+    pub fn update(&mut self, t: u32, x: &[f64; N], eta: f64) -> bool {
+        if t == 0 || t % STALL_WINDOW != 0 {
+            return false;
+        }
+        let mut r2 = 0.0;
+        for d in 0..N {
+            let v = x[d] - self.anchor[d];
+            r2 += v * v;
+        }
+        let radius = STALL_RADIUS_ETAS * eta;
+        if r2 < radius * radius {
+            self.quiet_windows += 1;
+        } else {
+            self.anchor = *x;
+            self.quiet_windows = 0;
+        }
+        self.quiet_windows >= STALL_WINDOWS
+    }
+}
+
+/// Runs one agent from `start` to its outcome. `visit(t, x)` sees every position the flow
+/// passes through, the start and the final position included.
+pub fn run_agent_with<const N: usize>(
+    scene: &Scene,
+    field: &Field,
+    params: &FlowParams,
+    start: [f64; N],
+    mut visit: impl FnMut(u32, &[f64; N]),
+) -> AgentResult {
+    let finish = |outcome, steps, obstacle, x: &[f64; N]| {
+        let mut position = [0.0; 3];
+        position[..N].copy_from_slice(x);
+        AgentResult { outcome, steps, obstacle, position }
+    };
+    let mut x = start;
+    visit(0, &x);
+    if !in_free_space(&x, scene) {
+        return finish(Outcome::InvalidStart, 0, None, &x);
+    }
+    let mut stall = StallDetector::new(&x);
+    let mut t = 0u32;
+    loop {
+        if let Some((outcome, obstacle)) = outcome_at(&x, scene, params.tol) {
+            return finish(outcome, t, obstacle, &x);
+        }
+        if t == params.max_steps {
+            return finish(Outcome::StepLimit, t, None, &x);
+        }
+        if params.stall && stall.update(t, &x, params.eta) {
+            return finish(Outcome::Stalled, t, None, &x);
+        }
+        let (h, p) = field_h(&x, scene, field);
+        x = normalized_step(&x, &h, eps_over_p(params.eps, p), params.eta);
+        t += 1;
+        visit(t, &x);
+    }
+}
+
+/// Runs one agent from `start` to its outcome.
+pub fn run_agent<const N: usize>(
+    scene: &Scene,
+    field: &Field,
+    params: &FlowParams,
+    start: [f64; N],
+) -> AgentResult {
+    run_agent_with(scene, field, params, start, |_, _| {})
+}

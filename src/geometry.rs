@@ -1,0 +1,128 @@
+//! Exact geometric predicates on ellipsoids, used to validate worlds and by the random
+//! generator. An ellipsoid here is `{x : (x - c)^T M (x - c) <= 1}` with `M` symmetric
+//! positive definite; an obstacle `beta_i <= 0` is the ellipsoid with `M = A_i / r_i^2`.
+
+use nalgebra::{DMatrix, DVector};
+
+/// An ellipsoid in its shape-matrix form.
+#[derive(Clone, Debug)]
+pub struct Ellipsoid {
+    pub center: DVector<f64>,
+    /// `M` in `(x - c)^T M (x - c) <= 1`.
+    pub shape: DMatrix<f64>,
+}
+
+impl Ellipsoid {
+    pub fn new(center: DVector<f64>, shape: DMatrix<f64>) -> Self {
+        Ellipsoid { center, shape }
+    }
+}
+
+/// Eigenvalues of a symmetric matrix, ascending.
+pub fn symmetric_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
+    let mut ev: Vec<f64> = m.clone().symmetric_eigen().eigenvalues.iter().copied().collect();
+    ev.sort_by(f64::total_cmp);
+    ev
+}
+
+/// The Perram–Wertheim contact function
+/// `F(l) = l (1 - l) d^T [(1 - l) Ma^-1 + l Mb^-1]^-1 d`, `d = cb - ca`.
+fn contact_function(a_inv: &DMatrix<f64>, b_inv: &DMatrix<f64>, d: &DVector<f64>, l: f64) -> f64 {
+    let m = a_inv * (1.0 - l) + b_inv * l;
+    match m.cholesky() {
+        Some(ch) => l * (1.0 - l) * d.dot(&ch.solve(d)),
+        None => f64::NAN,
+    }
+}
+
+/// `max_l F(l)` over `[0, 1]`. F is concave in `l` (Perram & Wertheim 1985), so a golden-
+/// section search finds the maximum to machine precision. The ellipsoids are disjoint iff
+/// the maximum exceeds 1, touch at 1, and overlap below.
+pub fn contact_value(a: &Ellipsoid, b: &Ellipsoid) -> f64 {
+    let (Some(a_inv), Some(b_inv)) = (a.shape.clone().try_inverse(), b.shape.clone().try_inverse()) else {
+        return f64::NAN;
+    };
+    let d = &b.center - &a.center;
+    let f = |l: f64| contact_function(&a_inv, &b_inv, &d, l);
+    let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let mut x1 = hi - inv_phi * (hi - lo);
+    let mut x2 = lo + inv_phi * (hi - lo);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..200 {
+        if hi - lo < 1e-15 {
+            break;
+        }
+        if f1 < f2 {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + inv_phi * (hi - lo);
+            f2 = f(x2);
+        } else {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - inv_phi * (hi - lo);
+            f1 = f(x1);
+        }
+    }
+    f1.max(f2)
+}
+
+/// True when the two closed ellipsoids share no point.
+pub fn disjoint(a: &Ellipsoid, b: &Ellipsoid) -> bool {
+    contact_value(a, b) > 1.0
+}
+
+/// The largest distance from `point` to a point of the ellipsoid, exactly: the maximum of
+/// the convex function `|x - point|^2` over the ellipsoid lies on its boundary, and there it
+/// is a trust-region subproblem solved by its secular equation.
+pub fn max_distance_from(e: &Ellipsoid, point: &DVector<f64>) -> f64 {
+    let eig = e.shape.clone().symmetric_eigen();
+    let n = e.center.len();
+    let dvec = &e.center - point;
+    // In the eigenbasis, x - point = d + y with y = sum a_k u_k v_k, |u| = 1 on the boundary.
+    let a2: Vec<f64> = (0..n).map(|k| 1.0 / eig.eigenvalues[k]).collect();
+    let coord: Vec<f64> = (0..n).map(|k| eig.eigenvectors.column(k).dot(&dvec)).collect();
+    let b: Vec<f64> = (0..n).map(|k| a2[k].sqrt() * coord[k]).collect();
+    let a2max = a2.iter().copied().fold(f64::MIN, f64::max);
+    let bnorm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let g = |s: f64| -> f64 { (0..n).map(|k| (b[k] / (s - a2[k])).powi(2)).sum::<f64>() };
+    // Maximize u^T D u + 2 b^T u on |u| = 1: u_k = b_k / (s - a2_k) with s >= a2max.
+    let value_at = |u: &[f64]| -> f64 {
+        let quad: f64 = (0..n).map(|k| a2[k] * u[k] * u[k] + 2.0 * b[k] * u[k]).sum();
+        dvec.norm_squared() + quad
+    };
+    let tiny = a2max * 1e-13;
+    let best = if bnorm == 0.0 || g(a2max + tiny) <= 1.0 {
+        // Hard case: the component along the longest axes is free; put the remaining norm
+        // there.
+        let mut u: Vec<f64> =
+            (0..n).map(|k| if a2max - a2[k] > tiny { b[k] / (a2max - a2[k]) } else { 0.0 }).collect();
+        let used: f64 = u.iter().map(|v| v * v).sum();
+        if let Some(k) = (0..n).find(|&k| a2max - a2[k] <= tiny) {
+            u[k] = (1.0 - used).max(0.0).sqrt();
+        }
+        value_at(&u)
+    } else {
+        let (mut lo, mut hi) = (a2max, a2max + bnorm);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if g(mid) > 1.0 { lo = mid } else { hi = mid }
+        }
+        let u: Vec<f64> = (0..n).map(|k| b[k] / (hi - a2[k])).collect();
+        value_at(&u)
+    };
+    best.max(0.0).sqrt()
+}
+
+/// The semi-axes of the ellipsoid, ascending.
+pub fn semi_axes(e: &Ellipsoid) -> Vec<f64> {
+    let mut axes: Vec<f64> = symmetric_eigenvalues(&e.shape).iter().map(|m| 1.0 / m.sqrt()).collect();
+    axes.sort_by(f64::total_cmp);
+    axes
+}

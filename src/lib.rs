@@ -1,0 +1,25 @@
+//! navfield evaluates navigation vector fields for many point agents at once: the
+//! Rimon–Koditschek navigation field and the curvature-corrected field of Kumar, Paternain
+//! and Ribeiro, "Navigation of a Quadratic Potential with Ellipsoidal Obstacles".
+//!
+//! The f64 CPU path (`field`, `flow`, `engine::cpu`) is the reference every faster path is
+//! tested against.
+
+// The math is written as index loops over components on purpose: they spell out the order
+// of operations, which the shaders and the fast CPU kernel reproduce.
+#![allow(clippy::needless_range_loop)]
+
+pub mod consts;
+pub mod engine;
+pub mod error;
+pub mod field;
+pub mod flow;
+pub mod geometry;
+pub mod sweep;
+pub mod world;
+
+pub use engine::{Agent, Backend, Batch, Job, cpu::CpuBackend};
+pub use error::{Error, Result};
+pub use field::{Field, FieldKind, Scene};
+pub use flow::{AgentResult, FlowParams, Outcome};
+pub use world::{World, WorldError, WorldSpec};

@@ -1,0 +1,305 @@
+//! The real binary: every command, its help, and its bad-input paths (one line on stderr,
+//! exit status 2, no output file).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn navfield(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().expect("run navfield")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A refused run: status 2, one `error:` line naming `mention`.
+fn assert_refused(o: &Output, mention: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.lines().count(), 1, "stderr: {err}");
+    assert!(err.starts_with("error: ") && err.contains(mention), "stderr: {err}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn every_command_has_help_with_examples() {
+    for cmd in [vec!["--help"], vec!["check", "--help"], vec!["simulate", "--help"], vec!["random", "--help"]]
+    {
+        let o = navfield(&cmd);
+        assert!(o.status.success(), "{cmd:?}");
+        assert!(stdout(&o).contains("Examples:"), "{cmd:?}: {}", stdout(&o));
+    }
+}
+
+#[test]
+fn check_reports_the_condition_per_obstacle() {
+    let o = navfield(&["check", "worlds/eight.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("obstacles  8"));
+    let rows: Vec<&str> = out.lines().filter(|l| l.ends_with(" yes") || l.ends_with(" no")).collect();
+    assert_eq!(rows.len(), 8, "{out}");
+    assert!(rows.iter().filter(|r| r.ends_with(" no")).count() >= 3);
+    assert!(out.contains("the condition holds for 2 of 8 obstacles"), "{out}");
+}
+
+#[test]
+fn check_refuses_bad_worlds_with_status_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string("worlds/flat.toml").unwrap();
+    let cases = [
+        ("truncated", good[..good.find("1.5]").unwrap()].to_string(), "line"),
+        (
+            "not positive definite",
+            good.replace("semi_axes = [6.0, 1.5]", "A = [[1.0, 0.0], [0.0, -1.0]]\nr = 2.0")
+                .replace("rotation_deg = 0.0", ""),
+            "obstacle 0",
+        ),
+        (
+            "overlapping",
+            format!("{good}\n[[obstacles]]\ncenter = [3.0, -6.0]\nsemi_axes = [2.0, 1.0]\n"),
+            "obstacles 0 and 1 overlap",
+        ),
+        ("out of range", good.replace("center = [0.0, -6.0]", "center = [0.0, -19.0]"), "obstacle 0"),
+        ("binary garbage", "\u{0}\u{1}\u{2}[[[".to_string(), "line"),
+    ];
+    for (name, text, mention) in cases {
+        let path = dir.path().join(format!("{}.toml", name.replace(' ', "-")));
+        std::fs::write(&path, text).unwrap();
+        let o = navfield(&["check", path.to_str().unwrap()]);
+        assert_refused(&o, mention);
+        assert!(stderr(&o).contains(path.file_name().unwrap().to_str().unwrap()), "{name}: {}", stderr(&o));
+    }
+    assert_refused(&navfield(&["check", "no/such/world.toml"]), "no/such/world.toml");
+}
+
+#[test]
+fn simulate_writes_the_results_csv() {
+    let o = navfield(&[
+        "simulate",
+        "worlds/flat.toml",
+        "--field",
+        "corrected",
+        "--k",
+        "10",
+        "--start",
+        "0.3,-15",
+        "--start",
+        "0,30",
+        "--start",
+        "0,-6",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "index,outcome,steps,obstacle,x,y");
+    assert!(lines[1].starts_with("0,converged,"));
+    assert_eq!(lines[2], "1,invalid-start,0,,0.0,30.0");
+    assert_eq!(lines[3], "2,invalid-start,0,,0.0,-6.0");
+
+    let dir = tempfile::tempdir().unwrap();
+    let starts = dir.path().join("starts.csv");
+    std::fs::write(&starts, "x,y\n0.3,-15\n-1,-12\n").unwrap();
+    let results = dir.path().join("results.csv");
+    let traj = dir.path().join("traj.csv");
+    let o = navfield(&[
+        "simulate",
+        "worlds/flat.toml",
+        "--field",
+        "navigation",
+        "--k",
+        "10",
+        "--starts",
+        starts.to_str().unwrap(),
+        "--out",
+        results.to_str().unwrap(),
+        "--trajectory",
+        traj.to_str().unwrap(),
+        "--every",
+        "100",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty());
+    let csv = std::fs::read_to_string(&results).unwrap();
+    assert_eq!(csv.lines().filter(|l| l.contains(",stalled,")).count(), 2, "{csv}");
+    let traj = std::fs::read_to_string(&traj).unwrap();
+    assert!(traj.starts_with("index,step,x,y\n0,0,0.3,-15.0\n0,100,"), "{}", &traj[..100]);
+    // The last row of each path is the final position of the results.
+    let last0 = traj.lines().rfind(|l| l.starts_with("0,")).unwrap().to_string();
+    let res0 = csv.lines().nth(1).unwrap().to_string();
+    let fields: Vec<&str> = res0.split(',').collect();
+    assert_eq!(last0, format!("0,{},{},{}", fields[2], fields[4], fields[5]));
+}
+
+#[test]
+fn simulate_takes_defaults_from_the_run_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = dir.path().join("w.toml");
+    let o = navfield(&["random", "--m", "3", "--seed", "5", "--out", world.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The world carries a start but no field or k.
+    assert_refused(&navfield(&["simulate", world.to_str().unwrap(), "--k", "20"]), "no field");
+    let o = navfield(&["simulate", world.to_str().unwrap(), "--field", "corrected", "--k", "60"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().count(), 2);
+    // eight.toml sets field and k in its [run] table.
+    let o = navfield(&["simulate", "worlds/eight.toml", "--start", "0.5,16"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains(",stalled,"), "{}", stdout(&o));
+}
+
+#[test]
+fn simulate_refuses_bad_input_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results.csv");
+    let o = out.to_str().unwrap();
+    let bad_header = dir.path().join("bad.csv");
+    std::fs::write(&bad_header, "a,b\n1,2\n").unwrap();
+    let bad_value = dir.path().join("bad-value.csv");
+    std::fs::write(&bad_value, "x,y\n1,2\n3,oops\n").unwrap();
+    let bad_world = dir.path().join("bad.toml");
+    std::fs::write(&bad_world, "[workspace]\ncenter = [0.0, 0.0]\n").unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["simulate", "worlds/flat.toml", "--k", "10", "--start", "1,1"], "no field"),
+        (vec!["simulate", "worlds/flat.toml", "--field", "corrected", "--start", "1,1"], "no k"),
+        (vec!["simulate", "worlds/flat.toml", "--field", "corrected", "--k", "-3", "--start", "1,1"], "--k"),
+        (
+            vec![
+                "simulate",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--eta",
+                "0",
+                "--start",
+                "1,1",
+            ],
+            "eta",
+        ),
+        (vec!["simulate", "worlds/flat.toml", "--field", "corrected", "--k", "5"], "no starts"),
+        (
+            vec!["simulate", "worlds/flat.toml", "--field", "corrected", "--k", "5", "--start", "1,2,3"],
+            "3 coordinates",
+        ),
+        (
+            vec!["simulate", "worlds/flat.toml", "--field", "corrected", "--k", "5", "--start", "1;2"],
+            "not a point",
+        ),
+        (
+            vec!["simulate", "worlds/flat.toml", "--field", "gradient", "--k", "5", "--start", "1,2"],
+            "gradient",
+        ),
+        (
+            vec![
+                "simulate",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--starts",
+                bad_header.to_str().unwrap(),
+            ],
+            "header",
+        ),
+        (
+            vec![
+                "simulate",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--starts",
+                bad_value.to_str().unwrap(),
+            ],
+            "line 3",
+        ),
+        (
+            vec![
+                "simulate",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--starts",
+                "missing.csv",
+            ],
+            "missing.csv",
+        ),
+        (
+            vec![
+                "simulate",
+                bad_world.to_str().unwrap(),
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--start",
+                "1,2",
+            ],
+            "bad.toml",
+        ),
+        (
+            vec![
+                "simulate",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--start",
+                "1,2",
+                "--out",
+                "/no/such/dir/r.csv",
+            ],
+            "/no/such/dir",
+        ),
+    ];
+    for (mut args, mention) in cases {
+        if !args.contains(&"--out") {
+            args.extend(["--out", o]);
+        }
+        let r = navfield(&args);
+        assert_refused(&r, mention);
+        assert!(!out.exists(), "{args:?} wrote {o}");
+    }
+    // Nothing else was left behind either (no temporary files).
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 3, "{left:?}");
+}
+
+#[test]
+fn random_is_reproducible_and_valid() {
+    let o = navfield(&["random", "--m", "4", "--seed", "7"]);
+    assert!(o.status.success());
+    assert_eq!(stdout(&o), std::fs::read_to_string("tests/data/random-m4-seed7.toml").unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("w.toml");
+    let o = navfield(&["random", "--m", "7", "--seed", "3", "--trial", "9", "--out", path.to_str().unwrap()]);
+    assert!(o.status.success() && stdout(&o).is_empty());
+    assert!(navfield(&["check", path.to_str().unwrap()]).status.success());
+    assert!(Path::new(&path).exists());
+    assert_refused(
+        &navfield(&[
+            "random",
+            "--m",
+            "400",
+            "--seed",
+            "1",
+            "--out",
+            dir.path().join("x.toml").to_str().unwrap(),
+        ]),
+        "m = 400",
+    );
+    assert!(!dir.path().join("x.toml").exists());
+    let o = navfield(&["random", "--m", "-1", "--seed", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+}

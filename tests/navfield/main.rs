@@ -1,0 +1,9 @@
+//! navfield's tests in one binary: the library's reference math and the command line.
+
+mod cli;
+mod common;
+mod determinism;
+mod field;
+mod flow;
+mod geometry;
+mod worlds;
