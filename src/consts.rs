@@ -27,3 +27,42 @@ pub const STALL_WINDOWS: u32 = 5;
 /// exact power-of-two rescaling, so it neither overflows nor underflows (f32 on the GPU
 /// included) and `eps / P` is recovered exactly from mantissa and exponent.
 pub const SCALE_EXP: i32 = 64;
+
+/// The outcome of an agent that is still moving (GPU state buffers only).
+pub const OUTCOME_LIVE: u32 = u32::MAX;
+/// The obstacle index of an agent that entered none.
+pub const NO_OBSTACLE: u32 = u32::MAX;
+
+/// Field kinds as the shaders see them.
+pub const FIELD_NAVIGATION: u32 = 0;
+pub const FIELD_CORRECTED: u32 = 1;
+
+/// Compute shaders run in workgroups of this many invocations (DESIGN.md §3).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The constants above as WGSL declarations, prepended to every shader so that both sides
+/// read the same numbers.
+pub fn wgsl_prelude() -> String {
+    let u = [
+        ("OUTCOME_CONVERGED", OUTCOME_CONVERGED),
+        ("OUTCOME_OBSTACLE", OUTCOME_OBSTACLE),
+        ("OUTCOME_BOUNDARY", OUTCOME_BOUNDARY),
+        ("OUTCOME_STEP_LIMIT", OUTCOME_STEP_LIMIT),
+        ("OUTCOME_STALLED", OUTCOME_STALLED),
+        ("OUTCOME_INVALID_START", OUTCOME_INVALID_START),
+        ("OUTCOME_LIVE", OUTCOME_LIVE),
+        ("NO_OBSTACLE", NO_OBSTACLE),
+        ("FIELD_NAVIGATION", FIELD_NAVIGATION),
+        ("FIELD_CORRECTED", FIELD_CORRECTED),
+        ("STALL_WINDOW", STALL_WINDOW),
+        ("STALL_WINDOWS", STALL_WINDOWS),
+        ("WORKGROUP_SIZE", WORKGROUP_SIZE),
+    ];
+    let mut s = String::from("// Generated from src/consts.rs.\n");
+    for (name, v) in u {
+        s += &format!("const {name}: u32 = {v}u;\n");
+    }
+    s += &format!("const STALL_RADIUS_ETAS: f32 = {STALL_RADIUS_ETAS:?};\n");
+    s += &format!("const SCALE_EXP: i32 = {SCALE_EXP}i;\n");
+    s
+}

@@ -16,6 +16,12 @@ pub enum Error {
     /// Reading or writing a file failed.
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    /// `--backend gpu` where no GPU adapter can be had.
+    #[error("{0}")]
+    NoGpu(String),
+    /// The GPU failed while working.
+    #[error("GPU error: {0}")]
+    Gpu(String),
     /// Something that should not happen whatever the input.
     #[error("internal error: {0}")]
     Internal(String),
@@ -28,7 +34,7 @@ impl Error {
 
     /// True when the user's input is at fault (exit status 2), false for internal failures.
     pub fn is_input(&self) -> bool {
-        !matches!(self, Error::Internal(_))
+        !matches!(self, Error::Internal(_) | Error::Gpu(_))
     }
 }
 

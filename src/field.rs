@@ -287,3 +287,30 @@ pub fn log_phi<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> f6
     let softplus = if z > 0.0 { z + (-z).exp().ln_1p() } else { z.exp().ln_1p() };
     -softplus / field.k
 }
+
+/// What a picture needs at one point: the field's direction, `log |g|` and `log phi_k`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldSample {
+    /// False outside the free space, where the other values are NaN.
+    pub free: bool,
+    /// `g / |g|`, padded to 3-D.
+    pub direction: [f64; 3],
+    pub log_norm: f64,
+    pub log_phi: f64,
+}
+
+/// The field's direction and `log |g| = log |h| + log P` at `x`, and `log phi_k`.
+pub fn field_sample<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> FieldSample {
+    let free = beta0(x, scene) > 0.0 && scene.obstacles.iter().all(|ob| beta_i(x, ob) > 0.0);
+    if !free {
+        return FieldSample { free, direction: [f64::NAN; 3], log_norm: f64::NAN, log_phi: f64::NAN };
+    }
+    let (h, p) = field_h(x, scene, field);
+    let n = norm(&h);
+    let mut direction = [0.0; 3];
+    for d in 0..N {
+        direction[d] = h[d] / n;
+    }
+    let log_norm = n.ln() + p.mantissa.ln() + p.exponent as f64 * std::f64::consts::LN_2;
+    FieldSample { free, direction, log_norm, log_phi: log_phi(x, scene, field) }
+}

@@ -152,40 +152,35 @@ pub fn in_free_space<const N: usize>(x: &[f64; N], scene: &Scene) -> bool {
     beta0(x, scene) > 0.0 && scene.obstacles.iter().all(|ob| beta_i(x, ob) > 0.0)
 }
 
-/// Stall detection: every `STALL_WINDOW` steps, the position is compared with an anchor; an
-/// agent that stays within `STALL_RADIUS_ETAS * eta` of it for `STALL_WINDOWS` windows in a
-/// row is oscillating in place. Any excursion moves the anchor, so slow but steady progress
-/// never counts as a stall.
-#[derive(Clone, Copy, Debug)]
-pub struct StallDetector<const N: usize> {
-    anchor: [f64; N],
-    quiet_windows: u32,
+/// Stall detection's memory: an anchor position and how many windows in a row the agent
+/// stayed near it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StallState<const N: usize> {
+    pub anchor: [f64; N],
+    pub quiet_windows: u32,
 }
 
-impl<const N: usize> StallDetector<N> {
-    pub fn new(start: &[f64; N]) -> Self {
-        StallDetector { anchor: *start, quiet_windows: 0 }
+/// Stall detection, called before step `t` is taken: every `STALL_WINDOW` steps the position
+/// is compared with the anchor; an agent that stays within `STALL_RADIUS_ETAS * eta` of it for
+/// `STALL_WINDOWS` windows in a row is oscillating in place (returns true). Any excursion
+/// moves the anchor, so slow but steady progress never counts as a stall.
+pub fn stall_update<const N: usize>(s: &mut StallState<N>, t: u32, x: &[f64; N], eta: f64) -> bool {
+    if t == 0 || t % STALL_WINDOW != 0 {
+        return false;
     }
-
-    /// Called before step `t` is taken; true when the agent is stalled.
-    pub fn update(&mut self, t: u32, x: &[f64; N], eta: f64) -> bool {
-        if t == 0 || t % STALL_WINDOW != 0 {
-            return false;
-        }
-        let mut r2 = 0.0;
-        for d in 0..N {
-            let v = x[d] - self.anchor[d];
-            r2 += v * v;
-        }
-        let radius = STALL_RADIUS_ETAS * eta;
-        if r2 < radius * radius {
-            self.quiet_windows += 1;
-        } else {
-            self.anchor = *x;
-            self.quiet_windows = 0;
-        }
-        self.quiet_windows >= STALL_WINDOWS
+    let mut r2 = 0.0;
+    for d in 0..N {
+        let v = x[d] - s.anchor[d];
+        r2 += v * v;
     }
+    let radius = STALL_RADIUS_ETAS * eta;
+    if r2 < radius * radius {
+        s.quiet_windows += 1;
+    } else {
+        s.anchor = *x;
+        s.quiet_windows = 0;
+    }
+    s.quiet_windows >= STALL_WINDOWS
 }
 
 /// Runs one agent from `start` to its outcome. `visit(t, x)` sees every position the flow
@@ -207,7 +202,7 @@ pub fn run_agent_with<const N: usize>(
     if !in_free_space(&x, scene) {
         return finish(Outcome::InvalidStart, 0, None, &x);
     }
-    let mut stall = StallDetector::new(&x);
+    let mut stall = StallState { anchor: x, quiet_windows: 0 };
     let mut t = 0u32;
     loop {
         if let Some((outcome, obstacle)) = outcome_at(&x, scene, params.tol) {
@@ -216,7 +211,7 @@ pub fn run_agent_with<const N: usize>(
         if t == params.max_steps {
             return finish(Outcome::StepLimit, t, None, &x);
         }
-        if params.stall && stall.update(t, &x, params.eta) {
+        if params.stall && stall_update(&mut stall, t, &x, params.eta) {
             return finish(Outcome::Stalled, t, None, &x);
         }
         let (h, p) = field_h(&x, scene, field);

@@ -9,16 +9,18 @@
 // of operations, which the shaders and the fast CPU kernel reproduce.
 #![allow(clippy::needless_range_loop)]
 
+pub mod basin;
 pub mod consts;
 pub mod engine;
 pub mod error;
 pub mod field;
 pub mod flow;
 pub mod geometry;
+pub mod shaders;
 pub mod sweep;
 pub mod world;
 
-pub use engine::{Agent, Backend, Batch, Job, cpu::CpuBackend};
+pub use engine::{Agent, Backend, BackendChoice, Batch, Job, cpu::CpuBackend, select_backend};
 pub use error::{Error, Result};
 pub use field::{Field, FieldKind, Scene};
 pub use flow::{AgentResult, FlowParams, Outcome};

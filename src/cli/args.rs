@@ -3,7 +3,7 @@
 
 use clap::{Args, ValueEnum};
 use navfield::world::RunSpec;
-use navfield::{Error, Field, FieldKind, FlowParams, Result};
+use navfield::{Backend, BackendChoice, Error, Field, FieldKind, FlowParams, Result, select_backend};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum FieldArg {
@@ -79,6 +79,24 @@ impl FlowArgs {
             return Err(Error::Input(problem));
         }
         Ok((Field::new(kind, outer, k), flow))
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct BackendArgs {
+    /// Where to run: auto (a hardware GPU if there is one, else the CPU), cpu or gpu
+    /// [default: NAVFIELD_BACKEND, else auto]
+    #[arg(long, value_parser = parse_backend)]
+    pub backend: Option<BackendChoice>,
+}
+
+fn parse_backend(s: &str) -> std::result::Result<BackendChoice, String> {
+    s.parse()
+}
+
+impl BackendArgs {
+    pub fn select(&self) -> Result<Box<dyn Backend>> {
+        select_backend(BackendChoice::resolve(self.backend)?)
     }
 }
 

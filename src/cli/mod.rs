@@ -3,6 +3,7 @@
 
 mod args;
 mod check;
+mod devices;
 mod output;
 mod random;
 mod simulate;
@@ -16,7 +17,7 @@ use clap::{Parser, Subcommand};
     name = "navfield",
     version,
     about = "Navigation vector fields for many point agents: the Rimon-Koditschek navigation field and the curvature-corrected field among ellipsoidal obstacles",
-    after_help = "Examples:\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml"
+    after_help = "Examples:\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield devices"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -28,6 +29,7 @@ enum Command {
     Check(check::CheckArgs),
     Simulate(simulate::SimulateArgs),
     Random(random::RandomArgs),
+    Devices(devices::DevicesArgs),
 }
 
 /// Parses the command line; a usage error becomes one line, like every other error.
@@ -63,5 +65,6 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Random(a) => random::run(a),
+        Command::Devices(a) => devices::run(a),
     }
 }

@@ -6,10 +6,10 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::flow::run_agent_with;
-use navfield::{Agent, AgentResult, Backend, Batch, CpuBackend, Error, Job, Result, Scene, World};
+use navfield::{Agent, AgentResult, Batch, Error, Job, Result, Scene, World};
 use rayon::prelude::*;
 
-use super::args::{FlowArgs, parse_point};
+use super::args::{BackendArgs, FlowArgs, parse_point};
 use super::output::{check_writable, write_atomic};
 
 /// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
@@ -31,6 +31,8 @@ pub struct SimulateArgs {
     pub world: PathBuf,
     #[command(flatten)]
     pub flow: FlowArgs,
+    #[command(flatten)]
+    pub backend: BackendArgs,
     /// A start position X,Y or X,Y,Z; repeat for several [default: the world's [run] start]
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true, conflicts_with = "starts")]
     pub start: Vec<Vec<f64>>,
@@ -160,7 +162,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let job = Job { field, flow };
     let agents = padded.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
     let batch = Batch::new(vec![scene.clone()], vec![job], agents)?;
-    let results = CpuBackend::default().run(&batch)?;
+    let results = args.backend.select()?.run(&batch)?;
 
     if let Some(path) = &args.trajectory {
         let paths = trace(&scene, &job, &padded, dim, args.every);

@@ -4,7 +4,9 @@
 use rayon::prelude::*;
 
 use super::{Agent, Backend, Batch};
+use crate::basin::Grid;
 use crate::error::{Error, Result};
+use crate::field::{Field, FieldSample, Scene, field_sample};
 use crate::flow::{AgentResult, run_agent};
 
 #[derive(Clone, Debug, Default)]
@@ -31,6 +33,27 @@ impl CpuBackend {
         // both cores busy.
         batch.agents().par_iter().with_max_len(16).map(one).collect()
     }
+
+    /// Runs `work` on this backend's threads.
+    fn install<T: Send>(&self, work: impl FnOnce() -> T + Send) -> Result<T> {
+        match self.threads {
+            None => Ok(work()),
+            Some(n) => {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| Error::Internal(format!("cannot start {n} threads: {e}")))?;
+                Ok(pool.install(work))
+            }
+        }
+    }
+}
+
+fn sample_at(scene: &Scene, field: &Field, x: &[f64; 3]) -> FieldSample {
+    match scene.dim {
+        2 => field_sample::<2>(&[x[0], x[1]], scene, field),
+        _ => field_sample::<3>(x, scene, field),
+    }
 }
 
 impl Backend for CpuBackend {
@@ -40,15 +63,17 @@ impl Backend for CpuBackend {
     }
 
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        match self.threads {
-            None => Ok(Self::run_all(batch)),
-            Some(n) => {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build()
-                    .map_err(|e| Error::Internal(format!("cannot start {n} threads: {e}")))?;
-                Ok(pool.install(|| Self::run_all(batch)))
-            }
-        }
+        self.install(|| Self::run_all(batch))
+    }
+
+    fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {
+        self.install(|| points.par_iter().map(|x| sample_at(scene, field, x)).collect())
+    }
+
+    fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
+        grid.check()?;
+        self.install(|| {
+            (0..grid.len()).into_par_iter().map(|i| sample_at(scene, field, &grid.pixel_centre(i))).collect()
+        })
     }
 }

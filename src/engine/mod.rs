@@ -2,9 +2,15 @@
 //! every agent names its scene and its job.
 
 pub mod cpu;
+#[cfg(feature = "gpu")]
+pub mod gpu;
+mod select;
 
+pub use select::{BackendChoice, select_backend};
+
+use crate::basin::Grid;
 use crate::error::{Error, Result};
-use crate::field::{Field, Scene};
+use crate::field::{Field, FieldSample, Scene};
 use crate::flow::{AgentResult, FlowParams};
 
 /// What an agent follows: a field and the flow's parameters.
@@ -70,10 +76,14 @@ impl Batch {
     }
 }
 
-/// Something that runs a batch to the end: every agent to its outcome.
+/// Something that runs a batch to the end (every agent to its outcome) and samples fields.
 pub trait Backend {
     /// A short description for reports, e.g. `cpu (2 threads)`.
     fn name(&self) -> String;
     /// One result per agent, in the batch's order.
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>>;
+    /// The field at each point (padded to 3-D).
+    fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>>;
+    /// The field at every pixel centre of `grid`, row-major.
+    fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>>;
 }

@@ -6,4 +6,7 @@ mod determinism;
 mod field;
 mod flow;
 mod geometry;
+#[cfg(feature = "gpu")]
+mod gpu;
+mod shaders;
 mod worlds;

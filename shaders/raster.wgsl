@@ -1,0 +1,55 @@
+// One invocation per pixel (or per given point): the field's direction, log |g| and
+// log phi_k, for pictures and for comparing with the f64 path.
+
+// A grid of pixel centres on a plane through `origin` spanned by axes `axis_u`, `axis_v`;
+// row 0 is the top (largest v). A dispatch covers `count` pixels from pixel `first` on.
+struct RasterParams {
+    origin: vec3<f32>,
+    width: u32,
+    u_min: f32,
+    u_max: f32,
+    v_min: f32,
+    v_max: f32,
+    height: u32,
+    axis_u: u32,
+    axis_v: u32,
+    count: u32,
+    row_width: u32,
+    world: u32,
+    first: u32,
+    _pad0: u32,
+}
+
+@group(0) @binding(0) var<uniform> params: RasterParams;
+@group(0) @binding(1) var<storage, read> worlds: array<World>;
+@group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
+@group(0) @binding(3) var<storage, read> jobs: array<Job>;
+@group(0) @binding(4) var<storage, read> points: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> samples: array<FieldSample>;
+
+fn pixel_centre(i: u32) -> vec3<f32> {
+    let col = i % params.width;
+    let row = i / params.width;
+    var x = params.origin;
+    x[params.axis_u] = params.u_min + (f32(col) + 0.5) * (params.u_max - params.u_min) / f32(params.width);
+    x[params.axis_v] = params.v_max - (f32(row) + 0.5) * (params.v_max - params.v_min) / f32(params.height);
+    return x;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn raster(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x + gid.y * params.row_width;
+    if i >= params.count {
+        return;
+    }
+    samples[i] = field_sample(pixel_centre(params.first + i), worlds[params.world], jobs[0]);
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn sample(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x + gid.y * params.row_width;
+    if i >= params.count {
+        return;
+    }
+    samples[i] = field_sample(points[i].xyz, worlds[params.world], jobs[0]);
+}

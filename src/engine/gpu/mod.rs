@@ -1,0 +1,375 @@
+//! The GPU backend: `shaders/advance.wgsl` advances every agent of a batch (many worlds at
+//! once) up to K steps per dispatch; `shaders/raster.wgsl` samples the field. f32 throughout;
+//! the f64 CPU path is the reference it is tested against.
+
+mod context;
+pub mod layout;
+
+use std::time::{Duration, Instant};
+
+use bytemuck::Zeroable;
+
+pub use context::{GpuContext, adapters};
+
+use super::{Backend, Batch};
+use crate::basin::Grid;
+use crate::consts::{NO_OBSTACLE, OUTCOME_LIVE};
+use crate::error::{Error, Result};
+use crate::field::{Field, FieldSample, Scene};
+use crate::flow::{AgentResult, Outcome};
+use crate::shaders::{advance_module, raster_module};
+
+/// One dispatch should take about this long: far below a display watchdog's 100 ms or more,
+/// long enough that the per-dispatch read-back costs little.
+const DISPATCH_TARGET: Duration = Duration::from_millis(20);
+const MIN_STEPS_PER_DISPATCH: u32 = 1;
+const MAX_STEPS_PER_DISPATCH: u32 = 16_384;
+/// Below this many live agents compaction is not worth a read-back.
+const MIN_COMPACT: usize = 4_096;
+
+pub struct GpuBackend {
+    ctx: GpuContext,
+    advance: wgpu::ComputePipeline,
+    raster: wgpu::ComputePipeline,
+    sample: wgpu::ComputePipeline,
+    /// Agents per tile; `None` fills one storage binding.
+    pub max_tile: Option<usize>,
+}
+
+/// The batch's worlds, obstacles and jobs, uploaded once.
+struct SceneBuffers {
+    worlds: wgpu::Buffer,
+    obstacles: wgpu::Buffer,
+    jobs: wgpu::Buffer,
+}
+
+fn pipeline(ctx: &GpuContext, source: &str, entry: &str) -> wgpu::ComputePipeline {
+    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(entry),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: None,
+        module: &module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+fn bind(
+    ctx: &GpuContext,
+    pipeline: &wgpu::ComputePipeline,
+    buffers: &[(u32, &wgpu::Buffer)],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .map(|(binding, b)| wgpu::BindGroupEntry { binding: *binding, resource: b.as_entire_binding() })
+        .collect();
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    })
+}
+
+fn uniform(ctx: &GpuContext, bytes: &[u8]) -> wgpu::Buffer {
+    use wgpu::util::DeviceExt;
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("params"),
+        contents: bytes,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+fn result_of(s: &layout::AgentState) -> Result<AgentResult> {
+    let outcome = Outcome::from_code(s.outcome)
+        .ok_or_else(|| Error::Gpu(format!("agent finished with unknown outcome code {}", s.outcome)))?;
+    Ok(AgentResult {
+        outcome,
+        steps: s.steps,
+        obstacle: (s.obstacle != NO_OBSTACLE).then_some(s.obstacle),
+        position: [f64::from(s.pos[0]), f64::from(s.pos[1]), f64::from(s.pos[2])],
+    })
+}
+
+impl GpuBackend {
+    pub fn new() -> Result<GpuBackend> {
+        let ctx = GpuContext::new()?;
+        let advance_src = advance_module();
+        let raster_src = raster_module();
+        let advance = pipeline(&ctx, &advance_src, "advance");
+        let raster = pipeline(&ctx, &raster_src, "raster");
+        let sample = pipeline(&ctx, &raster_src, "sample");
+        ctx.wait()?;
+        Ok(GpuBackend { ctx, advance, raster, sample, max_tile: None })
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    fn scene_buffers(&self, scenes: &[&Scene], jobs: &[layout::Job]) -> Result<SceneBuffers> {
+        let mut worlds = Vec::with_capacity(scenes.len());
+        let mut obstacles = Vec::new();
+        for s in scenes {
+            worlds.push(layout::World::new(s, obstacles.len() as u32));
+            obstacles.extend(s.obstacles.iter().map(layout::Obstacle::new));
+        }
+        for (what, n, size) in [
+            ("worlds", worlds.len(), size_of::<layout::World>()),
+            ("obstacles", obstacles.len(), size_of::<layout::Obstacle>()),
+        ] {
+            if n > self.ctx.max_binding_elems(size) {
+                return Err(Error::Input(format!("{n} {what} exceed one GPU storage binding")));
+            }
+        }
+        Ok(SceneBuffers {
+            worlds: self.ctx.storage_buffer("worlds", bytemuck::cast_slice(&worlds)),
+            obstacles: self.ctx.storage_buffer("obstacles", bytemuck::cast_slice(&obstacles)),
+            jobs: self.ctx.storage_buffer("jobs", bytemuck::cast_slice(jobs)),
+        })
+    }
+
+    fn tile_len(&self, elem: usize) -> usize {
+        let fit = self.ctx.max_binding_elems(elem).max(1);
+        self.max_tile.map_or(fit, |t| t.clamp(1, fit))
+    }
+
+    /// Runs one tile of agents to the end: dispatch, count the live ones, compact when fewer
+    /// than half remain, and adapt K to the measured dispatch time.
+    fn run_tile(
+        &self,
+        scenes: &SceneBuffers,
+        states: Vec<layout::AgentState>,
+        steps: &mut u32,
+    ) -> Result<Vec<AgentResult>> {
+        let ctx = &self.ctx;
+        let elem = size_of::<layout::AgentState>() as u64;
+        let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
+        // `slots[j]` is the tile index of the agent in buffer slot j.
+        let mut slots: Vec<usize> = (0..states.len()).collect();
+        let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(&states));
+        let live = ctx.storage_buffer("live", &[0u8; 4]);
+        let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
+        let group = bind(
+            ctx,
+            &self.advance,
+            &[
+                (0, &params),
+                (1, &scenes.worlds),
+                (2, &scenes.obstacles),
+                (3, &scenes.jobs),
+                (4, &agents),
+                (5, &live),
+            ],
+        );
+        let mut active = states.len();
+        loop {
+            let (gx, gy, row_width) = ctx.dispatch_size(active);
+            let p = layout::AdvanceParams { count: active as u32, steps: *steps, row_width, _pad0: 0 };
+            ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
+            ctx.queue.write_buffer(&live, 0, &[0u8; 4]);
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.advance);
+                pass.set_bind_group(0, &group, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            let started = Instant::now();
+            ctx.queue.submit([enc.finish()]);
+            let count = u32::from_le_bytes(
+                ctx.read_back(&live, 4)?.try_into().map_err(|_| Error::Gpu("live counter".into()))?,
+            ) as usize;
+            let took = started.elapsed().max(Duration::from_micros(50));
+            // Scale K toward the target time, at most doubling per dispatch.
+            let scale = (DISPATCH_TARGET.as_secs_f64() / took.as_secs_f64()).min(2.0);
+            *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH);
+
+            let done = count == 0;
+            if done || (count < active / 2 && active > MIN_COMPACT) {
+                let bytes = ctx.read_back(&agents, active as u64 * elem)?;
+                let now: &[layout::AgentState] = bytemuck::cast_slice(&bytes);
+                let mut keep = Vec::with_capacity(count);
+                let mut keep_slots = Vec::with_capacity(count);
+                for (j, s) in now.iter().enumerate() {
+                    if s.outcome == OUTCOME_LIVE {
+                        keep.push(*s);
+                        keep_slots.push(slots[j]);
+                    } else {
+                        results[slots[j]] = Some(result_of(s)?);
+                    }
+                }
+                if keep.is_empty() {
+                    break;
+                }
+                ctx.queue.write_buffer(&agents, 0, bytemuck::cast_slice(&keep));
+                active = keep.len();
+                slots = keep_slots;
+            }
+        }
+        results.into_iter().map(|r| r.ok_or_else(|| Error::Gpu("an agent was lost".into()))).collect()
+    }
+
+    fn run_samples(
+        &self,
+        scene: &Scene,
+        field: &Field,
+        n: usize,
+        raster: Option<&Grid>,
+        points: &[[f64; 3]],
+    ) -> Result<Vec<FieldSample>> {
+        let ctx = &self.ctx;
+        let job = layout::Job::new(&super::Job { field: *field, flow: Default::default() });
+        let scenes = self.scene_buffers(&[scene], &[job])?;
+        let elem = size_of::<layout::FieldSample>();
+        let tile = self.tile_len(elem.max(16));
+        let mut out = Vec::with_capacity(n);
+        for first in (0..n).step_by(tile) {
+            let count = tile.min(n - first);
+            let (gx, gy, row_width) = ctx.dispatch_size(count);
+            let mut p = layout::RasterParams {
+                count: count as u32,
+                row_width,
+                first: first as u32,
+                ..Default::default()
+            };
+            if let Some(g) = raster {
+                p.origin = [g.origin[0] as f32, g.origin[1] as f32, g.origin[2] as f32];
+                p.width = g.width;
+                p.height = g.height;
+                p.u_min = g.u_range.0 as f32;
+                p.u_max = g.u_range.1 as f32;
+                p.v_min = g.v_range.0 as f32;
+                p.v_max = g.v_range.1 as f32;
+                p.axis_u = g.axes.0 as u32;
+                p.axis_v = g.axes.1 as u32;
+            }
+            let params = uniform(ctx, bytemuck::bytes_of(&p));
+            let samples = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("samples"),
+                size: (count * elem) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let (pipe, group) = match raster {
+                Some(_) => {
+                    let g = bind(
+                        ctx,
+                        &self.raster,
+                        &[
+                            (0, &params),
+                            (1, &scenes.worlds),
+                            (2, &scenes.obstacles),
+                            (3, &scenes.jobs),
+                            (5, &samples),
+                        ],
+                    );
+                    (&self.raster, g)
+                }
+                None => {
+                    let pts: Vec<[f32; 4]> = points[first..first + count]
+                        .iter()
+                        .map(|x| [x[0] as f32, x[1] as f32, x[2] as f32, 0.0])
+                        .collect();
+                    let pbuf = ctx.storage_buffer("points", bytemuck::cast_slice(&pts));
+                    let g = bind(
+                        ctx,
+                        &self.sample,
+                        &[
+                            (0, &params),
+                            (1, &scenes.worlds),
+                            (2, &scenes.obstacles),
+                            (3, &scenes.jobs),
+                            (4, &pbuf),
+                            (5, &samples),
+                        ],
+                    );
+                    (&self.sample, g)
+                }
+            };
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(pipe);
+                pass.set_bind_group(0, &group, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            ctx.queue.submit([enc.finish()]);
+            let bytes = ctx.read_back(&samples, (count * elem) as u64)?;
+            let got: &[layout::FieldSample] = bytemuck::cast_slice(&bytes);
+            out.extend(got.iter().map(|s| {
+                if s.free == 0 {
+                    FieldSample {
+                        free: false,
+                        direction: [f64::NAN; 3],
+                        log_norm: f64::NAN,
+                        log_phi: f64::NAN,
+                    }
+                } else {
+                    FieldSample {
+                        free: true,
+                        direction: [
+                            f64::from(s.direction[0]),
+                            f64::from(s.direction[1]),
+                            f64::from(s.direction[2]),
+                        ],
+                        log_norm: f64::from(s.log_norm),
+                        log_phi: f64::from(s.log_phi),
+                    }
+                }
+            }));
+        }
+        Ok(out)
+    }
+}
+
+impl Backend for GpuBackend {
+    fn name(&self) -> String {
+        format!("gpu ({}, {:?})", self.ctx.info.name, self.ctx.info.backend)
+    }
+
+    fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
+        let scenes: Vec<&Scene> = batch.scenes().iter().collect();
+        let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
+        let buffers = self.scene_buffers(&scenes, &jobs)?;
+        let tile = self.tile_len(size_of::<layout::AgentState>());
+        let mut steps = 64;
+        let mut out = Vec::with_capacity(batch.agents().len());
+        for chunk in batch.agents().chunks(tile) {
+            let states = chunk
+                .iter()
+                .map(|a| {
+                    let pos = [
+                        a.start[0] as f32,
+                        a.start[1] as f32,
+                        if batch.dim() == 3 { a.start[2] as f32 } else { 0.0 },
+                    ];
+                    layout::AgentState {
+                        pos,
+                        steps: 0,
+                        anchor: pos,
+                        quiet_windows: 0,
+                        world: a.scene,
+                        job: a.job,
+                        outcome: OUTCOME_LIVE,
+                        obstacle: NO_OBSTACLE,
+                    }
+                })
+                .collect();
+            out.extend(self.run_tile(&buffers, states, &mut steps)?);
+        }
+        Ok(out)
+    }
+
+    fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {
+        self.run_samples(scene, field, points.len(), None, points)
+    }
+
+    fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
+        grid.check()?;
+        self.run_samples(scene, field, grid.len(), Some(grid), &[])
+    }
+}

@@ -1,0 +1,78 @@
+//! `--backend auto|cpu|gpu`: which backend a command runs on.
+
+use std::str::FromStr;
+
+use super::Backend;
+use super::cpu::CpuBackend;
+use crate::error::{Error, Result};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// A GPU adapter when there is one, else the CPU (said once on stderr).
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+impl FromStr for BackendChoice {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "auto" => Ok(BackendChoice::Auto),
+            "cpu" => Ok(BackendChoice::Cpu),
+            "gpu" => Ok(BackendChoice::Gpu),
+            _ => Err(format!("unknown backend '{s}' (expected auto, cpu or gpu)")),
+        }
+    }
+}
+
+impl BackendChoice {
+    /// The flag's value, else `NAVFIELD_BACKEND`, else auto.
+    pub fn resolve(flag: Option<BackendChoice>) -> Result<BackendChoice> {
+        match flag {
+            Some(c) => Ok(c),
+            None => match std::env::var("NAVFIELD_BACKEND") {
+                Ok(v) if !v.is_empty() => {
+                    v.parse().map_err(|e: String| Error::Input(format!("NAVFIELD_BACKEND: {e}")))
+                }
+                _ => Ok(BackendChoice::Auto),
+            },
+        }
+    }
+}
+
+/// The backend for `choice`. With `Auto` and no adapter, the reason goes to stderr once.
+pub fn select_backend(choice: BackendChoice) -> Result<Box<dyn Backend>> {
+    match choice {
+        BackendChoice::Cpu => Ok(Box::new(CpuBackend::default())),
+        BackendChoice::Gpu => gpu_backend(false),
+        BackendChoice::Auto => match gpu_backend(true) {
+            Ok(b) => Ok(b),
+            Err(e) => {
+                eprintln!("note: running on the CPU: {e}");
+                Ok(Box::new(CpuBackend::default()))
+            }
+        },
+    }
+}
+
+/// `hardware_only`: refuse a software adapter such as llvmpipe (slower than the CPU path)
+/// unless `WGPU_ADAPTER_NAME` asked for it by name.
+#[cfg(feature = "gpu")]
+fn gpu_backend(hardware_only: bool) -> Result<Box<dyn Backend>> {
+    let gpu = super::gpu::GpuBackend::new()?;
+    let info = &gpu.context().info;
+    let named = std::env::var("WGPU_ADAPTER_NAME").is_ok_and(|v| !v.is_empty());
+    if hardware_only && info.device_type == wgpu::DeviceType::Cpu && !named {
+        return Err(Error::NoGpu(format!(
+            "only a software adapter ({}) was found; --backend gpu uses it",
+            info.name
+        )));
+    }
+    Ok(Box::new(gpu))
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_backend(_hardware_only: bool) -> Result<Box<dyn Backend>> {
+    Err(Error::NoGpu("navfield was built without the gpu feature".into()))
+}

@@ -1,0 +1,226 @@
+//! The GPU backend against the f64 CPU path, on the same inputs. Without an adapter these
+//! tests print a note and pass, except with NAVFIELD_REQUIRE_GPU=1 (as in CI), where a
+//! missing adapter fails them.
+
+use std::path::Path;
+
+use navfield::basin::Grid;
+use navfield::engine::gpu::GpuBackend;
+use navfield::sweep::paper_world;
+use navfield::{
+    Agent, AgentResult, Backend, Batch, CpuBackend, Field, FieldKind, FlowParams, Job, Outcome, Scene, World,
+};
+
+use crate::common::{Draws, all_fields, free_point, to3};
+
+/// The GPU backend, or `None` (with a note) where there is no adapter.
+pub fn gpu() -> Option<GpuBackend> {
+    match GpuBackend::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("NAVFIELD_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("NAVFIELD_REQUIRE_GPU=1 but no GPU backend: {e}");
+            }
+            eprintln!("note: skipping a GPU test: {e}");
+            None
+        }
+    }
+}
+
+/// `stalled` and `step-limit` are one failure class when comparing backends.
+fn class(o: Outcome) -> Outcome {
+    if o == Outcome::Stalled { Outcome::StepLimit } else { o }
+}
+
+fn grid_batch(world: &World, field: Field, n: u32, flow: FlowParams) -> Batch {
+    let r = world.radius0;
+    let (cx, cy) = (world.center0[0], world.center0[1]);
+    let grid = Grid::planar(cx - r, cx + r, cy - r, cy + r, n, n).unwrap();
+    let agents = grid.points().into_iter().map(|start| Agent { scene: 0, job: 0, start }).collect();
+    Batch::new(vec![Scene::from_world(world)], vec![Job { field, flow }], agents).unwrap()
+}
+
+/// How two runs of the same batch compare.
+#[derive(Debug)]
+struct Agreement {
+    /// Fraction of agents with the same outcome class.
+    outcomes: f64,
+    /// Among agents converged in both: the fraction whose steps differ by more than 1% (and
+    /// more than one step), and the relative difference of their total steps.
+    steps_off: f64,
+    total_steps: f64,
+}
+
+fn agreement(a: &[AgentResult], b: &[AgentResult]) -> Agreement {
+    let same = a.iter().zip(b).filter(|(x, y)| class(x.outcome) == class(y.outcome)).count();
+    let both: Vec<(u32, u32)> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.outcome == Outcome::Converged && y.outcome == Outcome::Converged)
+        .map(|(x, y)| (x.steps, y.steps))
+        .collect();
+    let off =
+        both.iter().filter(|(x, y)| x.abs_diff(*y) > 1 && x.abs_diff(*y) as f64 > 0.01 * *x as f64).count();
+    let (sa, sb) = both.iter().fold((0u64, 0u64), |(p, q), (x, y)| (p + *x as u64, q + *y as u64));
+    Agreement {
+        outcomes: same as f64 / a.len() as f64,
+        steps_off: off as f64 / both.len().max(1) as f64,
+        total_steps: (sa as f64 - sb as f64).abs() / sa.max(1) as f64,
+    }
+}
+
+impl Agreement {
+    /// At least 99% of outcomes agree; converged agents' steps agree within 1% except for a
+    /// few short runs near an anisotropic target, where the discrete flow zig-zags and f32
+    /// rounding shifts the last crossing of the success radius by a few steps.
+    fn assert_close(&self, what: &str) {
+        eprintln!("{what}: {self:?}");
+        assert!(self.outcomes >= 0.99, "{what}: {self:?}");
+        assert!(self.steps_off <= 1e-3 && self.total_steps <= 1e-3, "{what}: {self:?}");
+    }
+}
+
+fn random_worlds() -> Vec<World> {
+    let mut worlds: Vec<World> = (0..4).map(|t| paper_world(31, 3 + t, t).unwrap().world).collect();
+    worlds.push(World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap());
+    worlds
+}
+
+#[test]
+fn field_values_agree_with_the_f64_path() {
+    let Some(gpu) = gpu() else { return };
+    let cpu = CpuBackend::default();
+    let mut rng = Draws::new(40);
+    let mut worst = (0.0f64, 0.0f64);
+    for world in random_worlds() {
+        let scene = Scene::from_world(&world);
+        let points: Vec<[f64; 3]> = (0..10_000).map(|_| to3(&free_point(&world, &mut rng, 0.0))).collect();
+        for field in all_fields(rng.uniform(5.0, 40.0)) {
+            let want = cpu.sample(&scene, &field, &points).unwrap();
+            let got = gpu.sample(&scene, &field, &points).unwrap();
+            for (w, g) in want.iter().zip(&got) {
+                assert!(w.free && g.free);
+                let dir: f64 = (0..3).map(|d| (w.direction[d] - g.direction[d]).powi(2)).sum::<f64>().sqrt();
+                let norm = (w.log_norm - g.log_norm).abs();
+                worst = (worst.0.max(dir), worst.1.max(norm));
+            }
+        }
+    }
+    eprintln!("worst direction error {:e}, worst log|g| error {:e}", worst.0, worst.1);
+    assert!(worst.0 < 1e-4 && worst.1 < 1e-4, "{worst:?}");
+}
+
+#[test]
+fn rasters_agree_with_the_f64_path() {
+    let Some(gpu) = gpu() else { return };
+    let cpu = CpuBackend::default();
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let scene = Scene::from_world(&world);
+    let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, 160, 120).unwrap();
+    for field in all_fields(15.0) {
+        let want = cpu.raster(&scene, &field, &grid).unwrap();
+        let got = gpu.raster(&scene, &field, &grid).unwrap();
+        assert_eq!(want.len(), got.len());
+        let mut compared = 0;
+        for (w, g) in want.iter().zip(&got) {
+            if !(w.free && g.free) {
+                continue;
+            }
+            compared += 1;
+            let dir: f64 = (0..3).map(|d| (w.direction[d] - g.direction[d]).powi(2)).sum::<f64>().sqrt();
+            assert!(dir < 1e-3 && (w.log_norm - g.log_norm).abs() < 1e-3, "{w:?} vs {g:?}");
+            assert!((w.log_phi - g.log_phi).abs() < 1e-3 * (1.0 + w.log_phi.abs()), "{w:?} vs {g:?}");
+        }
+        // Free-space membership differs at most on a few pixels on the boundaries.
+        let differ = want.iter().zip(&got).filter(|(w, g)| w.free != g.free).count();
+        assert!(differ <= 5 && compared > grid.len() / 2, "{differ} pixels differ, {compared} compared");
+    }
+}
+
+#[test]
+fn outcomes_on_a_grid_agree_with_the_f64_path() {
+    let Some(gpu) = gpu() else { return };
+    let cpu = CpuBackend::default();
+    let worlds = [
+        World::load(Path::new("worlds/eight.toml")).unwrap(),
+        paper_world(5, 5, 1).unwrap().world,
+        paper_world(6, 7, 2).unwrap().world,
+    ];
+    for (w, world) in worlds.iter().enumerate() {
+        for kind in [FieldKind::Navigation, FieldKind::Corrected] {
+            let batch = grid_batch(world, Field::new(kind, None, 20.0), 256, FlowParams::default());
+            let want = cpu.run(&batch).unwrap();
+            let got = gpu.run(&batch).unwrap();
+            agreement(&want, &got).assert_close(&format!("world {w} {kind:?}"));
+        }
+    }
+}
+
+#[test]
+fn a_batch_of_1000_worlds_equals_the_worlds_run_one_by_one() {
+    let Some(gpu) = gpu() else { return };
+    let mut rng = Draws::new(41);
+    let flow = FlowParams { max_steps: 3_000, ..FlowParams::default() };
+    let jobs = vec![
+        Job { field: Field::new(FieldKind::Navigation, None, 20.0), flow },
+        Job { field: Field::new(FieldKind::Corrected, Some(true), 30.0), flow },
+    ];
+    let mut scenes = Vec::new();
+    let mut agents = Vec::new();
+    for t in 0..1000u32 {
+        let pw = paper_world(77, 2 + t % 6, t).unwrap();
+        for j in 0..2u32 {
+            let start = if j == 0 {
+                [pw.start[0], pw.start[1], 0.0]
+            } else {
+                to3(&free_point(&pw.world, &mut rng, 0.0))
+            };
+            agents.push(Agent { scene: t, job: j, start });
+        }
+        scenes.push(Scene::from_world(&pw.world));
+    }
+    let mixed = gpu.run(&Batch::new(scenes.clone(), jobs.clone(), agents.clone()).unwrap()).unwrap();
+    for (t, scene) in scenes.iter().enumerate() {
+        let own: Vec<Agent> = agents[2 * t..2 * t + 2].iter().map(|a| Agent { scene: 0, ..*a }).collect();
+        let alone = gpu.run(&Batch::new(vec![scene.clone()], jobs.clone(), own).unwrap()).unwrap();
+        assert_eq!(alone, mixed[2 * t..2 * t + 2], "world {t}");
+    }
+}
+
+#[test]
+fn tiles_give_the_same_results_as_one_binding() {
+    let Some(mut gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let flow = FlowParams { max_steps: 4_000, ..FlowParams::default() };
+    let batch = grid_batch(&world, Field::new(FieldKind::Navigation, None, 15.0), 120, flow);
+    let whole = gpu.run(&batch).unwrap();
+    gpu.max_tile = Some(1_000);
+    let tiled = gpu.run(&batch).unwrap();
+    assert_eq!(whole, tiled);
+    let scene = Scene::from_world(&world);
+    let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, 70, 50).unwrap();
+    let field = Field::new(FieldKind::Corrected, None, 15.0);
+    gpu.max_tile = Some(333);
+    let tiled = gpu.raster(&scene, &field, &grid).unwrap();
+    gpu.max_tile = None;
+    let whole = gpu.raster(&scene, &field, &grid).unwrap();
+    for (a, b) in whole.iter().zip(&tiled) {
+        assert!(a.free == b.free && (!a.free || a == b));
+    }
+}
+
+#[test]
+fn three_d_worlds_run_on_the_gpu() {
+    let Some(gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let mut rng = Draws::new(42);
+    let agents: Vec<Agent> = (0..500)
+        .map(|_| Agent { scene: 0, job: 0, start: to3(&free_point(&world, &mut rng, 0.0)) })
+        .collect();
+    for kind in [FieldKind::Navigation, FieldKind::Corrected] {
+        let job = Job { field: Field::new(kind, None, 20.0), flow: FlowParams::default() };
+        let batch = Batch::new(vec![Scene::from_world(&world)], vec![job], agents.clone()).unwrap();
+        agreement(&CpuBackend::default().run(&batch).unwrap(), &gpu.run(&batch).unwrap())
+            .assert_close(&format!("3-D {kind:?}"));
+    }
+}
