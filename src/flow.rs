@@ -165,7 +165,7 @@ pub struct StallState<const N: usize> {
 /// `STALL_WINDOWS` windows in a row is oscillating in place (returns true). Any excursion
 /// moves the anchor, so slow but steady progress never counts as a stall.
 pub fn stall_update<const N: usize>(s: &mut StallState<N>, t: u32, x: &[f64; N], eta: f64) -> bool {
-    if t == 0 || t % STALL_WINDOW != 0 {
+    if t == 0 || !t.is_multiple_of(STALL_WINDOW) {
         return false;
     }
     let mut r2 = 0.0;

@@ -2,6 +2,7 @@
 //! writes outputs atomically only when the work succeeded.
 
 mod args;
+mod bench;
 mod check;
 mod devices;
 mod output;
@@ -17,7 +18,7 @@ use clap::{Parser, Subcommand};
     name = "navfield",
     version,
     about = "Navigation vector fields for many point agents: the Rimon-Koditschek navigation field and the curvature-corrected field among ellipsoidal obstacles",
-    after_help = "Examples:\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield devices"
+    after_help = "Examples:\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield devices\n  navfield bench --res 512"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -30,6 +31,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Random(random::RandomArgs),
     Devices(devices::DevicesArgs),
+    Bench(bench::BenchArgs),
 }
 
 /// Parses the command line; a usage error becomes one line, like every other error.
@@ -66,5 +68,6 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Simulate(a) => simulate::run(a),
         Command::Random(a) => random::run(a),
         Command::Devices(a) => devices::run(a),
+        Command::Bench(a) => bench::run(a),
     }
 }

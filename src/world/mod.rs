@@ -1,6 +1,7 @@
 //! Worlds: a spherical workspace, a quadratic potential and ellipsoidal obstacles, read from
 //! and written to TOML (DESIGN.md §2) and validated in full before anything runs.
 
+pub mod embedded;
 mod spec;
 mod validate;
 

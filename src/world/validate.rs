@@ -179,16 +179,16 @@ fn run_table(run: &super::RunSpec, dim: usize) -> R<()> {
     };
     positive_opt("k", run.k)?;
     positive_opt("eta", run.eta)?;
-    if let Some(eps) = run.eps {
-        if !(eps.is_finite() && eps >= 0.0) {
-            return Err(bad("eps", format!("must be a non-negative number, found {eps}")));
-        }
+    if let Some(eps) = run.eps
+        && !(eps.is_finite() && eps >= 0.0)
+    {
+        return Err(bad("eps", format!("must be a non-negative number, found {eps}")));
     }
     positive_opt("tol", run.tol)?;
-    if let Some(start) = &run.start {
-        if start.len() != dim || start.iter().any(|v| !v.is_finite()) {
-            return Err(bad("start", format!("must be {dim} finite numbers")));
-        }
+    if let Some(start) = &run.start
+        && (start.len() != dim || start.iter().any(|v| !v.is_finite()))
+    {
+        return Err(bad("start", format!("must be {dim} finite numbers")));
     }
     Ok(())
 }

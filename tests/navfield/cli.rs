@@ -303,3 +303,57 @@ fn random_is_reproducible_and_valid() {
     let o = navfield(&["random", "--m", "-1", "--seed", "1"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+fn navfield_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_navfield"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("run navfield")
+}
+
+#[test]
+fn backend_choice_is_reported_and_checked() {
+    let sim = ["simulate", "worlds/flat.toml", "--field", "corrected", "--k", "10", "--start", "0.3,-15"];
+    let cpu = navfield(&[&sim[..], &["--backend", "cpu"]].concat());
+    assert!(cpu.status.success() && stderr(&cpu).is_empty(), "{}", stderr(&cpu));
+    // auto without a usable adapter: one note on stderr, the CPU's results.
+    let auto = navfield_env(&sim, &[("WGPU_ADAPTER_NAME", "no-such-adapter")]);
+    assert!(auto.status.success());
+    assert_eq!(stdout(&auto), stdout(&cpu));
+    let note = stderr(&auto);
+    assert_eq!(note.lines().count(), 1, "{note}");
+    assert!(note.starts_with("note: running on the CPU"), "{note}");
+    // gpu without one: an error.
+    let gpu = navfield_env(
+        &[&sim[..], &["--backend", "gpu"]].concat(),
+        &[("WGPU_ADAPTER_NAME", "no-such-adapter")],
+    );
+    assert_refused(&gpu, "no GPU adapter matches");
+    let env = navfield_env(&sim, &[("NAVFIELD_BACKEND", "tpu")]);
+    assert_refused(&env, "NAVFIELD_BACKEND");
+    let bad = navfield(&[&sim[..], &["--backend", "tpu"]].concat());
+    assert_refused(&bad, "tpu");
+}
+
+#[test]
+fn devices_and_bench_run() {
+    let o = navfield(&["devices"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("adapter 0:")
+            || out.contains("no GPU adapters")
+            || out.contains("without the gpu feature")
+    );
+    let o = navfield(&["bench", "--res", "16", "--backend", "cpu", "--max-steps", "200"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("16x16 starts") && out.contains("agent-steps/s"), "{out}");
+    let row = out.lines().find(|l| l.starts_with("cpu")).unwrap();
+    let cols: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(cols[cols.len() - 4], "256");
+    assert!(cols[cols.len() - 2].parse::<u64>().unwrap() > 0);
+    assert_refused(&navfield(&["bench", "--res", "0"]), "--res");
+}

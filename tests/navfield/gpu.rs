@@ -224,3 +224,30 @@ fn three_d_worlds_run_on_the_gpu() {
             .assert_close(&format!("3-D {kind:?}"));
     }
 }
+
+#[test]
+fn simulate_runs_on_the_gpu_backend() {
+    if gpu().is_none() {
+        return;
+    }
+    let run = |backend: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+            .args([
+                "simulate",
+                "worlds/eight.toml",
+                "--backend",
+                backend,
+                "--start",
+                "0.5,16",
+                "--start",
+                "9,-15",
+            ])
+            .args(["--start", "-11,-12.5", "--field", "corrected", "--k", "15"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8(o.stdout).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').take(3).collect::<Vec<_>>().join(",")).collect::<Vec<_>>()
+    };
+    assert_eq!(run("gpu"), run("cpu"));
+}

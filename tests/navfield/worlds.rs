@@ -205,3 +205,11 @@ fn the_paper_condition_matches_a_hand_computation() {
     .unwrap();
     assert!(round.condition(0).holds);
 }
+
+#[test]
+fn the_embedded_world_is_the_shipped_file() {
+    let embedded = navfield::world::embedded::eight();
+    let shipped = World::load(std::path::Path::new("worlds/eight.toml")).unwrap();
+    assert_eq!(embedded.spec(), shipped.spec());
+    assert_eq!(embedded.obstacles.len(), 8);
+}
