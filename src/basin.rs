@@ -1,6 +1,12 @@
-//! Grids of points over a world: pixel centres of a picture, starts of a basin map.
+//! Grids of points over a world (pixel centres of a picture, starts of a basin map) and
+//! basin-of-attraction maps: where the flow from every pixel ends.
 
+use crate::consts::OUTCOME_INVALID_START;
+use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
+use crate::field::{Field, Scene};
+use crate::flow::{FlowParams, Outcome};
+use crate::world::World;
 
 /// `width x height` pixel centres on the plane through `origin` spanned by coordinate axes
 /// `axes.0` (columns, left to right) and `axes.1` (rows, top to bottom: row 0 is the largest
@@ -67,5 +73,229 @@ impl Grid {
     /// Every pixel centre, row-major.
     pub fn points(&self) -> Vec<[f64; 3]> {
         (0..self.len()).map(|i| self.pixel_centre(i)).collect()
+    }
+}
+
+/// Pixels per call of the backend: large enough to fill a GPU, small enough for steady
+/// progress reports and bounded memory per call.
+const BLOCK: usize = 1 << 18;
+
+/// End points of stalled agents closer than this many step sizes belong to one attractor:
+/// a trapped agent oscillates within a few steps of its minimum.
+const CLUSTER_RADIUS_ETAS: f64 = 25.0;
+
+/// A spurious attractor: where stalled agents gather.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attractor {
+    /// 1, 2, ... by decreasing basin size; the target is attractor 0.
+    pub id: u32,
+    /// The mean end point of its stalled agents, padded to 3-D.
+    pub position: [f64; 3],
+    pub pixels: usize,
+}
+
+/// Where the flow from every pixel centre ends.
+#[derive(Clone, Debug)]
+pub struct BasinMap {
+    pub grid: Grid,
+    pub dim: usize,
+    pub field: Field,
+    pub flow: FlowParams,
+    /// Outcome codes, row-major from the top-left.
+    pub labels: Vec<u8>,
+    /// Attractor id per pixel: 0 for the target, 1.. for spurious ones, -1 for none.
+    pub attractor: Vec<i32>,
+    pub steps: Vec<u32>,
+    /// Obstacle entered, per pixel (`u32::MAX` for none).
+    pub obstacle: Vec<u32>,
+    /// Final positions, `dim` numbers per pixel.
+    pub finals: Vec<f32>,
+    pub attractors: Vec<Attractor>,
+    pub backend: String,
+    pub wall_seconds: f64,
+}
+
+impl BasinMap {
+    /// Runs the flow from every pixel centre of `grid`; `progress(done)` after each block.
+    pub fn compute(
+        world: &World,
+        field: Field,
+        flow: FlowParams,
+        grid: Grid,
+        backend: &dyn Backend,
+        progress: &dyn Fn(usize),
+    ) -> Result<BasinMap> {
+        grid.check()?;
+        if world.dim == 2 && (grid.axes != (0, 1) || grid.origin[2] != 0.0) {
+            return Err(Error::Input("a 2-D world's grid lies in the x-y plane".into()));
+        }
+        let started = std::time::Instant::now();
+        let scene = Scene::from_world(world);
+        let n = grid.len();
+        let dim = world.dim;
+        let mut map = BasinMap {
+            grid,
+            dim,
+            field,
+            flow,
+            labels: Vec::with_capacity(n),
+            attractor: Vec::with_capacity(n),
+            steps: Vec::with_capacity(n),
+            obstacle: Vec::with_capacity(n),
+            finals: Vec::with_capacity(n * dim),
+            attractors: Vec::new(),
+            backend: backend.name(),
+            wall_seconds: 0.0,
+        };
+        for first in (0..n).step_by(BLOCK) {
+            let count = BLOCK.min(n - first);
+            let agents = (first..first + count)
+                .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
+                .collect();
+            let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+            for r in backend.run(&batch)? {
+                map.labels.push(r.outcome.code() as u8);
+                map.steps.push(r.steps);
+                map.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
+                map.finals.extend(r.position[..dim].iter().map(|&v| v as f32));
+                map.attractor.push(if r.outcome == Outcome::Converged { 0 } else { -1 });
+            }
+            progress(first + count);
+        }
+        map.cluster_stalled();
+        map.wall_seconds = started.elapsed().as_secs_f64();
+        Ok(map)
+    }
+
+    /// Groups the end points of stalled agents into attractors, numbered by basin size.
+    fn cluster_stalled(&mut self) {
+        let radius = CLUSTER_RADIUS_ETAS * self.flow.eta;
+        let dim = self.dim;
+        // (representative, sum of positions, members)
+        let mut clusters: Vec<([f64; 3], [f64; 3], Vec<usize>)> = Vec::new();
+        for i in 0..self.labels.len() {
+            if u32::from(self.labels[i]) != crate::consts::OUTCOME_STALLED {
+                continue;
+            }
+            let mut p = [0.0; 3];
+            for d in 0..dim {
+                p[d] = f64::from(self.finals[i * dim + d]);
+            }
+            let near = clusters.iter().position(|(rep, _, _)| {
+                (0..3).map(|d| (rep[d] - p[d]).powi(2)).sum::<f64>() < radius * radius
+            });
+            match near {
+                Some(c) => {
+                    let (_, sum, members) = &mut clusters[c];
+                    (0..3).for_each(|d| sum[d] += p[d]);
+                    members.push(i);
+                }
+                None => clusters.push((p, p, vec![i])),
+            }
+        }
+        // Largest basin first; ties keep the order of first appearance.
+        clusters.sort_by_key(|c| std::cmp::Reverse(c.2.len()));
+        self.attractors = clusters
+            .into_iter()
+            .enumerate()
+            .map(|(k, (_, sum, members))| {
+                let id = k as u32 + 1;
+                for &i in &members {
+                    self.attractor[i] = id as i32;
+                }
+                let n = members.len() as f64;
+                Attractor { id, position: sum.map(|s| s / n), pixels: members.len() }
+            })
+            .collect();
+    }
+
+    /// Pixels whose centre is in free space (every outcome but `invalid-start`).
+    pub fn free_pixels(&self) -> usize {
+        self.labels.iter().filter(|&&l| u32::from(l) != OUTCOME_INVALID_START).count()
+    }
+
+    /// Each outcome's share of the free-space pixels (so `invalid-start` is always 0).
+    pub fn fractions(&self) -> Vec<(Outcome, f64)> {
+        let free = self.free_pixels().max(1) as f64;
+        Outcome::ALL
+            .iter()
+            .map(|&o| {
+                let n = if o == Outcome::InvalidStart {
+                    0
+                } else {
+                    self.labels.iter().filter(|&&l| u32::from(l) == o.code()).count()
+                };
+                (o, n as f64 / free)
+            })
+            .collect()
+    }
+
+    /// The fraction of free-space pixels in an attractor's basin.
+    pub fn attractor_fraction(&self, a: &Attractor) -> f64 {
+        a.pixels as f64 / self.free_pixels().max(1) as f64
+    }
+
+    pub fn agent_steps(&self) -> u64 {
+        self.steps.iter().map(|&s| u64::from(s)).sum()
+    }
+}
+
+impl BasinMap {
+    /// Writes `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
+    /// `PREFIX.steps.npy` (u32) and `PREFIX.final.npy` (f32, H x W x n); row 0 is the top.
+    pub fn write_npy(&self, prefix: &str) -> Result<Vec<String>> {
+        let (h, w) = (u64::from(self.grid.height), u64::from(self.grid.width));
+        let path = |what: &str| format!("{prefix}.{what}.npy");
+        let names = [path("labels"), path("attractor"), path("steps"), path("final")];
+        crate::output::write_npy(std::path::Path::new(&names[0]), &self.labels, &[h, w])?;
+        crate::output::write_npy(std::path::Path::new(&names[1]), &self.attractor, &[h, w])?;
+        crate::output::write_npy(std::path::Path::new(&names[2]), &self.steps, &[h, w])?;
+        crate::output::write_npy(std::path::Path::new(&names[3]), &self.finals, &[h, w, self.dim as u64])?;
+        Ok(names.to_vec())
+    }
+
+    /// The JSON summary: grid, world, parameters, backend, timing, fractions, attractors.
+    pub fn summary(&self, world_name: &str) -> serde_json::Value {
+        let g = &self.grid;
+        let axis = |a: usize| ["x", "y", "z"][a];
+        let fractions: serde_json::Map<String, serde_json::Value> =
+            self.fractions().into_iter().map(|(o, f)| (o.name().to_string(), f.into())).collect();
+        let attractors: Vec<serde_json::Value> = self
+            .attractors
+            .iter()
+            .map(|a| {
+                serde_json::json!({
+                    "id": a.id,
+                    "position": &a.position[..self.dim],
+                    "fraction": self.attractor_fraction(a),
+                    "pixels": a.pixels,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "grid": {
+                "box": [g.u_range.0, g.u_range.1, g.v_range.0, g.v_range.1],
+                "resolution": [g.width, g.height],
+                "axes": [axis(g.axes.0), axis(g.axes.1)],
+                "origin": &g.origin[..self.dim],
+                "pixel_centers": "pixel (col, row) is the start u = umin + (col + 0.5)(umax - umin)/W, v = vmax - (row + 0.5)(vmax - vmin)/H; row 0 is the top (largest v); the other coordinates are those of origin",
+            },
+            "world": world_name,
+            "field": self.field.kind.name(),
+            "outer_barrier": self.field.outer_barrier,
+            "k": self.field.k,
+            "eta": self.flow.eta,
+            "eps": self.flow.eps,
+            "max_steps": self.flow.max_steps,
+            "tol": self.flow.tol,
+            "stall_detection": self.flow.stall,
+            "backend": self.backend,
+            "wall_seconds": self.wall_seconds,
+            "agent_steps": self.agent_steps(),
+            "pixels": self.labels.len(),
+            "free_pixels": self.free_pixels(),
+            "fractions": fractions,
+            "attractors": attractors,
+        })
     }
 }

@@ -230,3 +230,34 @@ pub fn run_agent<const N: usize>(
 ) -> AgentResult {
     run_agent_with(scene, field, params, start, |_, _| {})
 }
+
+/// Positions along a path with the step at which each was reached, padded to 3-D.
+pub type TracedPath = Vec<(u32, [f64; 3])>;
+
+/// One agent's path, every `every`-th position (the start and the end always), padded to
+/// 3-D, with its result.
+pub fn trace_agent(
+    scene: &Scene,
+    field: &Field,
+    params: &FlowParams,
+    start: [f64; 3],
+    every: u32,
+) -> (TracedPath, AgentResult) {
+    let mut path = Vec::new();
+    let every = every.max(1);
+    let mut keep = |t: u32, x: &[f64]| {
+        if t.is_multiple_of(every) {
+            let mut p = [0.0; 3];
+            p[..x.len()].copy_from_slice(x);
+            path.push((t, p));
+        }
+    };
+    let result = match scene.dim {
+        2 => run_agent_with::<2>(scene, field, params, [start[0], start[1]], |t, x| keep(t, x)),
+        _ => run_agent_with::<3>(scene, field, params, start, |t, x| keep(t, x)),
+    };
+    if path.last().is_none_or(|(t, _)| *t != result.steps) {
+        path.push((result.steps, result.position));
+    }
+    (path, result)
+}

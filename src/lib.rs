@@ -16,6 +16,8 @@ pub mod error;
 pub mod field;
 pub mod flow;
 pub mod geometry;
+pub mod output;
+pub mod render;
 pub mod shaders;
 pub mod sweep;
 pub mod world;

@@ -2,12 +2,15 @@
 //! writes outputs atomically only when the work succeeded.
 
 mod args;
+mod basin;
 mod bench;
 mod check;
+mod demo;
 mod devices;
-mod output;
+mod field;
 mod random;
 mod simulate;
+mod view;
 
 use std::process::ExitCode;
 
@@ -18,7 +21,7 @@ use clap::{Parser, Subcommand};
     name = "navfield",
     version,
     about = "Navigation vector fields for many point agents: the Rimon-Koditschek navigation field and the curvature-corrected field among ellipsoidal obstacles",
-    after_help = "Examples:\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield devices\n  navfield bench --res 512"
+    after_help = "Examples:\n  navfield demo\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield devices\n  navfield bench --res 512"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -29,6 +32,9 @@ struct Cli {
 enum Command {
     Check(check::CheckArgs),
     Simulate(simulate::SimulateArgs),
+    Basin(basin::BasinArgs),
+    Field(field::FieldArgs),
+    Demo(demo::DemoArgs),
     Random(random::RandomArgs),
     Devices(devices::DevicesArgs),
     Bench(bench::BenchArgs),
@@ -66,6 +72,9 @@ pub fn run() -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Basin(a) => basin::run(a),
+        Command::Field(a) => field::run(a),
+        Command::Demo(a) => demo::run(a),
         Command::Random(a) => random::run(a),
         Command::Devices(a) => devices::run(a),
         Command::Bench(a) => bench::run(a),

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Args;
 use navfield::sweep::paper_world;
 
-use super::output::{check_writable, write_atomic};
+use navfield::output::{check_writable, write_atomic};
 
 /// Draw one world from the paper's random generator (section "Obstacles in R^2"), with its
 /// start position in a [run] table. The same seed gives the same world on every machine.

@@ -5,12 +5,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::flow::run_agent_with;
+use navfield::flow::{TracedPath, trace_agent};
 use navfield::{Agent, AgentResult, Batch, Error, Job, Result, Scene, World};
 use rayon::prelude::*;
 
 use super::args::{BackendArgs, FlowArgs, parse_point};
-use super::output::{check_writable, write_atomic};
+use super::view::ViewArgs;
+use navfield::output::{check_writable, write_atomic, write_png};
+use navfield::render::field::field_picture;
 
 /// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
 /// where it ends.
@@ -21,6 +23,7 @@ use super::output::{check_writable, write_atomic};
   navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5 --start 12,-9
   navfield simulate world.toml --field navigation --k 20 --starts starts.csv --out results.csv
   navfield simulate worlds/flat.toml --field navigation --k 10 --start 0,-15 --trajectory traj.csv --every 10
+  navfield simulate worlds/eight.toml --field navigation --k 15 --start 0.5,16 --start 16,5 --plot traj.png
 
 The results CSV has the header index,outcome,steps,obstacle,x,y (and z in 3-D): the outcome by
 name (converged, obstacle, boundary, step-limit, stalled, invalid-start), the index of the
@@ -48,6 +51,11 @@ pub struct SimulateArgs {
     /// With --trajectory: keep every N-th step (the start and the end are always kept)
     #[arg(long, default_value_t = 10, requires = "trajectory", value_parser = clap::value_parser!(u32).range(1..))]
     pub every: u32,
+    /// Draw the trajectories over a picture of the field (PNG)
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: ViewArgs,
 }
 
 fn read_starts(path: &Path, dim: usize) -> Result<Vec<Vec<f64>>> {
@@ -96,34 +104,8 @@ fn write_results(w: &mut dyn Write, results: &[AgentResult], dim: usize) -> std:
 }
 
 /// Every agent's path, sampled every `every` steps, in agent order.
-fn trace(scene: &Scene, job: &Job, starts: &[[f64; 3]], dim: usize, every: u32) -> Vec<Vec<(u32, [f64; 3])>> {
-    starts
-        .par_iter()
-        .map(|s| {
-            let mut path = Vec::new();
-            let mut keep = |t: u32, x: &[f64]| {
-                let mut p = [0.0; 3];
-                p[..x.len()].copy_from_slice(x);
-                path.push((t, p));
-            };
-            let result = match dim {
-                2 => run_agent_with::<2>(scene, &job.field, &job.flow, [s[0], s[1]], |t, x| {
-                    if t % every == 0 {
-                        keep(t, x)
-                    }
-                }),
-                _ => run_agent_with::<3>(scene, &job.field, &job.flow, *s, |t, x| {
-                    if t % every == 0 {
-                        keep(t, x)
-                    }
-                }),
-            };
-            if path.last().is_none_or(|(t, _)| *t != result.steps) {
-                path.push((result.steps, result.position));
-            }
-            path
-        })
-        .collect()
+fn trace(scene: &Scene, job: &Job, starts: &[[f64; 3]], every: u32) -> Vec<(TracedPath, AgentResult)> {
+    starts.par_iter().map(|s| trace_agent(scene, &job.field, &job.flow, *s, every)).collect()
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
@@ -146,7 +128,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             Error::Input(format!("start {i} has {} coordinates, the world is {dim}-D", s.len())).into()
         );
     }
-    for out in [&args.out, &args.trajectory].into_iter().flatten() {
+    let plot_grid = args.plot.as_ref().map(|_| args.view.grid(&world)).transpose()?;
+    for out in [&args.out, &args.trajectory, &args.plot].into_iter().flatten() {
         check_writable(out)?;
     }
 
@@ -162,13 +145,23 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let job = Job { field, flow };
     let agents = padded.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
     let batch = Batch::new(vec![scene.clone()], vec![job], agents)?;
-    let results = args.backend.select()?.run(&batch)?;
+    let backend = args.backend.select()?;
+    let results = backend.run(&batch)?;
 
+    if let (Some(path), Some(grid)) = (&args.plot, &plot_grid) {
+        let samples = backend.raster(&scene, &field, grid)?;
+        let paths: Vec<(Vec<[f64; 3]>, AgentResult)> = trace(&scene, &job, &padded, 5)
+            .into_iter()
+            .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
+            .collect();
+        let title = format!("{}, k = {}", field.kind.name(), field.k);
+        write_png(path, &field_picture(&world, grid, &samples, false, &paths, &title))?;
+    }
     if let Some(path) = &args.trajectory {
-        let paths = trace(&scene, &job, &padded, dim, args.every);
+        let paths = trace(&scene, &job, &padded, args.every);
         write_atomic(path, |w| {
             writeln!(w, "index,step,{}", ["x", "y", "z"][..dim].join(","))?;
-            for (i, path) in paths.iter().enumerate() {
+            for (i, (path, _)) in paths.iter().enumerate() {
                 for (t, p) in path {
                     write!(w, "{i},{t}")?;
                     for v in &p[..dim] {

@@ -4,13 +4,10 @@
 use std::io::Write;
 use std::path::Path;
 
-use navfield::Error;
+use crate::error::{Error, Result};
 
 /// Writes `path` atomically with `fill`.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> navfield::Result<()> {
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -36,7 +33,7 @@ pub fn write_atomic(
 
 /// Checks before the work starts that `path` can be written, so a long run does not end in
 /// a refused output.
-pub fn check_writable(path: &Path) -> navfield::Result<()> {
+pub fn check_writable(path: &Path) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -52,4 +49,31 @@ pub fn check_writable(path: &Path) -> navfield::Result<()> {
         .tempfile_in(dir)
         .map(drop)
         .map_err(|e| Error::io(path, format!("cannot write here: {e}")))
+}
+
+/// Writes an image as PNG, atomically.
+pub fn write_png(path: &Path, img: &image::RgbImage) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut buf, image::ImageFormat::Png).map_err(std::io::Error::other)?;
+        w.write_all(buf.get_ref())
+    })
+}
+
+/// Writes a value as pretty JSON, atomically.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
+        writeln!(w)
+    })
+}
+
+/// Writes an array as `.npy` (loadable by numpy and Julia's NPZ), atomically.
+pub fn write_npy<T: npyz::AutoSerialize + Copy>(path: &Path, data: &[T], shape: &[u64]) -> Result<()> {
+    write_atomic(path, |w| {
+        use npyz::WriterBuilder;
+        let mut npy = npyz::WriteOptions::<T>::new().default_dtype().shape(shape).writer(w).begin_nd()?;
+        npy.extend(data.iter().copied())?;
+        npy.finish()
+    })
 }

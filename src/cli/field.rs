@@ -1,0 +1,51 @@
+//! `navfield field`: a picture of the field (or of the navigation function).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use navfield::output::{check_writable, write_png};
+use navfield::render::field::field_picture;
+use navfield::{Scene, World};
+
+use super::args::{BackendArgs, FlowArgs};
+use super::view::ViewArgs;
+
+/// Draw the normalized field over the workspace as line-integral convolution coloured by
+/// log |g|, or with --potential the navigation function's log phi_k with level sets.
+#[derive(Args, Debug)]
+#[command(
+    allow_negative_numbers = true,
+    after_help = "Examples:
+  navfield field worlds/eight.toml --field corrected --k 15 --out field.png
+  navfield field worlds/eight.toml --field navigation --k 15 --potential --res 1024 --out phi.png"
+)]
+pub struct FieldArgs {
+    /// The world file (TOML)
+    pub world: PathBuf,
+    #[command(flatten)]
+    pub flow: FlowArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub backend: BackendArgs,
+    /// Draw log phi_k = log f0 - log (f0^k + B) / k with level sets instead of the field
+    #[arg(long)]
+    pub potential: bool,
+    /// The picture (PNG)
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
+    let world = World::load(&args.world)?;
+    let (field, _) = args.flow.resolve(&world.run_defaults())?;
+    let grid = args.view.grid(&world)?;
+    check_writable(&args.out)?;
+    let backend = args.backend.select()?;
+    let samples = backend.raster(&Scene::from_world(&world), &field, &grid)?;
+    let what = if args.potential { "log phi_k" } else { "field" };
+    let title = format!("{} {what}, k = {}", field.kind.name(), field.k);
+    write_png(&args.out, &field_picture(&world, &grid, &samples, args.potential, &[], &title))?;
+    Ok(ExitCode::SUCCESS)
+}

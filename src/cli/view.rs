@@ -1,0 +1,124 @@
+//! Flags that place a picture over a world: resolution, box, and for 3-D worlds the slice;
+//! and progress reporting for long work.
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use navfield::basin::Grid;
+use navfield::{Error, Result, World};
+
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// Resolution: N (N x N pixels) or WxH, up to 8192 per side
+    #[arg(long, default_value = "512", value_parser = parse_res)]
+    pub res: (u32, u32),
+    /// The box XMIN,XMAX,YMIN,YMAX in the picture's two axes [default: the workspace's bounding square]
+    #[arg(long = "box", value_parser = parse_box, allow_hyphen_values = true)]
+    pub bbox: Option<[f64; 4]>,
+    /// 3-D worlds: the plane, as two axes and a point, e.g. xy@0,0,2 or xz@1,0,0 [default: xy through the target]
+    #[arg(long)]
+    pub slice: Option<String>,
+    /// No progress bar
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn parse_res(s: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("'{s}' is not a resolution: expected N or WxH with 1 <= N <= 8192");
+    let (w, h) = match s.split_once('x') {
+        Some((w, h)) => (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?),
+        None => {
+            let n = s.parse().map_err(|_| bad())?;
+            (n, n)
+        }
+    };
+    if (1..=8192).contains(&w) && (1..=8192).contains(&h) { Ok((w, h)) } else { Err(bad()) }
+}
+
+fn parse_box(s: &str) -> std::result::Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not a box XMIN,XMAX,YMIN,YMAX"))?;
+    match v[..] {
+        [a, b, c, d] if a < b && c < d && v.iter().all(|x| x.is_finite()) => Ok([a, b, c, d]),
+        _ => Err(format!("'{s}' is not a box XMIN,XMAX,YMIN,YMAX with XMIN < XMAX and YMIN < YMAX")),
+    }
+}
+
+fn axis(c: char) -> Option<usize> {
+    match c {
+        'x' => Some(0),
+        'y' => Some(1),
+        'z' => Some(2),
+        _ => None,
+    }
+}
+
+impl ViewArgs {
+    pub fn grid(&self, world: &World) -> Result<Grid> {
+        let mut origin = [0.0; 3];
+        let axes = match (&self.slice, world.dim) {
+            (Some(_), 2) => return Err(Error::Input("--slice is for 3-D worlds".into())),
+            (None, 2) => (0, 1),
+            (None, _) => {
+                origin.copy_from_slice(world.target.as_slice());
+                (0, 1)
+            }
+            (Some(s), _) => {
+                let bad =
+                    || Error::Input(format!("--slice '{s}': expected two axes and a point, e.g. xy@0,0,2"));
+                let (ax, point) = s.split_once('@').ok_or_else(bad)?;
+                let mut chars = ax.chars();
+                let (Some(a), Some(b), None) =
+                    (chars.next().and_then(axis), chars.next().and_then(axis), chars.next())
+                else {
+                    return Err(bad());
+                };
+                if a == b {
+                    return Err(bad());
+                }
+                let p: Vec<f64> = point
+                    .split(',')
+                    .map(|v| v.trim().parse::<f64>())
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| bad())?;
+                if p.len() != 3 || p.iter().any(|v| !v.is_finite()) {
+                    return Err(bad());
+                }
+                origin.copy_from_slice(&p);
+                (a, b)
+            }
+        };
+        let [u0, u1, v0, v1] = self.bbox.unwrap_or_else(|| {
+            let (r, c) = (world.radius0, &world.center0);
+            [c[axes.0] - r, c[axes.0] + r, c[axes.1] - r, c[axes.1] + r]
+        });
+        let g = Grid {
+            origin,
+            axes,
+            u_range: (u0, u1),
+            v_range: (v0, v1),
+            width: self.res.0,
+            height: self.res.1,
+        };
+        g.check()?;
+        Ok(g)
+    }
+}
+
+/// A progress bar on a terminal; hidden when stderr is piped or with `--quiet`.
+pub fn progress(quiet: bool, total: usize, what: &str) -> ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} pixels, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}

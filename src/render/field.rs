@@ -1,0 +1,178 @@
+//! Field pictures: the normalized field as line-integral convolution coloured by log |g|, or
+//! log phi_k of the navigation function with level sets; and trajectories drawn over them.
+
+use image::Rgb;
+use rayon::prelude::*;
+
+use super::canvas::{Canvas, Region};
+use super::colormap::{EDGE, MINIMUM, darken, quantile_range, viridis};
+use crate::field::FieldSample;
+use crate::flow::{AgentResult, Outcome};
+
+/// A deterministic white-noise value in [0, 1) for pixel `i`.
+fn noise(i: usize) -> f64 {
+    let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Line-integral convolution of white noise along the field's direction, one value per
+/// pixel in [0, 1] (NaN outside the free space).
+fn lic(canvas: &Canvas, samples: &[FieldSample]) -> Vec<f64> {
+    let (w, h) = (canvas.width() as usize, canvas.height() as usize);
+    let (a, b) = canvas.grid.axes;
+    // Direction in pixel space: columns follow axis a, rows run against axis b.
+    let dir: Vec<(f64, f64)> = samples
+        .iter()
+        .map(|s| {
+            let (u, v) = (s.direction[a], -s.direction[b]);
+            let n = (u * u + v * v).sqrt();
+            if s.free && n > 0.0 { (u / n, v / n) } else { (0.0, 0.0) }
+        })
+        .collect();
+    let length = (w.max(h) / 40).max(10) as i32;
+    (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            if canvas.regions[i] != Region::Free || !samples[i].free {
+                return f64::NAN;
+            }
+            let mut sum = noise(i);
+            let mut count = 1.0;
+            for sign in [1.0, -1.0] {
+                let (mut x, mut y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+                for _ in 0..length {
+                    let j = (y as usize) * w + x as usize;
+                    let (dx, dy) = dir[j];
+                    x += sign * 0.5 * dx;
+                    y += sign * 0.5 * dy;
+                    if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+                        break;
+                    }
+                    let k = (y as usize) * w + x as usize;
+                    if canvas.regions[k] != Region::Free {
+                        break;
+                    }
+                    sum += noise(k);
+                    count += 1.0;
+                }
+            }
+            sum / count
+        })
+        .collect()
+}
+
+/// The normalized field as streaks, coloured by log |g|.
+pub fn paint_field(canvas: &mut Canvas, samples: &[FieldSample]) -> (f64, f64) {
+    let streaks = lic(canvas, samples);
+    let finite: Vec<f64> = streaks.iter().copied().filter(|v| v.is_finite()).collect();
+    let mean = finite.iter().sum::<f64>() / finite.len().max(1) as f64;
+    let sd = (finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / finite.len().max(1) as f64)
+        .sqrt()
+        .max(1e-9);
+    let logs: Vec<f64> = samples.iter().map(|s| s.log_norm).collect();
+    let (lo, hi) = quantile_range(&logs, 0.02, 0.98);
+    canvas.paint(|i| {
+        let c = viridis((samples[i].log_norm - lo) / (hi - lo));
+        let t =
+            if streaks[i].is_finite() { (0.5 + 0.2 * (streaks[i] - mean) / sd).clamp(0.0, 1.0) } else { 0.5 };
+        darken(c, 0.55 * (1.0 - t))
+    });
+    (lo, hi)
+}
+
+/// log phi_k with level sets.
+pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample]) -> (f64, f64) {
+    let values: Vec<f64> = samples.iter().map(|s| s.log_phi).collect();
+    let (lo, hi) = quantile_range(&values, 0.01, 0.99);
+    const LEVELS: f64 = 16.0;
+    let level = |v: f64| ((v - lo) / (hi - lo) * LEVELS).floor() as i64;
+    let w = canvas.width() as usize;
+    let n = samples.len();
+    canvas.paint(|i| {
+        let v = values[i];
+        let c = viridis((v - lo) / (hi - lo));
+        let l = level(v);
+        let differs = |j: usize| j < n && samples[j].free && level(values[j]) != l;
+        if (i % w + 1 < w && differs(i + 1)) || differs(i + w) { darken(c, 0.6) } else { c }
+    });
+    (lo, hi)
+}
+
+/// A vertical colour bar with its range, in the legend space.
+pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64)) {
+    let size = canvas.font_size();
+    let x0 = canvas.width() + (size * 0.8) as u32;
+    let top = (size * 2.6) as u32;
+    let bar_h = (canvas.height() as f32 * 0.5) as u32;
+    let bar_w = (size * 1.2) as u32;
+    canvas.text(x0 as i32, (size * 0.8) as i32, size, EDGE, title);
+    for y in 0..bar_h {
+        let c = viridis(1.0 - f64::from(y) / f64::from(bar_h.max(1)));
+        for x in 0..bar_w {
+            canvas.img.put_pixel(x0 + x, top + y, c);
+        }
+    }
+    let label_x = (x0 + bar_w) as i32 + (size * 0.4) as i32;
+    canvas.text(label_x, top as i32 - (size * 0.4) as i32, size, EDGE, &format!("{:.2}", range.1));
+    canvas.text(label_x, (top + bar_h) as i32 - (size * 0.6) as i32, size, EDGE, &format!("{:.2}", range.0));
+}
+
+/// Paths over the picture, each ending in a marker for its outcome: a white disc
+/// (converged), a red square (stalled, as in the paper), a black cross (obstacle), a grey
+/// diamond-ish square (boundary, step limit).
+pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResult)]) {
+    let u = canvas.unit();
+    for (path, _) in paths {
+        let px: Vec<(f32, f32)> = path.iter().map(|p| canvas.to_px(p)).collect();
+        for seg in px.windows(2) {
+            canvas.line(seg[0], seg[1], 3.0 * u, EDGE);
+        }
+        for seg in px.windows(2) {
+            canvas.line(seg[0], seg[1], 1.2 * u, Rgb([255, 255, 255]));
+        }
+    }
+    for (path, r) in paths {
+        let Some(start) = path.first() else { continue };
+        canvas.disc(canvas.to_px(start), 1.8 * u, EDGE, EDGE);
+        let end = canvas.to_px(&r.position);
+        match r.outcome {
+            Outcome::Converged => canvas.disc(end, 2.5 * u, Rgb([255, 255, 255]), EDGE),
+            Outcome::Stalled => canvas.square(end, 3.0 * u, MINIMUM, EDGE),
+            Outcome::Obstacle => {
+                let d = 3.0 * u;
+                canvas.line((end.0 - d, end.1 - d), (end.0 + d, end.1 + d), 1.5 * u, EDGE);
+                canvas.line((end.0 - d, end.1 + d), (end.0 + d, end.1 - d), 1.5 * u, EDGE);
+            }
+            _ => canvas.square(end, 2.5 * u, Rgb([150, 150, 150]), EDGE),
+        }
+    }
+}
+
+/// The field picture of a world: streaks coloured by log |g| (or log phi_k with level sets
+/// when `potential`), trajectories over it, the target marked, and a colour bar.
+pub fn field_picture(
+    world: &crate::world::World,
+    grid: &crate::basin::Grid,
+    samples: &[FieldSample],
+    potential: bool,
+    paths: &[(Vec<[f64; 3]>, AgentResult)],
+    title: &str,
+) -> image::RgbImage {
+    let legend_width = (grid.height as f32 * 0.42).max(180.0) as u32;
+    let mut canvas = Canvas::new(world, grid, legend_width);
+    let range =
+        if potential { paint_potential(&mut canvas, samples) } else { paint_field(&mut canvas, samples) };
+    draw_trajectories(&mut canvas, paths);
+    let mut target = [0.0; 3];
+    target[..world.dim].copy_from_slice(world.target.as_slice());
+    let u = canvas.unit();
+    canvas.disc(canvas.to_px(&target), 3.5 * u, Rgb([255, 255, 255]), EDGE);
+    let size = canvas.font_size();
+    colour_bar(&mut canvas, if potential { "log phi_k" } else { "log |g|" }, range);
+    let y = (canvas.height() as f32 * 0.5 + size * 4.0) as i32;
+    canvas.text(canvas.width() as i32 + (size * 0.8) as i32, y, size, EDGE, title);
+    canvas.img
+}
