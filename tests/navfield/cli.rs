@@ -357,3 +357,244 @@ fn devices_and_bench_run() {
     assert!(cols[cols.len() - 2].parse::<u64>().unwrap() > 0);
     assert_refused(&navfield(&["bench", "--res", "0"]), "--res");
 }
+
+fn npy(path: &Path) -> (String, Vec<u64>, npyz::NpyFile<std::io::BufReader<std::fs::File>>) {
+    let f = npyz::NpyFile::new(std::io::BufReader::new(std::fs::File::open(path).unwrap())).unwrap();
+    (f.dtype().descr().trim_matches('\'').to_string(), f.shape().to_vec(), f)
+}
+
+#[test]
+fn basin_writes_picture_arrays_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("b.png");
+    let json = dir.path().join("b.json");
+    let prefix = dir.path().join("arr").to_str().unwrap().to_string();
+    let o = navfield(&[
+        "basin",
+        "worlds/flat.toml",
+        "--field",
+        "navigation",
+        "--k",
+        "10",
+        "--res",
+        "60x40",
+        "--backend",
+        "cpu",
+        "--out",
+        png.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--npy",
+        &prefix,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("spurious minimum 1"), "{}", stdout(&o));
+    let img = image::open(&png).unwrap();
+    assert_eq!(img.height(), 40);
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for key in [
+        "grid",
+        "world",
+        "field",
+        "outer_barrier",
+        "k",
+        "eta",
+        "eps",
+        "max_steps",
+        "backend",
+        "wall_seconds",
+        "agent_steps",
+        "fractions",
+        "attractors",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    for key in ["box", "resolution", "pixel_centers"] {
+        assert!(summary["grid"].get(key).is_some(), "grid lacks {key}");
+    }
+    for o in ["converged", "obstacle", "boundary", "step-limit", "stalled", "invalid-start"] {
+        assert!(summary["fractions"][o].is_f64(), "fractions lack {o}");
+    }
+    let (dtype, shape, labels) = npy(Path::new(&format!("{prefix}.labels.npy")));
+    assert_eq!((dtype.as_str(), shape), ("|u1", vec![40, 60]));
+    let labels: Vec<u8> = labels.into_vec().unwrap();
+    let (dtype, shape, attractor) = npy(Path::new(&format!("{prefix}.attractor.npy")));
+    assert_eq!((dtype.as_str(), shape), ("<i4", vec![40, 60]));
+    let attractor: Vec<i32> = attractor.into_vec().unwrap();
+    let (dtype, shape, _) = npy(Path::new(&format!("{prefix}.steps.npy")));
+    assert_eq!((dtype.as_str(), shape), ("<u4", vec![40, 60]));
+    let (dtype, shape, _) = npy(Path::new(&format!("{prefix}.final.npy")));
+    assert_eq!((dtype.as_str(), shape), ("<f4", vec![40, 60, 2]));
+    // The arrays agree with the summary's fractions and attractors.
+    let free = labels.iter().filter(|&&l| l != 5).count() as f64;
+    for (name, code) in [("converged", 0u8), ("stalled", 4u8)] {
+        let share = labels.iter().filter(|&&l| l == code).count() as f64 / free;
+        assert!((share - summary["fractions"][name].as_f64().unwrap()).abs() < 1e-12, "{name}");
+    }
+    let attractors = summary["attractors"].as_array().unwrap();
+    assert_eq!(attractors.len(), 1);
+    let in_one = attractor.iter().filter(|&&a| a == 1).count() as f64 / free;
+    assert!((in_one - attractors[0]["fraction"].as_f64().unwrap()).abs() < 1e-12);
+    // Row 0 is the top: the top-left corner is outside the workspace.
+    assert_eq!(labels[0], 5);
+}
+
+#[test]
+fn field_pictures_and_plots_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    for extra in [vec![], vec!["--potential"]] {
+        let png = dir.path().join(format!("f{}.png", extra.len()));
+        let mut args = vec![
+            "field",
+            "worlds/eight.toml",
+            "--field",
+            "navigation",
+            "--k",
+            "15",
+            "--res",
+            "64",
+            "--backend",
+            "cpu",
+        ];
+        args.extend(extra);
+        args.extend(["--out", png.to_str().unwrap()]);
+        let o = navfield(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(image::open(&png).unwrap().height(), 64);
+    }
+    let plot = dir.path().join("traj.png");
+    let o = navfield(&[
+        "simulate",
+        "worlds/eight.toml",
+        "--start",
+        "0.5,16",
+        "--start",
+        "9,-15",
+        "--res",
+        "80",
+        "--backend",
+        "cpu",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(image::open(&plot).unwrap().height(), 80);
+}
+
+#[test]
+fn the_demo_shows_spurious_minima_for_navigation_and_none_for_corrected() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let o = navfield(&["demo", "--out", out.to_str().unwrap(), "--res", "72", "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "figure3.png",
+        "field-navigation.png",
+        "field-corrected.png",
+        "basin-navigation.png",
+        "basin-corrected.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let summary = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(name)).unwrap()).unwrap()
+    };
+    let nav = summary("basin-navigation.json");
+    assert!(nav["attractors"].as_array().unwrap().len() >= 3, "{nav}");
+    let cor = summary("basin-corrected.json");
+    assert!(cor["attractors"].as_array().unwrap().is_empty(), "{cor}");
+    assert!(stdout(&o).contains("spurious minima: none"));
+}
+
+#[test]
+fn picture_commands_refuse_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    let p = png.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["basin", "worlds/flat.toml", "--field", "corrected", "--k", "5", "--res", "0", "--out", p],
+            "resolution",
+        ),
+        (
+            vec![
+                "basin",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--res",
+                "9000",
+                "--out",
+                p,
+            ],
+            "resolution",
+        ),
+        (
+            vec![
+                "basin",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--box",
+                "1,0,0,1",
+                "--out",
+                p,
+            ],
+            "box",
+        ),
+        (
+            vec![
+                "basin",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--slice",
+                "xy@0,0,0",
+                "--out",
+                p,
+            ],
+            "3-D",
+        ),
+        (
+            vec![
+                "basin",
+                "worlds/ellipsoids3d.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--slice",
+                "xx@0,0,0",
+                "--out",
+                p,
+            ],
+            "slice",
+        ),
+        (
+            vec![
+                "basin",
+                "worlds/flat.toml",
+                "--field",
+                "corrected",
+                "--k",
+                "5",
+                "--out",
+                "/no/such/dir/b.png",
+            ],
+            "/no/such/dir",
+        ),
+        (vec!["field", "worlds/flat.toml", "--field", "corrected", "--k", "0", "--out", p], "--k"),
+        (vec!["demo", "--res", "8"], "--res"),
+    ];
+    for (args, mention) in cases {
+        assert_refused(&navfield(&args), mention);
+        assert!(!png.exists());
+    }
+}
