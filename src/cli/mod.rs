@@ -10,6 +10,7 @@ mod devices;
 mod field;
 mod random;
 mod simulate;
+mod sweep;
 mod view;
 
 use std::process::ExitCode;
@@ -21,7 +22,7 @@ use clap::{Parser, Subcommand};
     name = "navfield",
     version,
     about = "Navigation vector fields for many point agents: the Rimon-Koditschek navigation field and the curvature-corrected field among ellipsoidal obstacles",
-    after_help = "Examples:\n  navfield demo\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield devices\n  navfield bench --res 512"
+    after_help = "Examples:\n  navfield demo\n  navfield check worlds/eight.toml\n  navfield simulate worlds/eight.toml --field corrected --k 15 --start -15,5\n  navfield random --m 4 --seed 1 --out world.toml\n  navfield sweep --trials 100 --out trials.csv --plot sweep.png\n  navfield devices\n  navfield bench --res 512"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -36,6 +37,8 @@ enum Command {
     Field(field::FieldArgs),
     Demo(demo::DemoArgs),
     Random(random::RandomArgs),
+    Sweep(sweep::SweepArgs),
+    Merge(sweep::MergeArgs),
     Devices(devices::DevicesArgs),
     Bench(bench::BenchArgs),
 }
@@ -76,6 +79,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Field(a) => field::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Random(a) => random::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => sweep::merge(a),
         Command::Devices(a) => devices::run(a),
         Command::Bench(a) => bench::run(a),
     }

@@ -251,3 +251,26 @@ fn simulate_runs_on_the_gpu_backend() {
     };
     assert_eq!(run("gpu"), run("cpu"));
 }
+
+#[test]
+fn a_sweep_on_the_gpu_agrees_with_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    use navfield::sweep::plan::{SweepField, SweepPlan};
+    use navfield::sweep::trials::run_units;
+    let plan = SweepPlan {
+        seed: 5,
+        ms: vec![2, 4, 7],
+        trials: 40,
+        fields: SweepField::ALL.to_vec(),
+        ks: vec![20.0, 60.0],
+        etas: vec![0.01],
+        flow: FlowParams::default(),
+        tol: None,
+    };
+    let cpu = run_units(&plan, &plan.units(), &|_| false, &CpuBackend::default()).unwrap();
+    let got = run_units(&plan, &plan.units(), &|_| false, &gpu).unwrap();
+    let same = cpu.iter().zip(&got).filter(|(a, b)| class(a.outcome) == class(b.outcome)).count();
+    let share = same as f64 / cpu.len() as f64;
+    eprintln!("sweep: {same} of {} trial outcomes agree", cpu.len());
+    assert!(share >= 0.99, "{share}");
+}

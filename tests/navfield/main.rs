@@ -10,4 +10,5 @@ mod geometry;
 mod gpu;
 mod pictures;
 mod shaders;
+mod sweep;
 mod worlds;

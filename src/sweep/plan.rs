@@ -1,0 +1,171 @@
+//! What a sweep runs: obstacle counts, trials, fields, k and eta values, and how its trials
+//! split into shards. A trial's world depends only on (seed, m, trial index).
+
+use crate::error::{Error, Result};
+use crate::field::{Field, FieldKind};
+use crate::flow::FlowParams;
+
+/// A field as a sweep names it: the paper's two, and the corrected field with the outer
+/// barrier (our extension, DESIGN.md §1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SweepField {
+    Navigation,
+    Corrected,
+    CorrectedOuter,
+}
+
+impl SweepField {
+    pub const ALL: [SweepField; 3] =
+        [SweepField::Navigation, SweepField::Corrected, SweepField::CorrectedOuter];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepField::Navigation => "navigation",
+            SweepField::Corrected => "corrected",
+            SweepField::CorrectedOuter => "corrected+outer",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<SweepField> {
+        SweepField::ALL.into_iter().find(|f| f.name() == s).ok_or_else(|| {
+            Error::Input(format!("unknown field '{s}' (expected navigation, corrected or corrected+outer)"))
+        })
+    }
+
+    pub fn field(self, k: f64) -> Field {
+        match self {
+            SweepField::Navigation => Field::new(FieldKind::Navigation, None, k),
+            SweepField::Corrected => Field::new(FieldKind::Corrected, None, k),
+            SweepField::CorrectedOuter => Field::new(FieldKind::Corrected, Some(true), k),
+        }
+    }
+}
+
+/// Parses `a,b,c`, `lo..hi` (integers, inclusive) or `lo..hi:step` (inclusive), sorted and
+/// without repeats.
+pub fn parse_values(what: &str, s: &str) -> Result<Vec<f64>> {
+    let bad =
+        || Error::Input(format!("--{what} '{s}': expected a list a,b,c or a range lo..hi or lo..hi:step"));
+    let mut out = Vec::new();
+    for part in s.split(',') {
+        let part = part.trim();
+        if let Some((lo, rest)) = part.split_once("..") {
+            let (hi, step) = match rest.split_once(':') {
+                Some((hi, step)) => (hi, step.trim().parse::<f64>().map_err(|_| bad())?),
+                None => (rest, 1.0),
+            };
+            let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+            let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+            if !(lo.is_finite() && hi.is_finite() && step.is_finite() && step > 0.0 && lo <= hi) {
+                return Err(bad());
+            }
+            let n = ((hi - lo) / step + 1e-9).floor() as u64;
+            if n > 100_000 {
+                return Err(Error::Input(format!("--{what} '{s}' has more than 100000 values")));
+            }
+            // Each value from lo by a whole number of steps, so that no error accumulates.
+            out.extend((0..=n).map(|i| lo + i as f64 * step));
+        } else {
+            out.push(part.parse::<f64>().map_err(|_| bad())?);
+        }
+    }
+    if out.iter().any(|v| !v.is_finite()) {
+        return Err(bad());
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    Ok(out)
+}
+
+/// The sweep: every field x k x eta for every trial of every m.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepPlan {
+    pub seed: u64,
+    pub ms: Vec<u32>,
+    pub trials: u32,
+    pub fields: Vec<SweepField>,
+    pub ks: Vec<f64>,
+    pub etas: Vec<f64>,
+    /// eps, max_steps and stall; eta comes from `etas`, tol from `tol` (default: eta).
+    pub flow: FlowParams,
+    pub tol: Option<f64>,
+}
+
+/// One (m, trial): a world with its start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Unit {
+    pub m: u32,
+    pub trial: u32,
+}
+
+/// One agent of a unit: a field, a k and an eta.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variant {
+    pub field: SweepField,
+    pub k: f64,
+    pub eta: f64,
+}
+
+impl SweepPlan {
+    pub fn check(&self) -> Result<()> {
+        if self.ms.is_empty() || self.ks.is_empty() || self.etas.is_empty() || self.fields.is_empty() {
+            return Err(Error::Input("a sweep needs at least one m, k, eta and field".into()));
+        }
+        if self.trials == 0 {
+            return Err(Error::Input("--trials must be at least 1".into()));
+        }
+        if let Some(k) = self.ks.iter().find(|k| k.is_nan() || **k <= 0.0) {
+            return Err(Error::Input(format!("--k values must be positive, found {k}")));
+        }
+        for &eta in &self.etas {
+            if let Some(p) = self.flow_for(eta).problem() {
+                return Err(Error::Input(p));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn flow_for(&self, eta: f64) -> FlowParams {
+        FlowParams { eta, tol: self.tol.unwrap_or(eta), ..self.flow }
+    }
+
+    /// Every unit in canonical order: m, then trial.
+    pub fn units(&self) -> Vec<Unit> {
+        self.ms.iter().flat_map(|&m| (0..self.trials).map(move |trial| Unit { m, trial })).collect()
+    }
+
+    /// The units of shard `i` of `n`: every n-th unit from the i-th.
+    pub fn shard_units(&self, shard: Option<(u32, u32)>) -> Vec<Unit> {
+        let all = self.units();
+        match shard {
+            None => all,
+            Some((i, n)) => {
+                all.into_iter().enumerate().filter(|(u, _)| *u as u32 % n == i).map(|(_, u)| u).collect()
+            }
+        }
+    }
+
+    /// Every variant in canonical order: field, then k, then eta.
+    pub fn variants(&self) -> Vec<Variant> {
+        let mut v = Vec::new();
+        for &field in &self.fields {
+            for &k in &self.ks {
+                for &eta in &self.etas {
+                    v.push(Variant { field, k, eta });
+                }
+            }
+        }
+        v
+    }
+}
+
+/// Parses `I/N` with 0 <= I < N.
+pub fn parse_shard(s: &str) -> Result<(u32, u32)> {
+    let bad = || Error::Input(format!("--shard '{s}': expected I/N with 0 <= I < N"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u32, u32) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}

@@ -1,0 +1,256 @@
+//! Sweeps: the paper's generator's statistics, exact shard and merge, resume, and broad
+//! statistically safe bands on a small study.
+
+use std::path::Path;
+use std::process::Command;
+
+use navfield::geometry::disjoint;
+use navfield::sweep::paper_world;
+use navfield::sweep::plan::{SweepField, SweepPlan, parse_shard, parse_values};
+use navfield::sweep::summary::{cells, wilson};
+use navfield::sweep::trials::run_units;
+use navfield::{CpuBackend, FlowParams, Outcome};
+
+/// Kolmogorov–Smirnov distance of `v` from the uniform distribution on [lo, hi].
+fn ks_uniform(mut v: Vec<f64>, lo: f64, hi: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len() as f64;
+    v.iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let f = (x - lo) / (hi - lo);
+            (f - i as f64 / n).abs().max(((i + 1) as f64 / n - f).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_generator_draws_the_papers_distributions() {
+    const N: u32 = 10_000;
+    let mut first = [vec![], vec![], vec![], vec![], vec![]];
+    let mut lambdas = Vec::new();
+    for t in 0..N {
+        let m = 1 + t % 7;
+        let pw = paper_world(2026, m, t).unwrap();
+        let w = &pw.world;
+        assert_eq!(w.obstacles.len(), m as usize);
+        for (i, o) in w.spec().obstacles.iter().enumerate() {
+            let axes = o.semi_axes.as_ref().unwrap();
+            let (r, mu, theta) = (axes[0], (axes[0] / axes[1]).powi(2), o.rotation_deg.unwrap());
+            assert!(o.center.iter().all(|c| (-10.0..=10.0).contains(c)), "{:?}", o.center);
+            assert!(
+                (2.0..=4.0).contains(&r)
+                    && (1.0 - 1e-9..=10.0 + 1e-9).contains(&mu)
+                    && (-90.0..=90.0).contains(&theta)
+            );
+            assert_eq!(w.obstacles[i].r, r);
+            if i == 0 {
+                // The first obstacle is never redrawn, so its parameters are exactly uniform.
+                for (k, v) in [o.center[0], o.center[1], r, mu, theta].into_iter().enumerate() {
+                    first[k].push(v);
+                }
+            }
+        }
+        for i in 0..w.obstacles.len() {
+            for j in i + 1..w.obstacles.len() {
+                assert!(disjoint(&w.obstacles[i].ellipsoid(), &w.obstacles[j].ellipsoid()));
+            }
+        }
+        assert!(pw.lambda > 0.0 && pw.lambda <= 20.0);
+        assert_eq!(w.q[(1, 1)], pw.lambda);
+        lambdas.push(pw.lambda);
+        assert!(w.is_free(&w.target) && w.target.iter().all(|c| c.abs() <= 10.0));
+        let start = nalgebra::DVector::from_vec(pw.start.to_vec());
+        assert!(w.is_free(&start) && pw.start.iter().all(|c| c.abs() <= 20.0));
+    }
+    // KS at the 1% level: D < 1.628 / sqrt(n).
+    let limit = 1.628 / (N as f64).sqrt();
+    let ranges = [(-10.0, 10.0), (-10.0, 10.0), (2.0, 4.0), (1.0, 10.0), (-90.0, 90.0)];
+    for (k, (v, (lo, hi))) in first.into_iter().zip(ranges).enumerate() {
+        let d = ks_uniform(v, lo, hi);
+        assert!(d < limit, "parameter {k}: KS distance {d} >= {limit}");
+    }
+    let d = ks_uniform(lambdas, 0.0, 20.0);
+    assert!(d < limit, "lambda: KS distance {d}");
+    // And the test can fail: a skewed sample is caught.
+    let skewed: Vec<f64> = (0..N).map(|i| (f64::from(i) / f64::from(N)).powf(1.1) * 20.0).collect();
+    assert!(ks_uniform(skewed, 0.0, 20.0) > limit);
+}
+
+#[test]
+fn lists_ranges_and_shards_parse() {
+    assert_eq!(parse_values("k", "20,40,60").unwrap(), vec![20.0, 40.0, 60.0]);
+    assert_eq!(parse_values("m", "2..7").unwrap(), vec![2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+    let ks = parse_values("k", "10..200:10").unwrap();
+    assert_eq!((ks.len(), ks[0], ks[19]), (20, 10.0, 200.0));
+    assert_eq!(parse_values("k", "60,20,20").unwrap(), vec![20.0, 60.0]);
+    for bad in ["", "a", "5..1", "1..5:0", "1..5:-1", "inf"] {
+        assert!(parse_values("k", bad).is_err(), "{bad}");
+    }
+    assert_eq!(parse_shard("2/5").unwrap(), (2, 5));
+    for bad in ["5/5", "1/0", "x/2", "3"] {
+        assert!(parse_shard(bad).is_err(), "{bad}");
+    }
+}
+
+#[test]
+fn wilson_intervals_match_known_values() {
+    let (lo, hi) = wilson(5, 10);
+    assert!((lo - 0.236_593).abs() < 1e-5 && (hi - 0.763_407).abs() < 1e-5, "{lo} {hi}");
+    let (lo, hi) = wilson(0, 20);
+    assert!(lo == 0.0 && (hi - 0.161_125).abs() < 1e-5, "{hi}");
+    let (lo, hi) = wilson(100, 100);
+    assert!((lo - 0.963_007).abs() < 1e-5 && hi == 1.0, "{lo}");
+}
+
+#[test]
+fn a_small_study_lands_in_broad_bands() {
+    let plan = SweepPlan {
+        seed: 11,
+        ms: vec![2, 6],
+        trials: 60,
+        fields: SweepField::ALL.to_vec(),
+        ks: vec![20.0, 60.0],
+        etas: vec![0.01],
+        flow: FlowParams::default(),
+        tol: None,
+    };
+    let rows = run_units(&plan, &plan.units(), &|_| false, &CpuBackend::default()).unwrap();
+    assert_eq!(rows.len(), 2 * 60 * 3 * 2);
+    let cells = cells(&rows);
+    let ratio = |f: SweepField, m: u32, k: f64| {
+        cells.iter().find(|c| c.field == f && c.m == m && c.k == k).unwrap().ratio()
+    };
+    // With two obstacles most trials succeed for every field; 60 trials put the 95% band
+    // well inside these limits for any true ratio above 0.85.
+    for f in SweepField::ALL {
+        assert!(ratio(f, 2, 60.0) >= 0.7, "{f:?}");
+    }
+    // The corrected field without the outer barrier leaves the workspace at small k.
+    let boundary = cells
+        .iter()
+        .filter(|c| c.field == SweepField::Corrected && c.k == 20.0)
+        .map(|c| c.share(Outcome::Boundary))
+        .sum::<f64>();
+    assert!(boundary > 0.05, "{boundary}");
+    // The navigation field never leaves it (its outer barrier repels).
+    assert!(
+        cells.iter().filter(|c| c.field == SweepField::Navigation).all(|c| c.share(Outcome::Boundary) == 0.0)
+    );
+    // The same trial for every field: the start and target columns agree across fields.
+    let trial0: Vec<_> =
+        rows.iter().filter(|r| r.m == 2 && r.trial == 0).map(|r| (r.start, r.target, r.lambda)).collect();
+    assert!(trial0.windows(2).all(|w| w[0] == w[1]));
+}
+
+fn navfield(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().unwrap()
+}
+
+const SMALL: [&str; 12] = [
+    "sweep",
+    "--m",
+    "2..3",
+    "--trials",
+    "7",
+    "--k",
+    "20,40",
+    "--fields",
+    "navigation,corrected",
+    "--max-steps",
+    "4000",
+    "--quiet",
+];
+
+fn sweep(extra: &[&str]) -> std::process::Output {
+    let mut args = SMALL.to_vec();
+    args.extend(extra);
+    args.extend(["--backend", "cpu"]);
+    let o = navfield(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_output_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    sweep(&["--out", &p("full.csv"), "--summary", &p("full-summary.csv")]);
+    for i in 0..3 {
+        sweep(&["--out", &p(&format!("part{i}.csv")), "--shard", &format!("{i}/3")]);
+    }
+    let o = navfield(&[
+        "merge",
+        &p("part2.csv"),
+        &p("part0.csv"),
+        &p("part1.csv"),
+        "--out",
+        &p("merged.csv"),
+        "--summary",
+        &p("merged-summary.csv"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read = |n: &str| std::fs::read(p(n)).unwrap();
+    assert_eq!(read("full.csv"), read("merged.csv"));
+    assert_eq!(read("full-summary.csv"), read("merged-summary.csv"));
+    let full = String::from_utf8(read("full.csv")).unwrap();
+    assert_eq!(
+        full.lines().next().unwrap(),
+        "m,k,field,trial,outcome,steps,obstacle,start_x,start_y,target_x,target_y,lambda"
+    );
+    assert_eq!(full.lines().count(), 1 + 2 * 7 * 2 * 2);
+    // Shards are disjoint: merging one twice is refused.
+    let o = navfield(&["merge", &p("part0.csv"), &p("part0.csv"), "--out", &p("bad.csv")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!Path::new(&p("bad.csv")).exists());
+}
+
+#[test]
+fn resume_skips_the_rows_already_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    sweep(&["--out", &p("full.csv")]);
+    let full = std::fs::read_to_string(p("full.csv")).unwrap();
+    let lines: Vec<&str> = full.lines().collect();
+    // An interrupted run: a partial file with the first rows and a torn last line. One kept
+    // row is altered, so that the resumed output shows whether it was recomputed.
+    let keep = lines.len() / 2;
+    let mut partial: Vec<String> = lines[..keep].iter().map(|s| s.to_string()).collect();
+    let planted = partial[1].replace(",converged,", ",boundary,").replace(",stalled,", ",boundary,");
+    assert_ne!(planted, partial[1], "the first row has another outcome");
+    partial[1] = planted.clone();
+    let torn = &lines[keep][..lines[keep].len() / 2];
+    std::fs::write(p("out.csv.partial"), format!("{}\n{torn}", partial.join("\n"))).unwrap();
+    sweep(&["--out", &p("out.csv"), "--resume"]);
+    let resumed = std::fs::read_to_string(p("out.csv")).unwrap();
+    assert!(!Path::new(&p("out.csv.partial")).exists());
+    let expected = full.replacen(lines[1], &planted, 1);
+    assert_eq!(resumed, expected);
+    // Without --resume the partial file is ignored and everything is recomputed.
+    std::fs::write(p("again.csv.partial"), format!("{}\n", partial.join("\n"))).unwrap();
+    sweep(&["--out", &p("again.csv")]);
+    assert_eq!(std::fs::read_to_string(p("again.csv")).unwrap(), full);
+}
+
+#[test]
+fn sweep_writes_its_plot_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let o = sweep(&["--out", &p("t.csv"), "--plot", &p("s.png")]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("95% interval"));
+    assert!(image::open(p("s.png")).is_ok());
+    assert!(std::fs::read_to_string(p("s.svg")).unwrap().contains("<svg"));
+    for (args, mention) in [
+        (vec!["sweep", "--shard", "3/3", "--out", &p("x.csv")], "--shard"),
+        (vec!["sweep", "--k", "0", "--out", &p("x.csv")], "--k"),
+        (vec!["sweep", "--m", "two", "--out", &p("x.csv")], "--m"),
+        (vec!["sweep", "--trials", "0", "--out", &p("x.csv")], "--trials"),
+        (vec!["sweep", "--fields", "gradient", "--out", &p("x.csv")], "gradient"),
+    ] {
+        let o = navfield(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(mention) && err.lines().count() == 1, "{err}");
+        assert!(!Path::new(&p("x.csv")).exists());
+    }
+}
