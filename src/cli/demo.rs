@@ -7,12 +7,11 @@ use std::time::Instant;
 
 use clap::Args;
 use navfield::basin::{BasinMap, Grid};
-use navfield::flow::{in_free_space, trace_agent};
+use navfield::flow::in_free_space;
 use navfield::output::{check_writable, write_json, write_png};
 use navfield::render::{basin::basin_picture, compose, field::field_picture};
 use navfield::world::embedded;
-use navfield::{AgentResult, Error, Field, FieldKind, FlowParams, Scene};
-use rayon::prelude::*;
+use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
 use super::args::BackendArgs;
 use super::basin::print_summary;
@@ -86,12 +85,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             BasinMap::compute(&world, field, flow, grid, backend.as_ref(), &|d| bar.set_position(d as u64))?;
         bar.finish_and_clear();
         let samples = backend.raster(&scene, &field, &grid)?;
-        let paths: Vec<(Vec<[f64; 3]>, AgentResult)> = starts
-            .par_iter()
-            .map(|s| {
-                let (p, r) = trace_agent(&scene, &field, &flow, *s, 5);
-                (p.into_iter().map(|(_, x)| x).collect(), r)
-            })
+        let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+        let paths: Vec<(Vec<[f64; 3]>, AgentResult)> = backend
+            .trace(&batch, 5)?
+            .into_iter()
+            .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
             .collect();
         let trapped = paths.iter().filter(|(_, r)| r.outcome != navfield::Outcome::Converged).count();
         fields.push(field_picture(&world, &grid, &samples, false, &paths, &title));

@@ -5,9 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::flow::{TracedPath, trace_agent};
+use navfield::flow::TracedPath;
 use navfield::{Agent, AgentResult, Batch, Error, Job, Result, Scene, World};
-use rayon::prelude::*;
 
 use super::args::{BackendArgs, FlowArgs, parse_point};
 use super::view::ViewArgs;
@@ -45,7 +44,7 @@ pub struct SimulateArgs {
     /// Write the results CSV here instead of standard output
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Write every agent's path as CSV (index,step,x,y[,z]), traced by the f64 reference flow
+    /// Write every agent's path as CSV (index,step,x,y[,z])
     #[arg(long)]
     pub trajectory: Option<PathBuf>,
     /// With --trajectory: keep every N-th step (the start and the end are always kept)
@@ -103,11 +102,6 @@ fn write_results(w: &mut dyn Write, results: &[AgentResult], dim: usize) -> std:
     Ok(())
 }
 
-/// Every agent's path, sampled every `every` steps, in agent order.
-fn trace(scene: &Scene, job: &Job, starts: &[[f64; 3]], every: u32) -> Vec<(TracedPath, AgentResult)> {
-    starts.par_iter().map(|s| trace_agent(scene, &job.field, &job.flow, *s, every)).collect()
-}
-
 pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let world = World::load(&args.world)?;
     let dim = world.dim;
@@ -146,22 +140,27 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let agents = padded.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
     let batch = Batch::new(vec![scene.clone()], vec![job], agents)?;
     let backend = args.backend.select()?;
-    let results = backend.run(&batch)?;
+    // Paths come from the same backend run as the results: one run, traced when asked for.
+    let (results, paths): (Vec<AgentResult>, Vec<TracedPath>) =
+        if args.trajectory.is_some() || args.plot.is_some() {
+            let every = if args.trajectory.is_some() { args.every } else { 5 };
+            let traced = backend.trace(&batch, every)?;
+            (traced.iter().map(|(_, r)| *r).collect(), traced.into_iter().map(|(p, _)| p).collect())
+        } else {
+            (backend.run(&batch)?, Vec::new())
+        };
 
     if let (Some(path), Some(grid)) = (&args.plot, &plot_grid) {
         let samples = backend.raster(&scene, &field, grid)?;
-        let paths: Vec<(Vec<[f64; 3]>, AgentResult)> = trace(&scene, &job, &padded, 5)
-            .into_iter()
-            .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
-            .collect();
+        let drawn: Vec<(Vec<[f64; 3]>, AgentResult)> =
+            paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = format!("{}, k = {}", field.kind.name(), field.k);
-        write_png(path, &field_picture(&world, grid, &samples, false, &paths, &title))?;
+        write_png(path, &field_picture(&world, grid, &samples, false, &drawn, &title))?;
     }
     if let Some(path) = &args.trajectory {
-        let paths = trace(&scene, &job, &padded, args.every);
         write_atomic(path, |w| {
             writeln!(w, "index,step,{}", ["x", "y", "z"][..dim].join(","))?;
-            for (i, (path, _)) in paths.iter().enumerate() {
+            for (i, path) in paths.iter().enumerate() {
                 for (t, p) in path {
                     write!(w, "{i},{t}")?;
                     for v in &p[..dim] {

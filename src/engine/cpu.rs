@@ -7,7 +7,7 @@ use super::{Agent, Backend, Batch};
 use crate::basin::Grid;
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene, field_sample};
-use crate::flow::{AgentResult, run_agent};
+use crate::flow::{AgentResult, TracedPath, run_agent, trace_agent};
 
 #[derive(Clone, Debug, Default)]
 pub struct CpuBackend {
@@ -64,6 +64,14 @@ impl Backend for CpuBackend {
 
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
         self.install(|| Self::run_all(batch))
+    }
+
+    fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
+        let one = |a: &Agent| {
+            let job = &batch.jobs()[a.job as usize];
+            trace_agent(&batch.scenes()[a.scene as usize], &job.field, &job.flow, a.start, every)
+        };
+        self.install(|| batch.agents().par_iter().map(one).collect())
     }
 
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {

@@ -11,7 +11,7 @@ pub use select::{BackendChoice, select_backend};
 use crate::basin::Grid;
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene};
-use crate::flow::{AgentResult, FlowParams};
+use crate::flow::{AgentResult, FlowParams, TracedPath};
 
 /// What an agent follows: a field and the flow's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,6 +82,9 @@ pub trait Backend {
     fn name(&self) -> String;
     /// One result per agent, in the batch's order.
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>>;
+    /// Every agent's path, every `every`-th step (the start and the end always), with its
+    /// result. For a few agents: pictures and trajectory files.
+    fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>>;
     /// The field at each point (padded to 3-D).
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>>;
     /// The field at every pixel centre of `grid`, row-major.

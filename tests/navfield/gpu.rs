@@ -69,6 +69,28 @@ fn agreement(a: &[AgentResult], b: &[AgentResult]) -> Agreement {
     }
 }
 
+/// Writes the two label images side by side under target/test-failures, for a person to
+/// compare, and returns where.
+fn write_comparison(name: &str, n: u32, want: &[AgentResult], got: &[AgentResult]) -> String {
+    use navfield::render::colormap::{attractor_colour, failure_colour};
+    let colour = |r: &AgentResult| match r.outcome {
+        Outcome::Converged => attractor_colour(0),
+        Outcome::Stalled => attractor_colour(1),
+        o => failure_colour(o),
+    };
+    let mut img = image::RgbImage::new(2 * n + 4, n);
+    for (i, (w, g)) in want.iter().zip(got).enumerate() {
+        let (x, y) = (i as u32 % n, i as u32 / n);
+        img.put_pixel(x, y, colour(w));
+        img.put_pixel(n + 4 + x, y, colour(g));
+    }
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("test-failures");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}-cpu-left-gpu-right.png"));
+    img.save(&path).unwrap();
+    path.display().to_string()
+}
+
 impl Agreement {
     /// At least 99% of outcomes agree; converged agents' steps agree within 1% except for a
     /// few short runs near an anisotropic target, where the discrete flow zig-zags and f32
@@ -151,7 +173,12 @@ fn outcomes_on_a_grid_agree_with_the_f64_path() {
             let batch = grid_batch(world, Field::new(kind, None, 20.0), 256, FlowParams::default());
             let want = cpu.run(&batch).unwrap();
             let got = gpu.run(&batch).unwrap();
-            agreement(&want, &got).assert_close(&format!("world {w} {kind:?}"));
+            let a = agreement(&want, &got);
+            if a.outcomes < 0.99 {
+                let picture = write_comparison(&format!("world{w}-{}", kind.name()), 256, &want, &got);
+                panic!("world {w} {kind:?}: {a:?}; both label maps: {picture}");
+            }
+            a.assert_close(&format!("world {w} {kind:?}"));
         }
     }
 }
@@ -273,4 +300,36 @@ fn a_sweep_on_the_gpu_agrees_with_the_cpu() {
     let share = same as f64 / cpu.len() as f64;
     eprintln!("sweep: {same} of {} trial outcomes agree", cpu.len());
     assert!(share >= 0.99, "{share}");
+}
+
+#[test]
+fn gpu_trajectories_follow_the_cpu_ones() {
+    let Some(gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let starts = [[0.5, 16.0, 0.0], [9.0, -15.0, 0.0], [-11.0, -12.5, 0.0], [16.0, 5.0, 0.0]];
+    for kind in [FieldKind::Navigation, FieldKind::Corrected] {
+        let job = Job { field: Field::new(kind, None, 15.0), flow: FlowParams::default() };
+        let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+        let batch = Batch::new(vec![Scene::from_world(&world)], vec![job], agents).unwrap();
+        let cpu = CpuBackend::default().trace(&batch, 50).unwrap();
+        let got = gpu.trace(&batch, 50).unwrap();
+        for ((cp, cr), (gp, gr)) in cpu.iter().zip(&got) {
+            assert_eq!(cr.outcome, gr.outcome);
+            // Same sampling: every 50th step and the end.
+            assert!(gp.iter().all(|(t, _)| t % 50 == 0 || *t == gr.steps));
+            // Compare where both have the step: f32 paths stay within a few step sizes of the
+            // f64 ones (agents oscillating at a minimum may be in opposite phases).
+            for (t, p) in gp {
+                if let Some((_, q)) = cp.iter().find(|(s, _)| s == t) {
+                    let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+                    assert!(d < 5.0 * 0.01, "{kind:?} step {t}: {p:?} vs {q:?}");
+                }
+            }
+            // And the traced results are those of a plain run.
+            assert_eq!(
+                gr.outcome,
+                gpu.run(&batch).unwrap()[cpu.iter().position(|(p, _)| p == cp).unwrap()].outcome
+            );
+        }
+    }
 }

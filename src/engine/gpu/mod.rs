@@ -16,7 +16,7 @@ use crate::basin::Grid;
 use crate::consts::{NO_OBSTACLE, OUTCOME_LIVE};
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene};
-use crate::flow::{AgentResult, Outcome};
+use crate::flow::{AgentResult, Outcome, TracedPath};
 use crate::shaders::{advance_module, raster_module};
 
 /// One dispatch should take about this long: far below a display watchdog's 100 ms or more,
@@ -34,6 +34,14 @@ pub struct GpuBackend {
     sample: wgpu::ComputePipeline,
     /// Agents per tile; `None` fills one storage binding.
     pub max_tile: Option<usize>,
+}
+
+/// One tile's agent states, live counter, parameters and bindings.
+struct Tile {
+    agents: wgpu::Buffer,
+    live: wgpu::Buffer,
+    params: wgpu::Buffer,
+    group: wgpu::BindGroup,
 }
 
 /// The batch's worlds, obstacles and jobs, uploaded once.
@@ -83,6 +91,30 @@ fn uniform(ctx: &GpuContext, bytes: &[u8]) -> wgpu::Buffer {
     })
 }
 
+fn pos_of(s: &layout::AgentState) -> [f64; 3] {
+    s.pos.map(f64::from)
+}
+
+fn initial_states(batch: &Batch, agents: &[super::Agent]) -> Vec<layout::AgentState> {
+    agents
+        .iter()
+        .map(|a| {
+            let z = if batch.dim() == 3 { a.start[2] as f32 } else { 0.0 };
+            let pos = [a.start[0] as f32, a.start[1] as f32, z];
+            layout::AgentState {
+                pos,
+                steps: 0,
+                anchor: pos,
+                quiet_windows: 0,
+                world: a.scene,
+                job: a.job,
+                outcome: OUTCOME_LIVE,
+                obstacle: NO_OBSTACLE,
+            }
+        })
+        .collect()
+}
+
 fn result_of(s: &layout::AgentState) -> Result<AgentResult> {
     let outcome = Outcome::from_code(s.outcome)
         .ok_or_else(|| Error::Gpu(format!("agent finished with unknown outcome code {}", s.outcome)))?;
@@ -90,7 +122,7 @@ fn result_of(s: &layout::AgentState) -> Result<AgentResult> {
         outcome,
         steps: s.steps,
         obstacle: (s.obstacle != NO_OBSTACLE).then_some(s.obstacle),
-        position: [f64::from(s.pos[0]), f64::from(s.pos[1]), f64::from(s.pos[2])],
+        position: pos_of(s),
     })
 }
 
@@ -108,6 +140,12 @@ impl GpuBackend {
 
     pub fn context(&self) -> &GpuContext {
         &self.ctx
+    }
+
+    fn batch_buffers(&self, batch: &Batch) -> Result<SceneBuffers> {
+        let scenes: Vec<&Scene> = batch.scenes().iter().collect();
+        let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
+        self.scene_buffers(&scenes, &jobs)
     }
 
     fn scene_buffers(&self, scenes: &[&Scene], jobs: &[layout::Job]) -> Result<SceneBuffers> {
@@ -137,20 +175,10 @@ impl GpuBackend {
         self.max_tile.map_or(fit, |t| t.clamp(1, fit))
     }
 
-    /// Runs one tile of agents to the end: dispatch, count the live ones, compact when fewer
-    /// than half remain, and adapt K to the measured dispatch time.
-    fn run_tile(
-        &self,
-        scenes: &SceneBuffers,
-        states: Vec<layout::AgentState>,
-        steps: &mut u32,
-    ) -> Result<Vec<AgentResult>> {
+    /// The buffers and bind group that advance one tile of agents.
+    fn tile(&self, scenes: &SceneBuffers, states: &[layout::AgentState]) -> Tile {
         let ctx = &self.ctx;
-        let elem = size_of::<layout::AgentState>() as u64;
-        let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
-        // `slots[j]` is the tile index of the agent in buffer slot j.
-        let mut slots: Vec<usize> = (0..states.len()).collect();
-        let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(&states));
+        let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(states));
         let live = ctx.storage_buffer("live", &[0u8; 4]);
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
         let group = bind(
@@ -165,33 +193,57 @@ impl GpuBackend {
                 (5, &live),
             ],
         );
+        Tile { agents, live, params, group }
+    }
+
+    /// One dispatch of up to `steps` steps for the first `active` agents; returns how many
+    /// are still live.
+    fn advance_once(&self, tile: &Tile, active: usize, steps: u32) -> Result<usize> {
+        let ctx = &self.ctx;
+        let (gx, gy, row_width) = ctx.dispatch_size(active);
+        let p = layout::AdvanceParams { count: active as u32, steps, row_width, _pad0: 0 };
+        ctx.queue.write_buffer(&tile.params, 0, bytemuck::bytes_of(&p));
+        ctx.queue.write_buffer(&tile.live, 0, &[0u8; 4]);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.advance);
+            pass.set_bind_group(0, &tile.group, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        ctx.queue.submit([enc.finish()]);
+        let bytes = ctx.read_back(&tile.live, 4)?;
+        Ok(u32::from_le_bytes(bytes.try_into().map_err(|_| Error::Gpu("live counter".into()))?) as usize)
+    }
+
+    fn read_states(&self, tile: &Tile, active: usize) -> Result<Vec<layout::AgentState>> {
+        let bytes = self.ctx.read_back(&tile.agents, (active * size_of::<layout::AgentState>()) as u64)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// Runs one tile of agents to the end: dispatch, count the live ones, compact when fewer
+    /// than half remain, and adapt K to the measured dispatch time.
+    fn run_tile(
+        &self,
+        scenes: &SceneBuffers,
+        states: Vec<layout::AgentState>,
+        steps: &mut u32,
+    ) -> Result<Vec<AgentResult>> {
+        let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
+        // `slots[j]` is the tile index of the agent in buffer slot j.
+        let mut slots: Vec<usize> = (0..states.len()).collect();
+        let tile = self.tile(scenes, &states);
         let mut active = states.len();
         loop {
-            let (gx, gy, row_width) = ctx.dispatch_size(active);
-            let p = layout::AdvanceParams { count: active as u32, steps: *steps, row_width, _pad0: 0 };
-            ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
-            ctx.queue.write_buffer(&live, 0, &[0u8; 4]);
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.advance);
-                pass.set_bind_group(0, &group, &[]);
-                pass.dispatch_workgroups(gx, gy, 1);
-            }
             let started = Instant::now();
-            ctx.queue.submit([enc.finish()]);
-            let count = u32::from_le_bytes(
-                ctx.read_back(&live, 4)?.try_into().map_err(|_| Error::Gpu("live counter".into()))?,
-            ) as usize;
+            let count = self.advance_once(&tile, active, *steps)?;
             let took = started.elapsed().max(Duration::from_micros(50));
             // Scale K toward the target time, at most doubling per dispatch.
             let scale = (DISPATCH_TARGET.as_secs_f64() / took.as_secs_f64()).min(2.0);
             *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH);
 
-            let done = count == 0;
-            if done || (count < active / 2 && active > MIN_COMPACT) {
-                let bytes = ctx.read_back(&agents, active as u64 * elem)?;
-                let now: &[layout::AgentState] = bytemuck::cast_slice(&bytes);
+            if count == 0 || (count < active / 2 && active > MIN_COMPACT) {
+                let now = self.read_states(&tile, active)?;
                 let mut keep = Vec::with_capacity(count);
                 let mut keep_slots = Vec::with_capacity(count);
                 for (j, s) in now.iter().enumerate() {
@@ -205,7 +257,7 @@ impl GpuBackend {
                 if keep.is_empty() {
                     break;
                 }
-                ctx.queue.write_buffer(&agents, 0, bytemuck::cast_slice(&keep));
+                self.ctx.queue.write_buffer(&tile.agents, 0, bytemuck::cast_slice(&keep));
                 active = keep.len();
                 slots = keep_slots;
             }
@@ -332,34 +384,47 @@ impl Backend for GpuBackend {
     }
 
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        let scenes: Vec<&Scene> = batch.scenes().iter().collect();
-        let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
-        let buffers = self.scene_buffers(&scenes, &jobs)?;
+        let buffers = self.batch_buffers(batch)?;
         let tile = self.tile_len(size_of::<layout::AgentState>());
         let mut steps = 64;
         let mut out = Vec::with_capacity(batch.agents().len());
         for chunk in batch.agents().chunks(tile) {
-            let states = chunk
-                .iter()
-                .map(|a| {
-                    let pos = [
-                        a.start[0] as f32,
-                        a.start[1] as f32,
-                        if batch.dim() == 3 { a.start[2] as f32 } else { 0.0 },
-                    ];
-                    layout::AgentState {
-                        pos,
-                        steps: 0,
-                        anchor: pos,
-                        quiet_windows: 0,
-                        world: a.scene,
-                        job: a.job,
-                        outcome: OUTCOME_LIVE,
-                        obstacle: NO_OBSTACLE,
+            out.extend(self.run_tile(&buffers, initial_states(batch, chunk), &mut steps)?);
+        }
+        Ok(out)
+    }
+
+    /// Dispatches of exactly `every` steps, every state read back after each: meant for a
+    /// few agents.
+    fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
+        let every = every.max(1);
+        let buffers = self.batch_buffers(batch)?;
+        let mut out = Vec::with_capacity(batch.agents().len());
+        for chunk in batch.agents().chunks(self.tile_len(size_of::<layout::AgentState>())) {
+            let states = initial_states(batch, chunk);
+            let mut paths: Vec<TracedPath> = states.iter().map(|s| vec![(0, pos_of(s))]).collect();
+            let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
+            let tile = self.tile(&buffers, &states);
+            loop {
+                let live = self.advance_once(&tile, states.len(), every)?;
+                for (j, s) in self.read_states(&tile, states.len())?.iter().enumerate() {
+                    if results[j].is_some() {
+                        continue;
                     }
-                })
-                .collect();
-            out.extend(self.run_tile(&buffers, states, &mut steps)?);
+                    if paths[j].last().is_none_or(|(t, _)| *t != s.steps) {
+                        paths[j].push((s.steps, pos_of(s)));
+                    }
+                    if s.outcome != OUTCOME_LIVE {
+                        results[j] = Some(result_of(s)?);
+                    }
+                }
+                if live == 0 {
+                    break;
+                }
+            }
+            for (p, r) in paths.into_iter().zip(results) {
+                out.push((p, r.ok_or_else(|| Error::Gpu("an agent was lost".into()))?));
+            }
         }
         Ok(out)
     }
