@@ -175,8 +175,8 @@ pub struct ScaledProduct {
 }
 
 /// `2^SCALE_EXP` and its inverse, exact.
-const SCALE_UP: f64 = (1u128 << SCALE_EXP) as f64;
-const SCALE_DOWN: f64 = 1.0 / SCALE_UP;
+pub(crate) const SCALE_UP: f64 = (1u128 << SCALE_EXP) as f64;
+pub(crate) const SCALE_DOWN: f64 = 1.0 / SCALE_UP;
 
 /// Multiplies a factor into the running product.
 pub fn scaled_mul(p: ScaledProduct, factor: f64) -> ScaledProduct {

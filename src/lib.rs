@@ -20,7 +20,9 @@ pub mod shaders;
 pub mod sweep;
 pub mod world;
 
-pub use engine::{Agent, Backend, BackendChoice, Batch, Job, cpu::CpuBackend, select_backend};
+pub use engine::{
+    Agent, Backend, BackendChoice, Batch, Job, cpu::CpuBackend, cpu::CpuKernel, select_backend,
+};
 pub use error::{Error, Result};
 pub use field::{Field, FieldKind, Scene};
 pub use flow::{AgentResult, FlowParams, Outcome};

@@ -1,26 +1,53 @@
-//! The CPU backend: the f64 oracle flow for every agent, in parallel with rayon. Agents are
-//! independent, so results do not depend on the number of threads.
+//! The CPU backend: the fast struct-of-arrays kernel (`engine::simd`) or the f64 oracle flow
+//! agent by agent, in parallel with rayon. Both give the same results bit for bit; agents are
+//! independent, so results do not depend on the number of threads either.
 
 use rayon::prelude::*;
 
+use super::simd::{self, Isa};
 use super::{Agent, Backend, Batch};
 use crate::basin::Grid;
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene, field_sample};
 use crate::flow::{AgentResult, run_agent};
 
+/// How the CPU backend runs the flow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CpuKernel {
+    /// `W` agents at a time in SIMD lanes, compiled for the given instruction set.
+    Lanes(Isa),
+    /// `flow::run_agent`, one agent at a time: the oracle.
+    Reference,
+}
+
+impl Default for CpuKernel {
+    fn default() -> Self {
+        CpuKernel::Lanes(Isa::best())
+    }
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct CpuBackend {
     /// Worker threads; `None` uses rayon's global pool (one per core).
     pub threads: Option<usize>,
+    pub kernel: CpuKernel,
 }
 
 impl CpuBackend {
     pub fn with_threads(threads: usize) -> Self {
-        CpuBackend { threads: Some(threads) }
+        CpuBackend { threads: Some(threads), ..CpuBackend::default() }
     }
 
-    fn run_all(batch: &Batch) -> Vec<AgentResult> {
+    /// The oracle flow on rayon's global pool.
+    pub fn reference() -> Self {
+        CpuBackend { threads: None, kernel: CpuKernel::Reference }
+    }
+
+    pub fn with_kernel(self, kernel: CpuKernel) -> Self {
+        CpuBackend { kernel, ..self }
+    }
+
+    fn run_reference(batch: &Batch) -> Vec<AgentResult> {
         let one = |a: &Agent| {
             let scene = &batch.scenes()[a.scene as usize];
             let job = &batch.jobs()[a.job as usize];
@@ -59,11 +86,18 @@ fn sample_at(scene: &Scene, field: &Field, x: &[f64; 3]) -> FieldSample {
 impl Backend for CpuBackend {
     fn name(&self) -> String {
         let threads = self.threads.unwrap_or_else(rayon::current_num_threads);
-        format!("cpu ({threads} threads)")
+        let kernel = match self.kernel {
+            CpuKernel::Lanes(isa) => format!("f64 lanes x{}, {}", simd::LANES, isa.name()),
+            CpuKernel::Reference => "f64 reference flow".to_string(),
+        };
+        format!("cpu, {kernel} ({threads} threads)")
     }
 
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        self.install(|| Self::run_all(batch))
+        match self.kernel {
+            CpuKernel::Lanes(isa) => self.install(|| simd::run_batch(batch, isa))?,
+            CpuKernel::Reference => self.install(|| Self::run_reference(batch)),
+        }
     }
 
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {

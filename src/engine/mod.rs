@@ -5,6 +5,7 @@ pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 mod select;
+pub mod simd;
 
 pub use select::{BackendChoice, select_backend};
 

@@ -8,5 +8,6 @@ mod flow;
 mod geometry;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod lanes;
 mod shaders;
 mod worlds;

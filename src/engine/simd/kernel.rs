@@ -1,0 +1,289 @@
+//! One chunk of agents through the discrete flow, `W` agents at a time in struct-of-arrays
+//! lanes; a lane whose agent finishes takes the chunk's next agent.
+//!
+//! Every lane performs the f64 operations of `flow::run_agent` on its own agent, in the same
+//! order (DESIGN.md §1), so results equal the oracle's bit for bit. The one value the oracle
+//! computes twice, `beta_i` (for the outcome test and for the field), is computed once. The rare per-lane decisions (an outcome, the step limit, a stall check, a
+//! refill) run in scalar code that calls the oracle's own `outcome_at` and `stall_update`.
+
+use super::lane_world::LaneWorld;
+use super::lanes::{F64s, Mask, W};
+use crate::consts::{SCALE_EXP, STALL_WINDOW};
+use crate::engine::Batch;
+use crate::field::{SCALE_DOWN, SCALE_UP};
+use crate::flow::{AgentResult, FlowParams, Outcome, StallState, in_free_space, outcome_at, stall_update};
+
+/// The moving part of a chunk: positions, step counters and who runs in which lane.
+struct Lanes<const N: usize> {
+    x: [F64s; N],
+    t: F64s,
+    /// The next step at which the lane must stop for a scalar decision (a stall check or the
+    /// step limit), so that the vector loop needs one comparison for both.
+    next_event: F64s,
+    active: Mask,
+    /// Position of the lane's agent in the chunk.
+    slot: [usize; W],
+    stall: [StallState<N>; W],
+}
+
+/// The first step after `t` at which the flow needs a scalar look: the next stall window
+/// boundary (when stall detection is on) or the step limit, whichever comes first.
+fn next_event(flow: &FlowParams, t: u32) -> f64 {
+    let limit = u64::from(flow.max_steps);
+    let window = u64::from(STALL_WINDOW);
+    let next = if flow.stall { limit.min((u64::from(t) / window + 1) * window) } else { limit };
+    next as f64
+}
+
+struct Chunk<'a, const N: usize> {
+    batch: &'a Batch,
+    agents: &'a [u32],
+    queued: usize,
+    results: Vec<Option<AgentResult>>,
+    world: LaneWorld<N>,
+    lanes: Lanes<N>,
+}
+
+fn finish<const N: usize>(outcome: Outcome, steps: u32, obstacle: Option<u32>, x: &[f64; N]) -> AgentResult {
+    let mut position = [0.0; 3];
+    position[..N].copy_from_slice(x);
+    AgentResult { outcome, steps, obstacle, position }
+}
+
+impl<const N: usize> Chunk<'_, N> {
+    fn lane_x(&self, l: usize) -> [f64; N] {
+        std::array::from_fn(|d| self.lanes.x[d].0[l])
+    }
+
+    /// Gives lane `l` the next agent with a valid start; starts outside the free space are
+    /// answered on the way, as the oracle does before its first step.
+    fn refill(&mut self, l: usize) {
+        while self.queued < self.agents.len() {
+            let slot = self.queued;
+            self.queued += 1;
+            let agent = &self.batch.agents()[self.agents[slot] as usize];
+            let scene = &self.batch.scenes()[agent.scene as usize];
+            let job = &self.batch.jobs()[agent.job as usize];
+            let x: [f64; N] = std::array::from_fn(|d| agent.start[d]);
+            if !in_free_space(&x, scene) {
+                self.results[slot] = Some(finish(Outcome::InvalidStart, 0, None, &x));
+                continue;
+            }
+            self.world.load(l, scene, job);
+            for d in 0..N {
+                self.lanes.x[d].0[l] = x[d];
+            }
+            self.lanes.t.0[l] = 0.0;
+            self.lanes.next_event.0[l] = next_event(&job.flow, 0);
+            self.lanes.active.set(l, true);
+            self.lanes.slot[l] = slot;
+            self.lanes.stall[l] = StallState { anchor: x, quiet_windows: 0 };
+            return;
+        }
+        self.lanes.active.set(l, false);
+    }
+
+    /// The oracle's decisions for lane `l` before its step: true when the lane steps now.
+    #[cold]
+    #[inline(never)]
+    fn decide(&mut self, l: usize) -> bool {
+        let slot = self.lanes.slot[l];
+        let agent = &self.batch.agents()[self.agents[slot] as usize];
+        let scene = &self.batch.scenes()[agent.scene as usize];
+        let flow = &self.batch.jobs()[agent.job as usize].flow;
+        let x = self.lane_x(l);
+        let t = self.lanes.t.0[l] as u32;
+        let verdict = if let Some((outcome, obstacle)) = outcome_at(&x, scene, flow.tol) {
+            Some((outcome, obstacle))
+        } else if t == flow.max_steps {
+            Some((Outcome::StepLimit, None))
+        } else if flow.stall && stall_update(&mut self.lanes.stall[l], t, &x, flow.eta) {
+            Some((Outcome::Stalled, None))
+        } else {
+            None
+        };
+        match verdict {
+            Some((outcome, obstacle)) => {
+                self.results[slot] = Some(finish(outcome, t, obstacle, &x));
+                self.refill(l);
+                false
+            }
+            None => {
+                self.lanes.next_event.0[l] = next_event(flow, t);
+                true
+            }
+        }
+    }
+}
+
+/// `scaled_mul` of `field.rs`, lane by lane: the same product, the same rescaling.
+#[inline(always)]
+fn scaled_mul(mantissa: F64s, exponent: F64s, factor: F64s) -> (F64s, F64s) {
+    let m = mantissa * factor;
+    let up = m.gt(F64s::splat(SCALE_UP));
+    let down = m.lt(F64s::splat(SCALE_DOWN));
+    let e = f64::from(SCALE_EXP);
+    let m = up.select(m * F64s::splat(SCALE_DOWN), down.select(m * F64s::splat(SCALE_UP), m));
+    let exponent = up.select(exponent + F64s::splat(e), down.select(exponent - F64s::splat(e), exponent));
+    (m, exponent)
+}
+
+/// `eps_over_p` of `field.rs`, lane by lane: the same chain of exact power-of-two steps (one
+/// multiplication by `2^-64k` would round differently where the result is subnormal).
+#[inline(always)]
+fn eps_over_p(eps: F64s, mantissa: F64s, exponent: F64s) -> F64s {
+    let zero = F64s::splat(0.0);
+    let e64 = F64s::splat(f64::from(SCALE_EXP));
+    let mut v = eps / mantissa;
+    let mut e = exponent;
+    loop {
+        let pos = e.gt(zero);
+        if !pos.any() {
+            break;
+        }
+        v = pos.select(v * F64s::splat(SCALE_DOWN), v);
+        e = pos.select(e - e64, e);
+    }
+    loop {
+        let neg = e.lt(zero);
+        if !neg.any() {
+            break;
+        }
+        v = neg.select(v * F64s::splat(SCALE_UP), v);
+        e = neg.select(e + e64, e);
+    }
+    v
+}
+
+/// Runs the agents `agents` (indices into the batch, all with the same dimension `N`,
+/// obstacle count, field kind `NAV` and barrier choice `OUTER`); results in the same order.
+#[inline(always)]
+pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
+    batch: &Batch,
+    agents: &[u32],
+) -> Vec<AgentResult> {
+    let m = agents
+        .first()
+        .map_or(0, |&a| batch.scenes()[batch.agents()[a as usize].scene as usize].obstacles.len());
+    let zero = F64s::splat(0.0);
+    let mut c = Chunk {
+        batch,
+        agents,
+        queued: 0,
+        results: vec![None; agents.len()],
+        world: LaneWorld::new(m),
+        lanes: Lanes {
+            x: [zero; N],
+            t: zero,
+            next_event: zero,
+            active: Mask::none(),
+            slot: [0; W],
+            stall: [StallState { anchor: [0.0; N], quiet_windows: 0 }; W],
+        },
+    };
+    for l in 0..W {
+        c.refill(l);
+    }
+    let half = F64s::splat(0.5);
+    let one = F64s::splat(1.0);
+    let minus_two = F64s::splat(-2.0);
+    while c.lanes.active.any() {
+        let w = &c.world;
+        let x = c.lanes.x;
+        // The outcome test's quantities (`outcome_at`).
+        let mut dt = [zero; N];
+        let mut r2 = zero;
+        for d in 0..N {
+            dt[d] = x[d] - w.target[d];
+            r2 = r2 + dt[d] * dt[d];
+        }
+        let converged = r2.sqrt().lt(w.tol);
+        let mut d0 = [zero; N];
+        let mut s0 = zero;
+        for d in 0..N {
+            d0[d] = x[d] - w.center0[d];
+            s0 = s0 + d0[d] * d0[d];
+        }
+        let b0 = w.radius0_sq - s0;
+        let mut outside = b0.le(zero);
+        // `beta_i` once per obstacle, for the outcome test and `field_h` alike.
+        let mut rep = [zero; N];
+        let mut pm = one;
+        let mut pe = zero;
+        for ob in &w.obstacles {
+            let mut d = [zero; N];
+            for i in 0..N {
+                d[i] = x[i] - ob.center[i];
+            }
+            // The oracle starts these sums from 0.0; starting from the first term gives the
+            // same value and at most another sign of a zero sum, which `s - r2` (r2 > 0)
+            // and `rep + ad / b` (rep starts at +0 and never becomes -0) both erase.
+            let mut ad = [zero; N];
+            for i in 0..N {
+                ad[i] = ob.a[i][0] * d[0];
+                for j in 1..N {
+                    ad[i] = ad[i] + ob.a[i][j] * d[j];
+                }
+            }
+            let mut s = d[0] * ad[0];
+            for j in 1..N {
+                s = s + d[j] * ad[j];
+            }
+            let b = half * (s - ob.r2);
+            outside = outside | b.le(zero);
+            for i in 0..N {
+                rep[i] = rep[i] + (if NAV { ad[i] } else { d[i] }) / b;
+            }
+            (pm, pe) = scaled_mul(pm, pe, b);
+        }
+        if OUTER {
+            for i in 0..N {
+                rep[i] = if NAV { rep[i] + (minus_two * d0[i]) / b0 } else { rep[i] - d0[i] / b0 };
+            }
+            (pm, pe) = scaled_mul(pm, pe, b0);
+        }
+        // `f0` and the rest of `field_h`.
+        let mut qd = [zero; N];
+        for i in 0..N {
+            for j in 0..N {
+                qd[i] = qd[i] + w.q[i][j] * dt[j];
+            }
+        }
+        let mut f = zero;
+        for j in 0..N {
+            f = f + dt[j] * qd[j];
+        }
+        let coef = f / w.k;
+        let mut h = [zero; N];
+        for i in 0..N {
+            h[i] = (if NAV { minus_two * qd[i] } else { -dt[i] }) + coef * rep[i];
+        }
+        // `normalized_step`.
+        let eps_p = eps_over_p(w.eps, pm, pe);
+        let mut hh = zero;
+        for i in 0..N {
+            hh = hh + h[i] * h[i];
+        }
+        let s = w.eta / (hh.sqrt() + eps_p);
+        let mut moved = [zero; N];
+        for i in 0..N {
+            moved[i] = x[i] + s * h[i];
+        }
+
+        let event = c.lanes.active & (converged | outside | c.lanes.t.eq(c.lanes.next_event));
+        let mut step = c.lanes.active & !event;
+        if event.any() {
+            for l in 0..W {
+                if event.get(l) {
+                    let steps = c.decide(l);
+                    step.set(l, steps);
+                }
+            }
+        }
+        for d in 0..N {
+            c.lanes.x[d] = step.select(moved[d], c.lanes.x[d]);
+        }
+        c.lanes.t = step.select(c.lanes.t + one, c.lanes.t);
+    }
+    c.results.into_iter().map(|r| r.expect("every agent of a chunk ends with a result")).collect()
+}

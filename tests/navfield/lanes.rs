@@ -1,0 +1,150 @@
+//! The fast CPU kernel (SIMD lanes) against the oracle `flow::run_agent`: the same outcome,
+//! step count, obstacle and final position, bit for bit, on every instruction set this
+//! machine runs, in random worlds, in 3-D, and in batches that mix worlds and jobs.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use navfield::engine::simd::Isa;
+use navfield::sweep::paper_world;
+use navfield::{
+    Agent, AgentResult, Backend, Batch, CpuBackend, CpuKernel, FlowParams, Job, Outcome, Scene, World,
+};
+
+use crate::common::{Draws, all_fields, free_point, to3};
+
+fn isas() -> Vec<Isa> {
+    let v: Vec<Isa> = [Isa::Avx512, Isa::Avx2, Isa::Baseline].into_iter().filter(|i| i.available()).collect();
+    eprintln!("lanes kernels tested: {:?}", v);
+    v
+}
+
+fn bits(r: &AgentResult) -> (Outcome, u32, Option<u32>, [u64; 3]) {
+    (r.outcome, r.steps, r.obstacle, r.position.map(f64::to_bits))
+}
+
+/// Runs `batch` on the oracle and on the lanes kernel of every instruction set (one and two
+/// threads), asserts bitwise equality, and returns the oracle's results.
+fn assert_lanes_match_oracle(batch: &Batch) -> Vec<AgentResult> {
+    let oracle = CpuBackend::reference().run(batch).unwrap();
+    assert_eq!(oracle.len(), batch.agents().len());
+    for isa in isas() {
+        for threads in [1, 2] {
+            let lanes =
+                CpuBackend::with_threads(threads).with_kernel(CpuKernel::Lanes(isa)).run(batch).unwrap();
+            assert_eq!(lanes.len(), oracle.len());
+            for (i, (a, b)) in oracle.iter().zip(&lanes).enumerate() {
+                assert_eq!(
+                    bits(a),
+                    bits(b),
+                    "agent {i} ({:?}), {isa:?}, {threads} threads: {a:?} vs {b:?}",
+                    batch.agents()[i]
+                );
+            }
+        }
+    }
+    oracle
+}
+
+/// Starts: mostly free points, some anywhere in the bounding box (outside the workspace or
+/// inside an obstacle: invalid starts) and some next to the target.
+fn starts(world: &World, rng: &mut Draws, n: usize) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| match i % 10 {
+            0 => {
+                let r = world.radius0;
+                let mut p = [0.0; 3];
+                for (d, v) in p.iter_mut().enumerate().take(world.dim) {
+                    *v = world.center0[d] + rng.uniform(-r, r);
+                }
+                p
+            }
+            1 => {
+                let mut p = to3(&world.target);
+                p[0] += rng.uniform(-0.02, 0.02);
+                p
+            }
+            _ => to3(&free_point(world, rng, 0.0)),
+        })
+        .collect()
+}
+
+/// Jobs over every field variant, with step budgets and step sizes that make every outcome
+/// occur: short budgets end at the step limit, long steps hit obstacles and the boundary,
+/// long budgets let trapped navigation agents stall.
+fn jobs(k: f64) -> Vec<Job> {
+    let mut v = Vec::new();
+    for field in all_fields(k) {
+        for flow in [
+            FlowParams { max_steps: 4000, ..FlowParams::default() },
+            FlowParams { eta: 0.5, tol: 0.05, ..FlowParams::default() },
+            FlowParams { eta: 0.05, stall: false, max_steps: 1500, ..FlowParams::default() },
+            FlowParams { eta: 0.05, ..FlowParams::default() },
+        ] {
+            v.push(Job { field, flow });
+        }
+    }
+    v
+}
+
+fn outcomes(results: &[AgentResult]) -> BTreeSet<Outcome> {
+    results.iter().map(|r| r.outcome).collect()
+}
+
+#[test]
+fn lanes_equal_the_oracle_bit_for_bit_in_random_worlds() {
+    let mut rng = Draws::new(61);
+    let mut scenes = Vec::new();
+    let mut agents = Vec::new();
+    let jobs = jobs(20.0);
+    // One world per obstacle count 1..=12 and 16, 24, 32, a few trials each; every job in
+    // every world.
+    for (w, m) in (1..=12).chain([16, 24, 32]).flat_map(|m| (0..3).map(move |t| (m, t))).enumerate() {
+        let pw = paper_world(2031, m.0, m.1).unwrap();
+        for (j, start) in starts(&pw.world, &mut rng, 4 * jobs.len()).into_iter().enumerate() {
+            agents.push(Agent { scene: w as u32, job: (j % jobs.len()) as u32, start });
+        }
+        scenes.push(Scene::from_world(&pw.world));
+    }
+    let n = agents.len();
+    let results = assert_lanes_match_oracle(&Batch::new(scenes, jobs, agents).unwrap());
+    assert!(n >= 2800, "{n} agents");
+    assert_eq!(outcomes(&results), Outcome::ALL.into_iter().collect(), "not every outcome was compared");
+}
+
+#[test]
+fn lanes_equal_the_oracle_bit_for_bit_in_3d() {
+    let world = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let mut rng = Draws::new(62);
+    let jobs: Vec<Job> = [8.0, 30.0].into_iter().flat_map(jobs).collect();
+    let agents: Vec<Agent> = starts(&world, &mut rng, 1500)
+        .into_iter()
+        .enumerate()
+        .map(|(i, start)| Agent { scene: 0, job: (i % jobs.len()) as u32, start })
+        .collect();
+    let results =
+        assert_lanes_match_oracle(&Batch::new(vec![Scene::from_world(&world)], jobs, agents).unwrap());
+    let seen = outcomes(&results);
+    for o in [Outcome::Converged, Outcome::Obstacle, Outcome::StepLimit, Outcome::InvalidStart] {
+        assert!(seen.contains(&o), "no {o} among {seen:?}");
+    }
+}
+
+#[test]
+fn lanes_equal_the_oracle_on_a_batch_mixing_many_worlds_and_jobs() {
+    // Agents of 300 worlds with 2..9 obstacles and 32 jobs, in random order: lanes of one
+    // chunk run different worlds and parameters side by side.
+    let mut rng = Draws::new(63);
+    let jobs: Vec<Job> = [5.0, 25.0].into_iter().flat_map(jobs).collect();
+    let worlds: Vec<World> = (0..300u32).map(|t| paper_world(77, 2 + t % 8, t).unwrap().world).collect();
+    let mut agents = Vec::new();
+    for _ in 0..3000 {
+        let w = (rng.uniform(0.0, 1.0) * worlds.len() as f64) as usize;
+        let j = (rng.uniform(0.0, 1.0) * jobs.len() as f64) as usize;
+        let start = starts(&worlds[w], &mut rng, 3)[2];
+        agents.push(Agent { scene: w as u32, job: j as u32, start });
+    }
+    let scenes = worlds.iter().map(Scene::from_world).collect();
+    let results = assert_lanes_match_oracle(&Batch::new(scenes, jobs, agents).unwrap());
+    assert!(outcomes(&results).len() >= 5, "{:?}", outcomes(&results));
+}
