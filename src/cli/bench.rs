@@ -5,8 +5,10 @@ use std::time::Instant;
 
 use clap::Args;
 use navfield::basin::Grid;
+use navfield::engine::simd::Isa;
+use navfield::sweep::paper_world;
 use navfield::world::embedded;
-use navfield::{Agent, Backend, Batch, CpuBackend, Error, Field, FlowParams, Job, Scene};
+use navfield::{Agent, Backend, Batch, CpuBackend, CpuKernel, Error, Field, FlowParams, Job, Scene};
 
 use super::args::FieldArg;
 
@@ -14,15 +16,16 @@ use super::args::FieldArg;
 pub enum BenchBackend {
     All,
     Cpu,
+    Reference,
     Gpu,
 }
 
-/// Run one fixed job (the embedded eight-obstacle world, a grid of starts over the
-/// workspace's bounding square) on each backend and report wall time, agent-steps and
-/// agent-steps per second.
+/// Run one fixed job (the embedded eight-obstacle world, or with --m a world of the paper's
+/// random generator, and a grid of starts over the workspace's bounding square) on each
+/// backend and report wall time, agent-steps and agent-steps per second.
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  navfield bench\n  navfield bench --res 1024 --backend gpu\n  navfield bench --res 8192 --backend gpu --max-steps 20"
+    after_help = "Examples:\n  navfield bench\n  navfield bench --m 32 --backend cpu --peak\n  navfield bench --res 1024 --backend gpu\n  navfield bench --res 8192 --backend gpu --max-steps 20"
 )]
 pub struct BenchArgs {
     /// Grid of N x N starts
@@ -35,17 +38,50 @@ pub struct BenchArgs {
     /// Step budget per agent
     #[arg(long, default_value_t = navfield::consts::DEFAULT_MAX_STEPS)]
     pub max_steps: u32,
-    /// Which backends: all (the CPU and any GPU adapter, software ones included), cpu or gpu
+    /// Which backends: all (the fast CPU kernel, the CPU reference flow and any GPU adapter,
+    /// software ones included), cpu (the fast kernel), reference or gpu
     #[arg(long, value_enum, default_value = "all")]
     pub backend: BenchBackend,
+    /// Instead of the embedded world, the paper's random world with M obstacles (trial 0)
+    #[arg(long)]
+    pub m: Option<u32>,
+    /// Seed of the random world for --m
+    #[arg(long, default_value_t = 1, requires = "m")]
+    pub seed: u64,
+    /// Also measure the machine's arithmetic peak (an FMA loop on every thread)
+    #[arg(long)]
+    pub peak: bool,
+    /// Instruction set of the fast CPU kernel [default: the widest this machine runs]
+    #[arg(long, value_enum)]
+    pub isa: Option<IsaArg>,
 }
 
-fn backends(choice: BenchBackend) -> navfield::Result<Vec<Box<dyn Backend>>> {
-    let mut v: Vec<Box<dyn Backend>> = Vec::new();
-    if choice != BenchBackend::Gpu {
-        v.push(Box::new(CpuBackend::default()));
+#[derive(Clone, Copy, Debug, clap::ValueEnum, PartialEq)]
+pub enum IsaArg {
+    Avx512,
+    Avx2,
+    Baseline,
+}
+
+impl From<IsaArg> for Isa {
+    fn from(i: IsaArg) -> Isa {
+        match i {
+            IsaArg::Avx512 => Isa::Avx512,
+            IsaArg::Avx2 => Isa::Avx2,
+            IsaArg::Baseline => Isa::Baseline,
+        }
     }
-    if choice != BenchBackend::Cpu {
+}
+
+fn backends(choice: BenchBackend, isa: Isa) -> navfield::Result<Vec<Box<dyn Backend>>> {
+    let mut v: Vec<Box<dyn Backend>> = Vec::new();
+    if matches!(choice, BenchBackend::All | BenchBackend::Reference) {
+        v.push(Box::new(CpuBackend::reference()));
+    }
+    if matches!(choice, BenchBackend::All | BenchBackend::Cpu) {
+        v.push(Box::new(CpuBackend::default().with_kernel(CpuKernel::Lanes(isa))));
+    }
+    if matches!(choice, BenchBackend::All | BenchBackend::Gpu) {
         match gpu() {
             Ok(g) => v.push(g),
             Err(e) if choice == BenchBackend::Gpu => return Err(e),
@@ -69,7 +105,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     if !(args.k.is_finite() && args.k > 0.0) {
         return Err(Error::Input(format!("--k must be a positive number, found {}", args.k)).into());
     }
-    let world = embedded::eight();
+    let world = match args.m {
+        Some(m) => paper_world(args.seed, m, 0)?.world,
+        None => embedded::eight(),
+    };
     let r = world.radius0;
     let grid = Grid::planar(-r, r, -r, r, args.res, args.res)?;
     let field = Field::new(args.field.into(), None, args.k);
@@ -77,7 +116,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let agents: Vec<Agent> =
         grid.points().into_iter().map(|start| Agent { scene: 0, job: 0, start }).collect();
     let batch = Batch::new(vec![Scene::from_world(&world)], vec![Job { field, flow }], agents)?;
-    let backends = backends(args.backend)?;
+    let isa = args.isa.map_or_else(Isa::best, Isa::from);
+    if !isa.available() {
+        return Err(Error::Input(format!("--isa {}: this machine cannot run it", isa.name())).into());
+    }
+    let backends = backends(args.backend, isa)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "job: world {} ({} obstacles), field {}, outer barrier {}, k {}, {}x{} starts, max {} steps",
@@ -91,8 +134,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         flow.max_steps
     );
     println!("machine: {cores} cores");
+    if args.peak {
+        match super::peak::measure(cores) {
+            Some((flops, isa)) => println!("measured peak: {flops:.4e} flop/s ({isa}, {cores} threads)"),
+            None => println!("measured peak: no hardware FMA found"),
+        }
+    }
     println!(
-        "{:<48} {:>10} {:>10} {:>14} {:>14}",
+        "{:<52} {:>10} {:>10} {:>14} {:>14}",
         "backend", "agents", "wall s", "agent-steps", "agent-steps/s"
     );
     for b in backends {
@@ -101,7 +150,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         let wall = started.elapsed().as_secs_f64();
         let steps: u64 = results.iter().map(|r| u64::from(r.steps)).sum();
         println!(
-            "{:<48} {:>10} {:>10.3} {:>14} {:>14.4e}",
+            "{:<52} {:>10} {:>10.3} {:>14} {:>14.4e}",
             b.name(),
             results.len(),
             wall,

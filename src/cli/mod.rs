@@ -6,6 +6,7 @@ mod bench;
 mod check;
 mod devices;
 mod output;
+mod peak;
 mod random;
 mod simulate;
 
