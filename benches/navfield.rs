@@ -32,13 +32,16 @@ fn field_evaluation(c: &mut Criterion) {
 
 /// The CPU reference flow, the fast CPU kernel, and the GPU where an adapter exists.
 fn backends() -> Vec<Box<dyn Backend>> {
-    let mut v: Vec<Box<dyn Backend>> =
-        vec![Box::new(CpuBackend::reference()), Box::new(CpuBackend::default())];
+    let v: Vec<Box<dyn Backend>> = vec![Box::new(CpuBackend::reference()), Box::new(CpuBackend::default())];
     #[cfg(feature = "gpu")]
-    match navfield::engine::gpu::GpuBackend::new() {
-        Ok(g) => v.push(Box::new(g)),
-        Err(e) => eprintln!("note: GPU benches skipped: {e}"),
-    }
+    let v = {
+        let mut v = v;
+        match navfield::engine::gpu::GpuBackend::new() {
+            Ok(g) => v.push(Box::new(g)),
+            Err(e) => eprintln!("note: GPU benches skipped: {e}"),
+        }
+        v
+    };
     v
 }
 

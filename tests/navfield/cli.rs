@@ -357,3 +357,24 @@ fn devices_and_bench_run() {
     assert!(cols[cols.len() - 2].parse::<u64>().unwrap() > 0);
     assert_refused(&navfield(&["bench", "--res", "0"]), "--res");
 }
+
+#[test]
+fn bench_runs_the_fast_kernel_and_the_reference_on_a_random_world() {
+    let o = navfield(&["bench", "--res", "24", "--m", "5", "--backend", "reference", "--max-steps", "300"]);
+    let reference = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = navfield(&["bench", "--res", "24", "--m", "5", "--backend", "cpu", "--max-steps", "300"]);
+    let lanes = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(lanes.contains("paper-random m=5 seed=1") && lanes.contains("(5 obstacles)"), "{lanes}");
+    // The agent-steps column: the two CPU kernels take exactly the same steps.
+    let steps = |out: &str, prefix: &str| -> u64 {
+        let row = out.lines().find(|l| l.starts_with(prefix)).unwrap_or_else(|| panic!("{out}"));
+        let cols: Vec<&str> = row.split_whitespace().collect();
+        cols[cols.len() - 2].parse().unwrap()
+    };
+    let s = steps(&reference, "cpu, f64 reference");
+    assert!(s > 0);
+    assert_eq!(s, steps(&lanes, "cpu, f64 lanes"));
+    assert_refused(&navfield(&["bench", "--seed", "3"]), "required arguments");
+}
