@@ -8,6 +8,7 @@ mod check;
 mod demo;
 mod devices;
 mod field;
+mod peak;
 mod random;
 mod simulate;
 mod sweep;

@@ -8,6 +8,7 @@ mod flow;
 mod geometry;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod lanes;
 mod pictures;
 mod shaders;
 mod sweep;
