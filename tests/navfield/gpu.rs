@@ -21,7 +21,12 @@ pub fn gpu() -> Option<GpuBackend> {
             if std::env::var("NAVFIELD_REQUIRE_GPU").is_ok_and(|v| v == "1") {
                 panic!("NAVFIELD_REQUIRE_GPU=1 but no GPU backend: {e}");
             }
-            eprintln!("note: skipping a GPU test: {e}");
+            // Straight to stderr, past the test harness's capture, once per run.
+            static NOTE: std::sync::Once = std::sync::Once::new();
+            NOTE.call_once(|| {
+                use std::io::Write;
+                let _ = writeln!(std::io::stderr(), "note: skipping the GPU tests: {e}");
+            });
             None
         }
     }
