@@ -84,10 +84,47 @@ const BLOCK: usize = 1 << 18;
 /// a trapped agent oscillates within a few steps of its minimum.
 const CLUSTER_RADIUS_ETAS: f64 = 25.0;
 
+/// Probes of a candidate attractor start this many step sizes from it.
+const PROBE_ETAS: f64 = 10.0;
+
+/// Unit directions to probe around a point: 8 in the plane in 2-D, the 6 axis and 8 diagonal
+/// directions in 3-D.
+fn probe_directions(dim: usize, axes: (usize, usize)) -> Vec<[f64; 3]> {
+    if dim == 2 {
+        return (0..8)
+            .map(|j| {
+                let a = std::f64::consts::FRAC_PI_4 * j as f64 + 0.3;
+                let mut d = [0.0; 3];
+                d[axes.0] = a.cos();
+                d[axes.1] = a.sin();
+                d
+            })
+            .collect();
+    }
+    let mut v = Vec::new();
+    for i in 0..3 {
+        for s in [1.0, -1.0] {
+            let mut d = [0.0; 3];
+            d[i] = s;
+            v.push(d);
+        }
+    }
+    let c = 1.0 / 3f64.sqrt();
+    for sx in [c, -c] {
+        for sy in [c, -c] {
+            for sz in [c, -c] {
+                v.push([sx, sy, sz]);
+            }
+        }
+    }
+    v
+}
+
 /// A spurious attractor: where stalled agents gather.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Attractor {
-    /// 1, 2, ... by decreasing basin size; the target is attractor 0.
+    /// 1, 2, ... by decreasing basin size; the target is attractor 0. Only points that take
+    /// back most agents started around them count: a saddle's stable manifold does not.
     pub id: u32,
     /// The mean end point of its stalled agents, padded to 3-D.
     pub position: [f64; 3],
@@ -163,6 +200,7 @@ impl BasinMap {
             progress(first + count);
         }
         map.cluster_stalled();
+        map.keep_stable_attractors(&scene, backend)?;
         map.wall_seconds = started.elapsed().as_secs_f64();
         Ok(map)
     }
@@ -207,6 +245,62 @@ impl BasinMap {
                 Attractor { id, position: sum.map(|s| s / n), pixels: members.len() }
             })
             .collect();
+    }
+
+    /// Drops the clusters that are not attractors: agents can also come to rest on the
+    /// stable manifold of a saddle (a start exactly on a symmetry axis stays on it). Each
+    /// cluster is probed from points `PROBE_ETAS` step sizes around it; an attractor takes
+    /// most of them back. Pixels of dropped clusters stay `stalled`, with attractor -1.
+    fn keep_stable_attractors(&mut self, scene: &Scene, backend: &dyn Backend) -> Result<()> {
+        if self.attractors.is_empty() {
+            return Ok(());
+        }
+        let rho = PROBE_ETAS * self.flow.eta;
+        let dirs = probe_directions(self.dim, self.grid.axes);
+        let mut agents = Vec::new();
+        let mut owner = Vec::new();
+        for (k, a) in self.attractors.iter().enumerate() {
+            for d in &dirs {
+                let start: [f64; 3] = std::array::from_fn(|i| a.position[i] + rho * d[i]);
+                let free = match self.dim {
+                    2 => crate::flow::in_free_space(&[start[0], start[1]], scene),
+                    _ => crate::flow::in_free_space(&start, scene),
+                };
+                if free {
+                    agents.push(Agent { scene: 0, job: 0, start });
+                    owner.push(k);
+                }
+            }
+        }
+        let batch =
+            Batch::new(vec![scene.clone()], vec![Job { field: self.field, flow: self.flow }], agents)?;
+        let results = backend.run(&batch)?;
+        let radius = CLUSTER_RADIUS_ETAS * self.flow.eta;
+        let mut tried = vec![0usize; self.attractors.len()];
+        let mut back = vec![0usize; self.attractors.len()];
+        for (r, &k) in results.iter().zip(&owner) {
+            tried[k] += 1;
+            let p = &self.attractors[k].position;
+            let d2: f64 = (0..3).map(|i| (r.position[i] - p[i]).powi(2)).sum();
+            if r.outcome == Outcome::Stalled && d2 < radius * radius {
+                back[k] += 1;
+            }
+        }
+        let old = std::mem::take(&mut self.attractors);
+        let mut renumber = vec![-1i32; old.len() + 1];
+        for (k, mut a) in old.into_iter().enumerate() {
+            if tried[k] > 0 && 2 * back[k] > tried[k] {
+                a.id = self.attractors.len() as u32 + 1;
+                renumber[k + 1] = a.id as i32;
+                self.attractors.push(a);
+            }
+        }
+        for v in &mut self.attractor {
+            if *v > 0 {
+                *v = renumber[*v as usize];
+            }
+        }
+        Ok(())
     }
 
     /// Pixels whose centre is in free space (every outcome but `invalid-start`).

@@ -93,6 +93,16 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     for o in [Outcome::Obstacle, Outcome::Boundary, Outcome::StepLimit] {
         entries.push((failure_colour(o), format!("{}  {:.1}%", o.name(), 100.0 * share(o))));
     }
+    let at_saddles = map
+        .attractor
+        .iter()
+        .zip(&map.labels)
+        .filter(|(a, l)| **a < 0 && u32::from(**l) == Outcome::Stalled.code())
+        .count();
+    if at_saddles > 0 {
+        let f = at_saddles as f64 / map.free_pixels().max(1) as f64;
+        entries.push((failure_colour(Outcome::Stalled), format!("stalled at a saddle  {:.2}%", 100.0 * f)));
+    }
     canvas.legend(title, &entries);
     canvas.img
 }

@@ -102,3 +102,18 @@ fn attractor_ids_match_the_labels() {
     // Sorted by basin size.
     assert!(m.attractors.windows(2).all(|w| w[0].pixels >= w[1].pixels));
 }
+
+#[test]
+fn agents_resting_on_a_saddle_make_no_attractor() {
+    // An odd grid has a column on the symmetry axis x = 0: the corrected flow from there
+    // stays on the axis and comes to rest at the saddle behind the obstacle.
+    let world = load("worlds/flat.toml");
+    let m = map(&world, FieldKind::Corrected, 10.0, 41);
+    let stalled = m.labels.iter().filter(|&&l| u32::from(l) == Outcome::Stalled.code()).count();
+    assert!(stalled > 0, "no agent came to rest on the axis");
+    assert!(m.attractors.is_empty(), "{:?}", m.attractors);
+    assert!(m.attractor.iter().all(|&a| a <= 0));
+    // The navigation field's minimum on the same axis is an attractor.
+    let nav = map(&world, FieldKind::Navigation, 10.0, 41);
+    assert_eq!(nav.attractors.len(), 1);
+}
