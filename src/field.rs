@@ -116,10 +116,6 @@ impl Scene {
                 .collect(),
         }
     }
-
-    pub fn point<const N: usize>(&self, v: &[f64; 3]) -> [f64; N] {
-        std::array::from_fn(|d| v[d])
-    }
 }
 
 fn sub<const N: usize>(x: &[f64; N], c: &[f64; 3]) -> [f64; N] {

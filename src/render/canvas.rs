@@ -4,7 +4,7 @@
 use ab_glyph::{FontRef, PxScale};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{
-    draw_filled_circle_mut, draw_filled_rect_mut, draw_line_segment_mut, draw_text_mut, text_size,
+    draw_filled_circle_mut, draw_filled_rect_mut, draw_line_segment_mut, draw_text_mut,
 };
 use imageproc::rect::Rect;
 use nalgebra::DVector;
@@ -150,10 +150,6 @@ impl Canvas {
 
     pub fn text(&mut self, x: i32, y: i32, size: f32, colour: Rgb<u8>, s: &str) {
         draw_text_mut(&mut self.img, colour, x, y, PxScale::from(size), &self.font, s);
-    }
-
-    pub fn text_width(&self, size: f32, s: &str) -> u32 {
-        text_size(PxScale::from(size), &self.font, s).0
     }
 
     /// Font size for labels on this picture.
