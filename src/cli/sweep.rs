@@ -267,7 +267,17 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let is_done =
         |k: &navfield::sweep::trials::RowKey| done.binary_search_by(|r| r.key().canonical_cmp(k)).is_ok();
     for (n, chunk) in units.chunks(per_chunk).enumerate() {
-        let new = run_units(&plan, chunk, &is_done, backend.as_ref())?;
+        let new = match run_units(&plan, chunk, &is_done, backend.as_ref()) {
+            Ok(new) => new,
+            Err(e) => {
+                // A journal with no rows helps no resume: leave nothing behind.
+                if rows.is_empty() {
+                    drop(w);
+                    let _ = std::fs::remove_file(&partial);
+                }
+                return Err(e.into());
+            }
+        };
         for r in &new {
             writeln!(w, "{}", r.line(with_eta)).map_err(|e| Error::io(&partial, e))?;
         }

@@ -246,11 +246,15 @@ fn sweep_writes_its_plot_and_refuses_bad_input() {
         (vec!["sweep", "--m", "two", "--out", &p("x.csv")], "--m"),
         (vec!["sweep", "--trials", "0", "--out", &p("x.csv")], "--trials"),
         (vec!["sweep", "--fields", "gradient", "--out", &p("x.csv")], "gradient"),
+        (
+            vec!["sweep", "--m", "300", "--trials", "1", "--backend", "cpu", "--out", &p("x.csv")],
+            "do not fit",
+        ),
     ] {
         let o = navfield(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(mention) && err.lines().count() == 1, "{err}");
-        assert!(!Path::new(&p("x.csv")).exists());
+        assert!(!Path::new(&p("x.csv")).exists() && !Path::new(&p("x.csv.partial")).exists());
     }
 }
