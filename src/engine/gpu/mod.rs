@@ -51,6 +51,22 @@ struct SceneBuffers {
     jobs: wgpu::Buffer,
 }
 
+impl SceneBuffers {
+    /// Every entry module binds its parameters at 0 and the scene data at 1 to 3; `rest`
+    /// holds its own buffers.
+    fn bind(
+        &self,
+        ctx: &GpuContext,
+        pipeline: &wgpu::ComputePipeline,
+        params: &wgpu::Buffer,
+        rest: &[(u32, &wgpu::Buffer)],
+    ) -> wgpu::BindGroup {
+        let mut entries = vec![(0, params), (1, &self.worlds), (2, &self.obstacles), (3, &self.jobs)];
+        entries.extend_from_slice(rest);
+        bind(ctx, pipeline, &entries)
+    }
+}
+
 fn pipeline(ctx: &GpuContext, source: &str, entry: &str) -> wgpu::ComputePipeline {
     let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(entry),
@@ -181,18 +197,7 @@ impl GpuBackend {
         let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(states));
         let live = ctx.storage_buffer("live", &[0u8; 4]);
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
-        let group = bind(
-            ctx,
-            &self.advance,
-            &[
-                (0, &params),
-                (1, &scenes.worlds),
-                (2, &scenes.obstacles),
-                (3, &scenes.jobs),
-                (4, &agents),
-                (5, &live),
-            ],
-        );
+        let group = scenes.bind(ctx, &self.advance, &params, &[(4, &agents), (5, &live)]);
         Tile { agents, live, params, group }
     }
 
@@ -308,17 +313,7 @@ impl GpuBackend {
             });
             let (pipe, group) = match raster {
                 Some(_) => {
-                    let g = bind(
-                        ctx,
-                        &self.raster,
-                        &[
-                            (0, &params),
-                            (1, &scenes.worlds),
-                            (2, &scenes.obstacles),
-                            (3, &scenes.jobs),
-                            (5, &samples),
-                        ],
-                    );
+                    let g = scenes.bind(ctx, &self.raster, &params, &[(5, &samples)]);
                     (&self.raster, g)
                 }
                 None => {
@@ -327,18 +322,7 @@ impl GpuBackend {
                         .map(|x| [x[0] as f32, x[1] as f32, x[2] as f32, 0.0])
                         .collect();
                     let pbuf = ctx.storage_buffer("points", bytemuck::cast_slice(&pts));
-                    let g = bind(
-                        ctx,
-                        &self.sample,
-                        &[
-                            (0, &params),
-                            (1, &scenes.worlds),
-                            (2, &scenes.obstacles),
-                            (3, &scenes.jobs),
-                            (4, &pbuf),
-                            (5, &samples),
-                        ],
-                    );
+                    let g = scenes.bind(ctx, &self.sample, &params, &[(4, &pbuf), (5, &samples)]);
                     (&self.sample, g)
                 }
             };
