@@ -64,7 +64,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         let f = field_h(s.pos, w, job);
-        s.pos = normalized_step(s.pos, f.h, eps_over_p(job.eps, f.p), job.eta);
+        s.pos = normalized_step(s.pos, f.h, eps_over_p(job.eps, f.inv_p), job.eta);
         s.steps = s.steps + 1u;
     }
     s.anchor = stall.anchor;

@@ -1,6 +1,6 @@
 // The two navigation fields in f32: pure functions only, mirroring src/field.rs and
 // src/flow.rs function for function (same names, same argument order, same factored form,
-// DESIGN.md §1). Constants (OUTCOME_*, SCALE_EXP, STALL_*) come from the generated prelude.
+// DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, STALL_*) come from the generated prelude.
 //
 // The obstacle data is read from `obstacles`, an array<Obstacle> that the entry module
 // declares: WGSL cannot pass a storage array to a function.
@@ -51,7 +51,7 @@ struct ScaledProduct {
 
 struct FactoredField {
     h: vec3<f32>,
-    p: ScaledProduct,
+    inv_p: ScaledProduct,
 }
 
 struct StallState {
@@ -87,60 +87,97 @@ fn f0(x: vec3<f32>, w: World) -> f32 {
     return dot(d, mat_vec(w.q0, w.q1, w.q2, d));
 }
 
+// The mantissa's binary exponent moved into `exponent`: mantissa in [1, 2).
+fn normalize(p: ScaledProduct) -> ScaledProduct {
+    let parts = frexp(p.mantissa);
+    return ScaledProduct(2.0 * parts.fract, p.exponent + parts.exp - 1);
+}
+
 fn scaled_mul(p: ScaledProduct, factor: f32) -> ScaledProduct {
-    let up = ldexp(1.0, SCALE_EXP);
-    let down = ldexp(1.0, -SCALE_EXP);
-    var m = p.mantissa * factor;
-    var e = p.exponent;
-    if m > up {
-        m = m * down;
-        e = e + SCALE_EXP;
-    } else if m < down {
-        m = m * up;
-        e = e - SCALE_EXP;
+    return normalize(ScaledProduct(p.mantissa * factor, p.exponent));
+}
+
+// 1 / (a b) when a b lies within 2^±PAIR_EXP (then 1/a = b / (a b), 1/b = a / (a b)), else 0:
+// the pair is divided factor by factor.
+fn pair_reciprocal(a: f32, b: f32) -> f32 {
+    let p = a * b;
+    if p >= ldexp(1.0, -PAIR_EXP) && p <= ldexp(1.0, PAIR_EXP) {
+        return 1.0 / p;
     }
-    return ScaledProduct(m, e);
+    return 0.0;
 }
 
-fn eps_over_p(eps: f32, p: ScaledProduct) -> f32 {
-    return ldexp(eps / p.mantissa, -p.exponent);
+// eps / P from 1/P = mantissa 2^exponent, the exponent applied in two halves that are
+// normal f32 exponents.
+fn eps_over_p(eps: f32, inv_p: ScaledProduct) -> f32 {
+    let e = clamp(inv_p.exponent, -250, 250);
+    let half = e >> 1u;
+    return ldexp(ldexp(eps * inv_p.mantissa, half), e - half);
 }
 
+// The repulsive term of one factor with reciprocal q.
+fn add_repulsion(x: vec3<f32>, ob: Obstacle, q: f32, kind: u32) -> vec3<f32> {
+    if kind == FIELD_NAVIGATION {
+        return mat_vec(ob.a0, ob.a1, ob.a2, x - ob.center) * q;
+    }
+    return (x - ob.center) * q;
+}
+
+// h and 1/P; the reciprocals in pairs of obstacles, 1/P normalized after every PAIR_GROUP
+// pairs, as src/field.rs takes them.
 fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
     let f = f0(x, w);
-    var p = ScaledProduct(1.0, 0);
+    var inv_p = ScaledProduct(1.0, 0);
     var rep = vec3<f32>(0.0);
+    let count = w.obstacle_count / 2u;
+    for (var n = 0u; n < count; n++) {
+        let oa = obstacles[w.obstacle_start + 2u * n];
+        let ob = obstacles[w.obstacle_start + 2u * n + 1u];
+        let a = beta_i(x, oa);
+        let b = beta_i(x, ob);
+        let r = pair_reciprocal(a, b);
+        var qa: f32;
+        var qb: f32;
+        if r != 0.0 {
+            inv_p.mantissa = inv_p.mantissa * r;
+            qa = b * r;
+            qb = a * r;
+        } else {
+            qa = 1.0 / a;
+            qb = 1.0 / b;
+            inv_p = scaled_mul(scaled_mul(normalize(inv_p), qa), qb);
+        }
+        if n % PAIR_GROUP == PAIR_GROUP - 1u || n + 1u == count {
+            inv_p = normalize(inv_p);
+        }
+        rep = rep + add_repulsion(x, oa, qa, job.kind);
+        rep = rep + add_repulsion(x, ob, qb, job.kind);
+    }
+    if w.obstacle_count % 2u == 1u {
+        let ol = obstacles[w.obstacle_start + w.obstacle_count - 1u];
+        let q = 1.0 / beta_i(x, ol);
+        inv_p = scaled_mul(inv_p, q);
+        rep = rep + add_repulsion(x, ol, q, job.kind);
+    }
+    if job.outer_barrier != 0u {
+        let q0 = 1.0 / beta0(x, w);
+        if job.kind == FIELD_NAVIGATION {
+            // grad beta0 / beta0 = -2 (x - c0) / beta0
+            rep = rep + (-2.0 * (x - w.center0)) * q0;
+        } else {
+            rep = rep - (x - w.center0) * q0;
+        }
+        inv_p = scaled_mul(inv_p, q0);
+    }
     var h: vec3<f32>;
     if job.kind == FIELD_NAVIGATION {
         // -grad f0 = -2 Q (x - x*)
         h = -2.0 * mat_vec(w.q0, w.q1, w.q2, x - w.target_pos);
-        for (var i = 0u; i < w.obstacle_count; i++) {
-            let ob = obstacles[w.obstacle_start + i];
-            let b = beta_i(x, ob);
-            rep = rep + mat_vec(ob.a0, ob.a1, ob.a2, x - ob.center) / b;
-            p = scaled_mul(p, b);
-        }
-        if job.outer_barrier != 0u {
-            let b0 = beta0(x, w);
-            rep = rep + (-2.0 * (x - w.center0)) / b0;
-            p = scaled_mul(p, b0);
-        }
     } else {
         h = -(x - w.target_pos);
-        for (var i = 0u; i < w.obstacle_count; i++) {
-            let ob = obstacles[w.obstacle_start + i];
-            let b = beta_i(x, ob);
-            rep = rep + (x - ob.center) / b;
-            p = scaled_mul(p, b);
-        }
-        if job.outer_barrier != 0u {
-            let b0 = beta0(x, w);
-            rep = rep - (x - w.center0) / b0;
-            p = scaled_mul(p, b0);
-        }
     }
-    let coef = f / job.k;
-    return FactoredField(h + coef * rep, p);
+    let coef = f * (1.0 / job.k);
+    return FactoredField(h + coef * rep, inv_p);
 }
 
 fn normalized_step(x: vec3<f32>, h: vec3<f32>, eps_p: f32, eta: f32) -> vec3<f32> {
@@ -182,7 +219,7 @@ fn in_free_space(x: vec3<f32>, w: World) -> bool {
 // The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
 fn outcome_at(x: vec3<f32>, w: World, tol: f32) -> vec2<u32> {
     let d = x - w.target_pos;
-    if sqrt(dot(d, d)) < tol {
+    if dot(d, d) < tol * tol {
         return vec2<u32>(OUTCOME_CONVERGED, NO_OBSTACLE);
     }
     if beta0(x, w) <= 0.0 {
@@ -215,6 +252,6 @@ fn field_sample(x: vec3<f32>, w: World, job: Job) -> FieldSample {
     }
     let f = field_h(x, w, job);
     let n = length(f.h);
-    let log_norm = log(n) + log(f.p.mantissa) + f32(f.p.exponent) * 0.6931471805599453;
+    let log_norm = log(n) - (log(f.inv_p.mantissa) + f32(f.inv_p.exponent) * 0.6931471805599453);
     return FieldSample(f.h / n, log_norm, log_phi(x, w, job), 1u, 0u, 0u);
 }

@@ -23,10 +23,17 @@ pub const STALL_RADIUS_ETAS: f64 = 4.0;
 /// ... for this many consecutive windows is trapped at a spurious equilibrium.
 pub const STALL_WINDOWS: u32 = 5;
 
-/// The running product of barrier factors is kept within `[2^-SCALE_EXP, 2^SCALE_EXP]` by
-/// exact power-of-two rescaling, so it neither overflows nor underflows (f32 on the GPU
-/// included) and `eps / P` is recovered exactly from mantissa and exponent.
-pub const SCALE_EXP: i32 = 64;
+/// Two obstacle factors `a`, `b` share one division, `1/a = b / (a b)`, when `a b` lies
+/// within `[2^-PAIR_EXP, 2^PAIR_EXP]` (f64), about 1e-60 to 1e60: every pair in worlds of
+/// sensible size does. Other pairs are divided factor by factor.
+pub const PAIR_EXP: i32 = 200;
+/// That many pair reciprocals multiply into `1/P` (its mantissa normalized into `[1, 2)`)
+/// before it is normalized again: `2^(1 + PAIR_GROUP * PAIR_EXP)` and its inverse stay
+/// within f64's normal range.
+pub const PAIR_GROUP: usize = 4;
+/// The same two for the GPU's f32, whose normal range ends at `2^±126`.
+pub const PAIR_EXP_F32: i32 = 60;
+pub const PAIR_GROUP_F32: u32 = 2;
 
 /// The outcome of an agent that is still moving (GPU state buffers only).
 pub const OUTCOME_LIVE: u32 = u32::MAX;
@@ -57,12 +64,13 @@ pub fn wgsl_prelude() -> String {
         ("STALL_WINDOW", STALL_WINDOW),
         ("STALL_WINDOWS", STALL_WINDOWS),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE),
+        ("PAIR_GROUP", PAIR_GROUP_F32),
     ];
     let mut s = String::from("// Generated from src/consts.rs.\n");
     for (name, v) in u {
         s += &format!("const {name}: u32 = {v}u;\n");
     }
     s += &format!("const STALL_RADIUS_ETAS: f32 = {STALL_RADIUS_ETAS:?};\n");
-    s += &format!("const SCALE_EXP: i32 = {SCALE_EXP}i;\n");
+    s += &format!("const PAIR_EXP: i32 = {PAIR_EXP_F32}i;\n");
     s
 }

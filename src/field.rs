@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::consts::SCALE_EXP;
+use crate::consts::{PAIR_EXP, PAIR_GROUP};
 use crate::world::World;
 
 /// Which field the agent follows.
@@ -162,101 +162,151 @@ pub fn f0<const N: usize>(x: &[f64; N], scene: &Scene) -> f64 {
     dot(&d, &mat_vec(&scene.q, &d))
 }
 
-/// A product of positive factors as `mantissa * 2^exponent`, the mantissa kept within
-/// `[2^-SCALE_EXP, 2^SCALE_EXP]` by exact power-of-two rescaling.
+/// A product of positive factors as `mantissa * 2^exponent`, the mantissa brought back into
+/// `[1, 2)` by exact power-of-two rescaling, so that the product neither overflows nor
+/// underflows however many factors it has.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScaledProduct {
     pub mantissa: f64,
     pub exponent: i32,
 }
 
-/// `2^SCALE_EXP` and its inverse, exact.
-pub(crate) const SCALE_UP: f64 = (1u128 << SCALE_EXP) as f64;
-pub(crate) const SCALE_DOWN: f64 = 1.0 / SCALE_UP;
+impl ScaledProduct {
+    pub const ONE: ScaledProduct = ScaledProduct { mantissa: 1.0, exponent: 0 };
+}
+
+/// `2^e` for a normal exponent (`-1022 <= e <= 1023`), exact.
+pub(crate) const fn pow2(e: i32) -> f64 {
+    f64::from_bits(((1023 + e) as u64) << 52)
+}
+
+/// A pair of factors shares one division when its product lies within `[PAIR_MIN, PAIR_MAX]`.
+pub(crate) const PAIR_MAX: f64 = pow2(PAIR_EXP);
+pub(crate) const PAIR_MIN: f64 = pow2(-PAIR_EXP);
+/// `eps_over_p` clamps the exponent here: beyond it `eps / P` is 0 or infinite for any `eps`
+/// within `2^-900..2^900`, and each half of the clamped exponent is a normal one.
+pub(crate) const EXPONENT_CLAMP: i32 = 2000;
+
+const FRACTION_BITS: u64 = (1 << 52) - 1;
+
+/// Moves the mantissa's binary exponent into `exponent`, read off its bits: exact, with no
+/// branch and no loop. The mantissa must be positive and normal, as products of factors of
+/// sensible size are; another one reads as its sign-less fraction bits at its exponent
+/// field (a zero as `2^-1023`), which only matters where `eps / P` is 0 or infinite anyway.
+pub fn normalize(p: ScaledProduct) -> ScaledProduct {
+    let bits = p.mantissa.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    ScaledProduct {
+        mantissa: f64::from_bits((bits & FRACTION_BITS) | (1023 << 52)),
+        exponent: p.exponent + (biased - 1023),
+    }
+}
 
 /// Multiplies a factor into the running product.
 pub fn scaled_mul(p: ScaledProduct, factor: f64) -> ScaledProduct {
-    let mut m = p.mantissa * factor;
-    let mut e = p.exponent;
-    if m > SCALE_UP {
-        m *= SCALE_DOWN;
-        e += SCALE_EXP;
-    } else if m < SCALE_DOWN {
-        m *= SCALE_UP;
-        e -= SCALE_EXP;
-    }
-    ScaledProduct { mantissa: m, exponent: e }
+    normalize(ScaledProduct { mantissa: p.mantissa * factor, exponent: p.exponent })
 }
 
-/// `eps / P` for `P = mantissa * 2^exponent`, without forming `P`. It underflows to 0
-/// harmlessly where `P` is huge.
-pub fn eps_over_p(eps: f64, p: ScaledProduct) -> f64 {
-    let mut v = eps / p.mantissa;
-    let mut e = p.exponent;
-    while e > 0 {
-        v *= SCALE_DOWN;
-        e -= SCALE_EXP;
-    }
-    while e < 0 {
-        v *= SCALE_UP;
-        e += SCALE_EXP;
-    }
-    v
+/// `1 / (a b)` when `a b` lies within `[2^-PAIR_EXP, 2^PAIR_EXP]`: then `1/a = b / (a b)` and
+/// `1/b = a / (a b)` cost one division for two, and `PAIR_GROUP` such reciprocals multiply
+/// into a normalized product without leaving the normal range. `None` otherwise (a factor
+/// out of every realistic range, or not positive), and the pair is divided factor by factor.
+pub fn pair_reciprocal(a: f64, b: f64) -> Option<f64> {
+    let p = a * b;
+    (PAIR_MIN..=PAIR_MAX).contains(&p).then(|| 1.0 / p)
 }
 
-/// The field in factored form `g = P h` (DESIGN.md §1): returns `h` and `P`. Valid in free
+/// `eps / P` from `1/P = mantissa * 2^exponent`, without forming `P`: the exponent is applied
+/// in two exact halves. It underflows to 0 harmlessly where `P` is huge.
+pub fn eps_over_p(eps: f64, inv_p: ScaledProduct) -> f64 {
+    let e = inv_p.exponent.clamp(-EXPONENT_CLAMP, EXPONENT_CLAMP);
+    let half = e >> 1;
+    eps * inv_p.mantissa * pow2(half) * pow2(e - half)
+}
+
+/// The repulsive term of one factor with reciprocal `q`: `A_i (x - c_i) q` for the
+/// navigation field, `(x - c_i) q` for the corrected one.
+fn add_repulsion<const N: usize>(
+    rep: &mut [f64; N],
+    x: &[f64; N],
+    ob: &ObstacleData,
+    q: f64,
+    kind: FieldKind,
+) {
+    let d = sub(x, &ob.center);
+    let v = match kind {
+        FieldKind::Navigation => mat_vec(&ob.a, &d),
+        FieldKind::Corrected => d,
+    };
+    for i in 0..N {
+        rep[i] += v[i] * q;
+    }
+}
+
+/// The field in factored form `g = P h` (DESIGN.md §1): returns `h` and `1/P`. Valid in free
 /// space, where every factor of `P` is positive.
+///
+/// The factors' reciprocals are taken two obstacles at a time (`pair_reciprocal`, one
+/// division per pair), and `1/P` is their product, normalized after every `PAIR_GROUP` pairs;
+/// an odd last obstacle and the workspace factor are divided alone. The fast CPU kernel does
+/// exactly these operations in this order.
 pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([f64; N], ScaledProduct) {
     let f = f0(x, scene);
-    let mut p = ScaledProduct { mantissa: 1.0, exponent: 0 };
+    let mut inv_p = ScaledProduct::ONE;
     // `rep` collects the repulsive sum in brackets, `h` the attractive term.
     let mut rep = [0.0; N];
-    let mut h: [f64; N];
-    match field.kind {
-        FieldKind::Navigation => {
-            // -grad f0 = -2 Q (x - x*)
-            let qd = mat_vec(&scene.q, &sub(x, &scene.target));
-            h = std::array::from_fn(|d| -2.0 * qd[d]);
-            for ob in &scene.obstacles {
-                let b = beta_i(x, ob);
-                let ad = mat_vec(&ob.a, &sub(x, &ob.center));
-                for d in 0..N {
-                    rep[d] += ad[d] / b;
-                }
-                p = scaled_mul(p, b);
+    let pairs = scene.obstacles.chunks_exact(2);
+    let last = pairs.remainder();
+    let count = pairs.len();
+    for (n, pair) in pairs.enumerate() {
+        let (a, b) = (beta_i(x, &pair[0]), beta_i(x, &pair[1]));
+        let (qa, qb) = match pair_reciprocal(a, b) {
+            Some(r) => {
+                inv_p.mantissa *= r;
+                (b * r, a * r)
             }
-            if field.outer_barrier {
-                let b0 = beta0(x, scene);
-                let d0 = sub(x, &scene.center0);
-                for d in 0..N {
-                    rep[d] += -2.0 * d0[d] / b0;
-                }
-                p = scaled_mul(p, b0);
+            None => {
+                let (qa, qb) = (1.0 / a, 1.0 / b);
+                inv_p = scaled_mul(scaled_mul(normalize(inv_p), qa), qb);
+                (qa, qb)
             }
+        };
+        if n % PAIR_GROUP == PAIR_GROUP - 1 || n + 1 == count {
+            inv_p = normalize(inv_p);
         }
-        FieldKind::Corrected => {
-            h = std::array::from_fn(|d| -(x[d] - scene.target[d]));
-            for ob in &scene.obstacles {
-                let b = beta_i(x, ob);
-                for d in 0..N {
-                    rep[d] += (x[d] - ob.center[d]) / b;
-                }
-                p = scaled_mul(p, b);
-            }
-            if field.outer_barrier {
-                let b0 = beta0(x, scene);
-                for d in 0..N {
-                    rep[d] -= (x[d] - scene.center0[d]) / b0;
-                }
-                p = scaled_mul(p, b0);
-            }
-        }
+        add_repulsion(&mut rep, x, &pair[0], qa, field.kind);
+        add_repulsion(&mut rep, x, &pair[1], qb, field.kind);
     }
-    let coef = f / field.k;
+    for ob in last {
+        let q = 1.0 / beta_i(x, ob);
+        inv_p = scaled_mul(inv_p, q);
+        add_repulsion(&mut rep, x, ob, q, field.kind);
+    }
+    if field.outer_barrier {
+        let q0 = 1.0 / beta0(x, scene);
+        let d0 = sub(x, &scene.center0);
+        for d in 0..N {
+            match field.kind {
+                // grad beta0 / beta0 = -2 (x - c0) / beta0
+                FieldKind::Navigation => rep[d] += -2.0 * d0[d] * q0,
+                FieldKind::Corrected => rep[d] -= d0[d] * q0,
+            }
+        }
+        inv_p = scaled_mul(inv_p, q0);
+    }
+    let mut h: [f64; N] = match field.kind {
+        // -grad f0 = -2 Q (x - x*)
+        FieldKind::Navigation => {
+            let qd = mat_vec(&scene.q, &sub(x, &scene.target));
+            std::array::from_fn(|d| -2.0 * qd[d])
+        }
+        FieldKind::Corrected => std::array::from_fn(|d| -(x[d] - scene.target[d])),
+    };
+    let coef = f * (1.0 / field.k);
     for d in 0..N {
         h[d] += coef * rep[d];
     }
-    (h, p)
+    (h, inv_p)
 }
 
 /// The paper's normalized step `x + eta g / (|g| + eps)`, written as
@@ -295,18 +345,18 @@ pub struct FieldSample {
     pub log_phi: f64,
 }
 
-/// The field's direction and `log |g| = log |h| + log P` at `x`, and `log phi_k`.
+/// The field's direction and `log |g| = log |h| - log (1/P)` at `x`, and `log phi_k`.
 pub fn field_sample<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> FieldSample {
     let free = beta0(x, scene) > 0.0 && scene.obstacles.iter().all(|ob| beta_i(x, ob) > 0.0);
     if !free {
         return FieldSample { free, direction: [f64::NAN; 3], log_norm: f64::NAN, log_phi: f64::NAN };
     }
-    let (h, p) = field_h(x, scene, field);
+    let (h, inv_p) = field_h(x, scene, field);
     let n = norm(&h);
     let mut direction = [0.0; 3];
     for d in 0..N {
         direction[d] = h[d] / n;
     }
-    let log_norm = n.ln() + p.mantissa.ln() + p.exponent as f64 * std::f64::consts::LN_2;
+    let log_norm = n.ln() - (inv_p.mantissa.ln() + inv_p.exponent as f64 * std::f64::consts::LN_2);
     FieldSample { free, direction, log_norm, log_phi: log_phi(x, scene, field) }
 }

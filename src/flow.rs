@@ -133,7 +133,8 @@ pub fn outcome_at<const N: usize>(x: &[f64; N], scene: &Scene, tol: f64) -> Opti
         let v = x[d] - scene.target[d];
         r2 += v * v;
     }
-    if r2.sqrt() < tol {
+    // |x - x*| < tol, compared squared: no square root per step.
+    if r2 < tol * tol {
         return Some((Outcome::Converged, None));
     }
     if beta0(x, scene) <= 0.0 {
@@ -214,8 +215,8 @@ pub fn run_agent_with<const N: usize>(
         if params.stall && stall_update(&mut stall, t, &x, params.eta) {
             return finish(Outcome::Stalled, t, None, &x);
         }
-        let (h, p) = field_h(&x, scene, field);
-        x = normalized_step(&x, &h, eps_over_p(params.eps, p), params.eta);
+        let (h, inv_p) = field_h(&x, scene, field);
+        x = normalized_step(&x, &h, eps_over_p(params.eps, inv_p), params.eta);
         t += 1;
         visit(t, &x);
     }

@@ -6,6 +6,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use navfield::engine::simd::Isa;
+use navfield::field::{beta_i, pair_reciprocal};
 use navfield::sweep::paper_world;
 use navfield::{
     Agent, AgentResult, Backend, Batch, CpuBackend, CpuKernel, FlowParams, Job, Outcome, Scene, World,
@@ -147,4 +148,47 @@ fn lanes_equal_the_oracle_on_a_batch_mixing_many_worlds_and_jobs() {
     let scenes = worlds.iter().map(Scene::from_world).collect();
     let results = assert_lanes_match_oracle(&Batch::new(scenes, jobs, agents).unwrap());
     assert!(outcomes(&results).len() >= 5, "{:?}", outcomes(&results));
+}
+
+#[test]
+fn lanes_equal_the_oracle_where_pairs_of_factors_leave_the_paired_range() {
+    // Lengths scaled by 2^48 (and 2^-48) scale beta_i by 2^96, so some pair products of a
+    // lane fall outside [2^-200, 2^200] and others inside: lanes of one vector take both of
+    // `field_h`'s branches. eta and tol scale with the lengths, so agents still move.
+    let mut rng = Draws::new(64);
+    let mut scenes = Vec::new();
+    let mut agents = Vec::new();
+    let mut jobs = Vec::new();
+    let (mut paired, mut unpaired) = (0, 0);
+    for (w, j) in [48i32, -48].into_iter().enumerate() {
+        let s = 2f64.powi(j);
+        for field in all_fields(20.0) {
+            let flow = FlowParams { eta: 0.05 * s, tol: 0.05 * s, max_steps: 3000, ..FlowParams::default() };
+            jobs.push(Job { field, flow });
+        }
+        let world = paper_world(2032, 9, w as u32).unwrap().world;
+        let mut scene = Scene::from_world(&world);
+        scene.center0 = scene.center0.map(|v| v * s);
+        scene.radius0_sq *= s * s;
+        scene.target = scene.target.map(|v| v * s);
+        for ob in &mut scene.obstacles {
+            ob.center = ob.center.map(|v| v * s);
+            ob.r2 *= s * s;
+        }
+        for (i, start) in starts(&world, &mut rng, 600).into_iter().enumerate() {
+            let start = start.map(|v| v * s);
+            let x = [start[0], start[1]];
+            for p in scene.obstacles.chunks_exact(2) {
+                match pair_reciprocal(beta_i(&x, &p[0]), beta_i(&x, &p[1])) {
+                    Some(_) => paired += 1,
+                    None => unpaired += 1,
+                }
+            }
+            agents.push(Agent { scene: w as u32, job: (4 * w + i % 4) as u32, start });
+        }
+        scenes.push(scene);
+    }
+    assert!(paired > 500 && unpaired > 500, "{paired} paired, {unpaired} unpaired starting pairs");
+    let results = assert_lanes_match_oracle(&Batch::new(scenes, jobs, agents).unwrap());
+    assert!(results.iter().any(|r| r.outcome == Outcome::Converged && r.steps > 100));
 }

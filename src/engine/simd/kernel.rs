@@ -2,15 +2,16 @@
 //! lanes; a lane whose agent finishes takes the chunk's next agent.
 //!
 //! Every lane performs the f64 operations of `flow::run_agent` on its own agent, in the same
-//! order (DESIGN.md §1), so results equal the oracle's bit for bit. The one value the oracle
-//! computes twice, `beta_i` (for the outcome test and for the field), is computed once. The rare per-lane decisions (an outcome, the step limit, a stall check, a
+//! order (DESIGN.md §1, `field::field_h`), so results equal the oracle's bit for bit. The one
+//! value the oracle computes twice, `beta_i` (for the outcome test and for the field), is
+//! computed once. The rare per-lane decisions (an outcome, the step limit, a stall check, a
 //! refill) run in scalar code that calls the oracle's own `outcome_at` and `stall_update`.
 
-use super::lane_world::LaneWorld;
+use super::lane_world::{LaneWorld, ObstacleLanes};
 use super::lanes::{F64s, Mask, W};
-use crate::consts::{SCALE_EXP, STALL_WINDOW};
+use crate::consts::{PAIR_GROUP, STALL_WINDOW};
 use crate::engine::Batch;
-use crate::field::{SCALE_DOWN, SCALE_UP};
+use crate::field::{self, PAIR_MAX, PAIR_MIN, ScaledProduct};
 use crate::flow::{AgentResult, FlowParams, Outcome, StallState, in_free_space, outcome_at, stall_update};
 
 /// The moving part of a chunk: positions, step counters and who runs in which lane.
@@ -116,43 +117,132 @@ impl<const N: usize> Chunk<'_, N> {
     }
 }
 
-/// `scaled_mul` of `field.rs`, lane by lane: the same product, the same rescaling.
+/// `normalize` of `field.rs`, lane by lane: the oracle's own bit operations, which LLVM
+/// vectorizes. The exponent is carried as an integer-valued f64 (exact).
 #[inline(always)]
-fn scaled_mul(mantissa: F64s, exponent: F64s, factor: F64s) -> (F64s, F64s) {
-    let m = mantissa * factor;
-    let up = m.gt(F64s::splat(SCALE_UP));
-    let down = m.lt(F64s::splat(SCALE_DOWN));
-    let e = f64::from(SCALE_EXP);
-    let m = up.select(m * F64s::splat(SCALE_DOWN), down.select(m * F64s::splat(SCALE_UP), m));
-    let exponent = up.select(exponent + F64s::splat(e), down.select(exponent - F64s::splat(e), exponent));
-    (m, exponent)
+fn normalize(mantissa: F64s, exponent: F64s) -> (F64s, F64s) {
+    let (mut m, mut e) = ([0.0; W], [0.0; W]);
+    for l in 0..W {
+        let p = field::normalize(ScaledProduct { mantissa: mantissa.0[l], exponent: 0 });
+        m[l] = p.mantissa;
+        e[l] = exponent.0[l] + f64::from(p.exponent);
+    }
+    (F64s(m), F64s(e))
 }
 
-/// `eps_over_p` of `field.rs`, lane by lane: the same chain of exact power-of-two steps (one
-/// multiplication by `2^-64k` would round differently where the result is subnormal).
+/// `scaled_mul` of `field.rs`, lane by lane.
+#[inline(always)]
+fn scaled_mul(mantissa: F64s, exponent: F64s, factor: F64s) -> (F64s, F64s) {
+    normalize(mantissa * factor, exponent)
+}
+
+/// `eps_over_p` of `field.rs`, lane by lane.
 #[inline(always)]
 fn eps_over_p(eps: F64s, mantissa: F64s, exponent: F64s) -> F64s {
+    let mut v = [0.0; W];
+    for l in 0..W {
+        let inv_p = ScaledProduct { mantissa: mantissa.0[l], exponent: exponent.0[l] as i32 };
+        v[l] = field::eps_over_p(eps.0[l], inv_p);
+    }
+    F64s(v)
+}
+
+/// One obstacle's `x - c_i`, `A_i (x - c_i)` and `beta_i`, as `field::beta_i` computes them.
+#[inline(always)]
+fn obstacle_terms<const N: usize>(x: &[F64s; N], ob: &ObstacleLanes<N>) -> ([F64s; N], [F64s; N], F64s) {
     let zero = F64s::splat(0.0);
-    let e64 = F64s::splat(f64::from(SCALE_EXP));
-    let mut v = eps / mantissa;
-    let mut e = exponent;
-    loop {
-        let pos = e.gt(zero);
-        if !pos.any() {
-            break;
-        }
-        v = pos.select(v * F64s::splat(SCALE_DOWN), v);
-        e = pos.select(e - e64, e);
+    let mut d = [zero; N];
+    for i in 0..N {
+        d[i] = x[i] - ob.center[i];
     }
-    loop {
-        let neg = e.lt(zero);
-        if !neg.any() {
-            break;
+    // The oracle starts these sums from 0.0; starting from the first term gives the same
+    // value and at most another sign of a zero sum, which `s - r2` (r2 > 0) and `rep + v q`
+    // (rep starts at +0 and never becomes -0) both erase.
+    let mut ad = [zero; N];
+    for i in 0..N {
+        ad[i] = ob.a[i][0] * d[0];
+        for j in 1..N {
+            ad[i] = ad[i] + ob.a[i][j] * d[j];
         }
-        v = neg.select(v * F64s::splat(SCALE_UP), v);
-        e = neg.select(e + e64, e);
     }
-    v
+    let mut s = d[0] * ad[0];
+    for j in 1..N {
+        s = s + d[j] * ad[j];
+    }
+    (d, ad, F64s::splat(0.5) * (s - ob.r2))
+}
+
+/// The obstacles' part of `field_h` and of the outcome test, lane by lane.
+struct ObstacleSums<const N: usize> {
+    /// The repulsive sum over the obstacles.
+    rep: [F64s; N],
+    /// `1/P` over the obstacles as mantissa and exponent.
+    pm: F64s,
+    pe: F64s,
+    /// Lanes inside some obstacle (`beta_i <= 0`).
+    inside: Mask,
+    /// Lanes whose every pair had its product in range.
+    paired: Mask,
+}
+
+/// `beta_i` once per obstacle, for the outcome test and `field_h` alike; then the
+/// reciprocals in pairs and `1/P` as `field_h` takes them. With `UNPAIRED` false every lane
+/// takes the paired branch and `paired` says where that was right; with `UNPAIRED` true each
+/// lane takes its own branch.
+#[inline(always)]
+fn obstacle_sums<const N: usize, const NAV: bool, const UNPAIRED: bool>(
+    x: &[F64s; N],
+    w: &LaneWorld<N>,
+) -> ObstacleSums<N> {
+    let zero = F64s::splat(0.0);
+    let one = F64s::splat(1.0);
+    let mut o =
+        ObstacleSums { rep: [zero; N], pm: one, pe: zero, inside: Mask::none(), paired: !Mask::none() };
+    let pairs = w.obstacles.chunks_exact(2);
+    let last = pairs.remainder();
+    let count = pairs.len();
+    for (n, pair) in pairs.enumerate() {
+        let (da, ada, a) = obstacle_terms(x, &pair[0]);
+        let (db, adb, b) = obstacle_terms(x, &pair[1]);
+        o.inside = o.inside | a.le(zero) | b.le(zero);
+        // `pair_reciprocal`
+        let p = a * b;
+        let paired = p.ge(F64s::splat(PAIR_MIN)) & p.le(F64s::splat(PAIR_MAX));
+        o.paired = o.paired & paired;
+        let r = one / p;
+        let (mut qa, mut qb) = (b * r, a * r);
+        let mut pm = o.pm * r;
+        if UNPAIRED {
+            let (sa, sb) = (one / a, one / b);
+            let (m, e) = normalize(o.pm, o.pe);
+            let (m, e) = scaled_mul(m, e, sa);
+            let (m, e) = scaled_mul(m, e, sb);
+            qa = paired.select(qa, sa);
+            qb = paired.select(qb, sb);
+            pm = paired.select(pm, m);
+            o.pe = paired.select(o.pe, e);
+        }
+        o.pm = pm;
+        if n % PAIR_GROUP == PAIR_GROUP - 1 || n + 1 == count {
+            (o.pm, o.pe) = normalize(o.pm, o.pe);
+        }
+        for i in 0..N {
+            o.rep[i] = o.rep[i] + (if NAV { ada[i] } else { da[i] }) * qa;
+        }
+        for i in 0..N {
+            o.rep[i] = o.rep[i] + (if NAV { adb[i] } else { db[i] }) * qb;
+        }
+    }
+    for ob in last {
+        let (d, ad, b) = obstacle_terms(x, ob);
+        o.inside = o.inside | b.le(zero);
+        let q = one / b;
+        (o.pm, o.pe) = scaled_mul(o.pm, o.pe, q);
+        for i in 0..N {
+            o.rep[i] = o.rep[i] + (if NAV { ad[i] } else { d[i] }) * q;
+        }
+    }
+    o
 }
 
 /// Runs the agents `agents` (indices into the batch, all with the same dimension `N`,
@@ -184,7 +274,6 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
     for l in 0..W {
         c.refill(l);
     }
-    let half = F64s::splat(0.5);
     let one = F64s::splat(1.0);
     let minus_two = F64s::splat(-2.0);
     while c.lanes.active.any() {
@@ -197,7 +286,7 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
             dt[d] = x[d] - w.target[d];
             r2 = r2 + dt[d] * dt[d];
         }
-        let converged = r2.sqrt().lt(w.tol);
+        let converged = r2.lt(w.tol2);
         let mut d0 = [zero; N];
         let mut s0 = zero;
         for d in 0..N {
@@ -205,42 +294,22 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
             s0 = s0 + d0[d] * d0[d];
         }
         let b0 = w.radius0_sq - s0;
-        let mut outside = b0.le(zero);
-        // `beta_i` once per obstacle, for the outcome test and `field_h` alike.
-        let mut rep = [zero; N];
-        let mut pm = one;
-        let mut pe = zero;
-        for ob in &w.obstacles {
-            let mut d = [zero; N];
-            for i in 0..N {
-                d[i] = x[i] - ob.center[i];
-            }
-            // The oracle starts these sums from 0.0; starting from the first term gives the
-            // same value and at most another sign of a zero sum, which `s - r2` (r2 > 0)
-            // and `rep + ad / b` (rep starts at +0 and never becomes -0) both erase.
-            let mut ad = [zero; N];
-            for i in 0..N {
-                ad[i] = ob.a[i][0] * d[0];
-                for j in 1..N {
-                    ad[i] = ad[i] + ob.a[i][j] * d[j];
-                }
-            }
-            let mut s = d[0] * ad[0];
-            for j in 1..N {
-                s = s + d[j] * ad[j];
-            }
-            let b = half * (s - ob.r2);
-            outside = outside | b.le(zero);
-            for i in 0..N {
-                rep[i] = rep[i] + (if NAV { ad[i] } else { d[i] }) / b;
-            }
-            (pm, pe) = scaled_mul(pm, pe, b);
+        let outside = b0.le(zero);
+        // Lanes with an unpaired product (see `pair_reciprocal`; in worlds of sensible size
+        // none has one) take the oracle's other branch in a second pass; idle lanes, whose
+        // values nobody reads, do not ask for it.
+        let mut obs = obstacle_sums::<N, NAV, false>(&x, w);
+        if !(obs.paired | !c.lanes.active).all() {
+            obs = obstacle_sums::<N, NAV, true>(&x, w);
         }
+        let ObstacleSums { mut rep, mut pm, mut pe, .. } = obs;
+        let outside = outside | obs.inside;
         if OUTER {
+            let q0 = one / b0;
             for i in 0..N {
-                rep[i] = if NAV { rep[i] + (minus_two * d0[i]) / b0 } else { rep[i] - d0[i] / b0 };
+                rep[i] = if NAV { rep[i] + (minus_two * d0[i]) * q0 } else { rep[i] - d0[i] * q0 };
             }
-            (pm, pe) = scaled_mul(pm, pe, b0);
+            (pm, pe) = scaled_mul(pm, pe, q0);
         }
         // `f0` and the rest of `field_h`.
         let mut qd = [zero; N];
@@ -253,7 +322,7 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
         for j in 0..N {
             f = f + dt[j] * qd[j];
         }
-        let coef = f / w.k;
+        let coef = f * w.inv_k;
         let mut h = [zero; N];
         for i in 0..N {
             h[i] = (if NAV { minus_two * qd[i] } else { -dt[i] }) + coef * rep[i];

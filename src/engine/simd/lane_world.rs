@@ -20,10 +20,12 @@ pub struct LaneWorld<const N: usize> {
     pub radius0_sq: F64s,
     pub target: [F64s; N],
     pub q: [[F64s; N]; N],
-    pub k: F64s,
+    /// `1 / k`, as `field_h` computes it.
+    pub inv_k: F64s,
     pub eta: F64s,
     pub eps: F64s,
-    pub tol: F64s,
+    /// `tol * tol`, as `outcome_at` computes it.
+    pub tol2: F64s,
 }
 
 impl<const N: usize> LaneWorld<N> {
@@ -36,10 +38,10 @@ impl<const N: usize> LaneWorld<N> {
             radius0_sq: z,
             target: [z; N],
             q: [[z; N]; N],
-            k: z,
+            inv_k: z,
             eta: z,
             eps: z,
-            tol: z,
+            tol2: z,
         }
     }
 
@@ -63,9 +65,9 @@ impl<const N: usize> LaneWorld<N> {
             }
         }
         self.radius0_sq.0[l] = scene.radius0_sq;
-        self.k.0[l] = job.field.k;
+        self.inv_k.0[l] = 1.0 / job.field.k;
         self.eta.0[l] = job.flow.eta;
         self.eps.0[l] = job.flow.eps;
-        self.tol.0[l] = job.flow.tol;
+        self.tol2.0[l] = job.flow.tol * job.flow.tol;
     }
 }

@@ -1,14 +1,16 @@
 //! `W` f64 lanes and their masks, as plain arrays with lane-wise loops.
 //!
-//! The loops are written so that LLVM turns each operation into one vector instruction (zmm
-//! under AVX-512, two ymm under AVX2) once the kernel is compiled for that instruction set;
+//! The loops are written so that LLVM turns each operation into vector instructions (two zmm
+//! under AVX-512, four ymm under AVX2) once the kernel is compiled for that instruction set;
 //! every lane does exactly the IEEE operation the scalar code does, so results do not depend
 //! on the instruction set. Nothing here fuses a multiply and an add.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-/// Lanes per vector: one AVX-512 register of f64.
-pub const W: usize = 8;
+/// Lanes per vector: two AVX-512 registers of f64. A step is one long chain of dependent
+/// operations (divisions and a square root among them); two independent chains per
+/// instruction keep the units busy while one waits (measured: 8 lanes ran about 25% slower).
+pub const W: usize = 16;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
@@ -69,8 +71,8 @@ impl F64s {
     }
 
     #[inline(always)]
-    pub fn gt(self, o: F64s) -> Mask {
-        self.test(o, |a, b| a > b)
+    pub fn ge(self, o: F64s) -> Mask {
+        self.test(o, |a, b| a >= b)
     }
 
     #[inline(always)]
@@ -100,6 +102,15 @@ impl Mask {
         let mut r = 0;
         for l in 0..W {
             r |= self.0[l];
+        }
+        r != 0
+    }
+
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        let mut r = !0;
+        for l in 0..W {
+            r &= self.0[l];
         }
         r != 0
     }
