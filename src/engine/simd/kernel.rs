@@ -136,13 +136,31 @@ fn scaled_mul(mantissa: F64s, exponent: F64s, factor: F64s) -> (F64s, F64s) {
     normalize(mantissa * factor, exponent)
 }
 
-/// `eps_over_p` of `field.rs`, lane by lane.
+/// `2^52`: an integer-valued f64 `v` in `[0, 2^52)` has the bits of `v + 2^52` minus those of
+/// `2^52` as its value, which turns exact f64 integers into u64 without a conversion
+/// instruction (f64-to-int conversions do not vectorize under AVX2, and Rust's saturating
+/// `as` does not vectorize at all).
+const TWO_52: f64 = 4_503_599_627_370_496.0;
+
+/// `eps_over_p` of `field.rs`, lane by lane: the exponent clamped, split into the same two
+/// halves (`e >> 1` and `e - (e >> 1)`, here from `u = e + 2048 >= 0` as `u >> 1` and
+/// `u - (u >> 1)`, each offset by 1024) and applied as the same powers of two.
 #[inline(always)]
 fn eps_over_p(eps: F64s, mantissa: F64s, exponent: F64s) -> F64s {
+    let clamp = f64::from(field::EXPONENT_CLAMP);
     let mut v = [0.0; W];
     for l in 0..W {
-        let inv_p = ScaledProduct { mantissa: mantissa.0[l], exponent: exponent.0[l] as i32 };
-        v[l] = field::eps_over_p(eps.0[l], inv_p);
+        let e = exponent.0[l];
+        let e = if e < -clamp {
+            -clamp
+        } else if e > clamp {
+            clamp
+        } else {
+            e
+        };
+        let u = (e + 2048.0 + TWO_52).to_bits() - TWO_52.to_bits();
+        let (lo, hi) = (u >> 1, u - (u >> 1));
+        v[l] = eps.0[l] * mantissa.0[l] * f64::from_bits((lo - 1) << 52) * f64::from_bits((hi - 1) << 52);
     }
     F64s(v)
 }
