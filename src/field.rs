@@ -152,8 +152,15 @@ pub fn beta0<const N: usize>(x: &[f64; N], scene: &Scene) -> f64 {
 
 /// `beta_i(x) = 1/2 (x - c_i)^T A_i (x - c_i) - 1/2 r_i^2`, positive outside obstacle i.
 pub fn beta_i<const N: usize>(x: &[f64; N], ob: &ObstacleData) -> f64 {
+    obstacle_terms(x, ob).2
+}
+
+/// `x - c_i`, `A_i (x - c_i)` and `beta_i` of one obstacle: what its term of the field needs.
+fn obstacle_terms<const N: usize>(x: &[f64; N], ob: &ObstacleData) -> ([f64; N], [f64; N], f64) {
     let d = sub(x, &ob.center);
-    0.5 * (dot(&d, &mat_vec(&ob.a, &d)) - ob.r2)
+    let ad = mat_vec(&ob.a, &d);
+    let b = 0.5 * (dot(&d, &ad) - ob.r2);
+    (d, ad, b)
 }
 
 /// `f0(x) = (x - x*)^T Q (x - x*)`.
@@ -224,19 +231,17 @@ pub fn eps_over_p(eps: f64, inv_p: ScaledProduct) -> f64 {
     eps * inv_p.mantissa * pow2(half) * pow2(e - half)
 }
 
-/// The repulsive term of one factor with reciprocal `q`: `A_i (x - c_i) q` for the
-/// navigation field, `(x - c_i) q` for the corrected one.
+/// Adds the repulsive term of one obstacle with reciprocal `q = 1 / beta_i`: `A_i (x - c_i) q`
+/// for the navigation field, `(x - c_i) q` for the corrected one.
 fn add_repulsion<const N: usize>(
     rep: &mut [f64; N],
-    x: &[f64; N],
-    ob: &ObstacleData,
+    terms: &([f64; N], [f64; N], f64),
     q: f64,
     kind: FieldKind,
 ) {
-    let d = sub(x, &ob.center);
     let v = match kind {
-        FieldKind::Navigation => mat_vec(&ob.a, &d),
-        FieldKind::Corrected => d,
+        FieldKind::Navigation => &terms.1,
+        FieldKind::Corrected => &terms.0,
     };
     for i in 0..N {
         rep[i] += v[i] * q;
@@ -259,7 +264,8 @@ pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([
     let last = pairs.remainder();
     let count = pairs.len();
     for (n, pair) in pairs.enumerate() {
-        let (a, b) = (beta_i(x, &pair[0]), beta_i(x, &pair[1]));
+        let (ta, tb) = (obstacle_terms(x, &pair[0]), obstacle_terms(x, &pair[1]));
+        let (a, b) = (ta.2, tb.2);
         let (qa, qb) = match pair_reciprocal(a, b) {
             Some(r) => {
                 inv_p.mantissa *= r;
@@ -274,13 +280,14 @@ pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([
         if n % PAIR_GROUP == PAIR_GROUP - 1 || n + 1 == count {
             inv_p = normalize(inv_p);
         }
-        add_repulsion(&mut rep, x, &pair[0], qa, field.kind);
-        add_repulsion(&mut rep, x, &pair[1], qb, field.kind);
+        add_repulsion(&mut rep, &ta, qa, field.kind);
+        add_repulsion(&mut rep, &tb, qb, field.kind);
     }
     for ob in last {
-        let q = 1.0 / beta_i(x, ob);
+        let t = obstacle_terms(x, ob);
+        let q = 1.0 / t.2;
         inv_p = scaled_mul(inv_p, q);
-        add_repulsion(&mut rep, x, ob, q, field.kind);
+        add_repulsion(&mut rep, &t, q, field.kind);
     }
     if field.outer_barrier {
         let q0 = 1.0 / beta0(x, scene);
