@@ -21,9 +21,9 @@ pub use lanes::W as LANES;
 /// The instruction set the kernel is compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Isa {
-    /// x86-64 AVX-512 (one zmm register per vector of lanes).
+    /// x86-64 AVX-512 (two zmm registers per vector of lanes).
     Avx512,
-    /// x86-64 AVX2 (two ymm registers).
+    /// x86-64 AVX2 (four ymm registers).
     Avx2,
     /// The target's baseline (SSE2 on x86-64).
     Baseline,
