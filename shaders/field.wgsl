@@ -1,6 +1,7 @@
 // The two navigation fields in f32: pure functions only, mirroring src/field.rs and
 // src/flow.rs function for function (same names, same argument order, same factored form,
-// DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, STALL_*) come from the generated prelude.
+// DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, EXPONENT_CLAMP, STALL_*) come from the
+// generated prelude.
 //
 // The obstacle data is read from `obstacles`, an array<Obstacle> that the entry module
 // declares: WGSL cannot pass a storage array to a function.
@@ -107,20 +108,21 @@ fn pair_reciprocal(a: f32, b: f32) -> f32 {
     return 0.0;
 }
 
-// eps / P from 1/P = mantissa 2^exponent, the exponent applied in two halves that are
-// normal f32 exponents.
+// eps / P from 1/P = mantissa 2^exponent, the exponent clamped and applied in two halves
+// that are normal f32 exponents.
 fn eps_over_p(eps: f32, inv_p: ScaledProduct) -> f32 {
-    let e = clamp(inv_p.exponent, -250, 250);
+    let e = clamp(inv_p.exponent, -EXPONENT_CLAMP, EXPONENT_CLAMP);
     let half = e >> 1u;
     return ldexp(ldexp(eps * inv_p.mantissa, half), e - half);
 }
 
-// The repulsive term of one factor with reciprocal q.
-fn add_repulsion(x: vec3<f32>, ob: Obstacle, q: f32, kind: u32) -> vec3<f32> {
+// rep with the repulsive term of one obstacle added, q = 1 / beta_i: A_i (x - c_i) q for the
+// navigation field, (x - c_i) q for the corrected one.
+fn add_repulsion(rep: vec3<f32>, x: vec3<f32>, ob: Obstacle, q: f32, kind: u32) -> vec3<f32> {
     if kind == FIELD_NAVIGATION {
-        return mat_vec(ob.a0, ob.a1, ob.a2, x - ob.center) * q;
+        return rep + mat_vec(ob.a0, ob.a1, ob.a2, x - ob.center) * q;
     }
-    return (x - ob.center) * q;
+    return rep + (x - ob.center) * q;
 }
 
 // h and 1/P; the reciprocals in pairs of obstacles, 1/P normalized after every PAIR_GROUP
@@ -150,14 +152,14 @@ fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
         if n % PAIR_GROUP == PAIR_GROUP - 1u || n + 1u == count {
             inv_p = normalize(inv_p);
         }
-        rep = rep + add_repulsion(x, oa, qa, job.kind);
-        rep = rep + add_repulsion(x, ob, qb, job.kind);
+        rep = add_repulsion(rep, x, oa, qa, job.kind);
+        rep = add_repulsion(rep, x, ob, qb, job.kind);
     }
     if w.obstacle_count % 2u == 1u {
         let ol = obstacles[w.obstacle_start + w.obstacle_count - 1u];
         let q = 1.0 / beta_i(x, ol);
         inv_p = scaled_mul(inv_p, q);
-        rep = rep + add_repulsion(x, ol, q, job.kind);
+        rep = add_repulsion(rep, x, ol, q, job.kind);
     }
     if job.outer_barrier != 0u {
         let q0 = 1.0 / beta0(x, w);

@@ -34,6 +34,11 @@ pub const PAIR_GROUP: usize = 4;
 /// The same two for the GPU's f32, whose normal range ends at `2^±126`.
 pub const PAIR_EXP_F32: i32 = 60;
 pub const PAIR_GROUP_F32: u32 = 2;
+/// `eps_over_p` clamps the exponent of `1/P` to `±EXPONENT_CLAMP` (f64) and applies it in two
+/// halves, each a normal exponent; beyond it `eps / P` overflows, or is far too small to
+/// change a step, for any `eps` within `2^±900` (f64) or `2^±120` (f32).
+pub const EXPONENT_CLAMP: i32 = 2000;
+pub const EXPONENT_CLAMP_F32: i32 = 250;
 
 /// The outcome of an agent that is still moving (GPU state buffers only).
 pub const OUTCOME_LIVE: u32 = u32::MAX;
@@ -72,5 +77,6 @@ pub fn wgsl_prelude() -> String {
     }
     s += &format!("const STALL_RADIUS_ETAS: f32 = {STALL_RADIUS_ETAS:?};\n");
     s += &format!("const PAIR_EXP: i32 = {PAIR_EXP_F32}i;\n");
+    s += &format!("const EXPONENT_CLAMP: i32 = {EXPONENT_CLAMP_F32}i;\n");
     s
 }

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::consts::{PAIR_EXP, PAIR_GROUP};
+use crate::consts::{EXPONENT_CLAMP, PAIR_EXP, PAIR_GROUP};
 use crate::world::World;
 
 /// Which field the agent follows.
@@ -190,9 +190,6 @@ pub(crate) const fn pow2(e: i32) -> f64 {
 /// A pair of factors shares one division when its product lies within `[PAIR_MIN, PAIR_MAX]`.
 pub(crate) const PAIR_MAX: f64 = pow2(PAIR_EXP);
 pub(crate) const PAIR_MIN: f64 = pow2(-PAIR_EXP);
-/// `eps_over_p` clamps the exponent here: beyond it `eps / P` is 0 or infinite for any `eps`
-/// within `2^-900..2^900`, and each half of the clamped exponent is a normal one.
-pub(crate) const EXPONENT_CLAMP: i32 = 2000;
 
 const FRACTION_BITS: u64 = (1 << 52) - 1;
 

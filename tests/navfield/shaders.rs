@@ -123,4 +123,10 @@ fn shader_constants_have_one_source() {
         prelude.contains(&format!("const OUTCOME_STALLED: u32 = {}u;", navfield::consts::OUTCOME_STALLED))
     );
     assert!(prelude.contains(&format!("const STALL_WINDOW: u32 = {}u;", navfield::consts::STALL_WINDOW)));
+    // The f32 twins of the f64 constants of `1/P`.
+    assert!(prelude.contains(&format!("const PAIR_EXP: i32 = {}i;", navfield::consts::PAIR_EXP_F32)));
+    assert!(prelude.contains(&format!("const PAIR_GROUP: u32 = {}u;", navfield::consts::PAIR_GROUP_F32)));
+    assert!(
+        prelude.contains(&format!("const EXPONENT_CLAMP: i32 = {}i;", navfield::consts::EXPONENT_CLAMP_F32))
+    );
 }

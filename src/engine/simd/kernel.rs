@@ -9,7 +9,7 @@
 
 use super::lane_world::{LaneWorld, ObstacleLanes};
 use super::lanes::{F64s, Mask, W};
-use crate::consts::{PAIR_GROUP, STALL_WINDOW};
+use crate::consts::{EXPONENT_CLAMP, PAIR_GROUP, STALL_WINDOW};
 use crate::engine::Batch;
 use crate::field::{self, PAIR_MAX, PAIR_MIN, ScaledProduct};
 use crate::flow::{AgentResult, FlowParams, Outcome, StallState, in_free_space, outcome_at, stall_update};
@@ -147,7 +147,7 @@ const TWO_52: f64 = 4_503_599_627_370_496.0;
 /// `u - (u >> 1)`, each offset by 1024) and applied as the same powers of two.
 #[inline(always)]
 fn eps_over_p(eps: F64s, mantissa: F64s, exponent: F64s) -> F64s {
-    let clamp = f64::from(field::EXPONENT_CLAMP);
+    let clamp = f64::from(EXPONENT_CLAMP);
     let mut v = [0.0; W];
     for l in 0..W {
         let e = exponent.0[l];
