@@ -63,14 +63,6 @@ def load_world(path):
 
 
 @njit(inline="always")
-def beta_i(x, y, cx, cy, a, r2):
-    dx, dy = x - cx, y - cy
-    adx = 0.0 + a[0, 0] * dx + a[0, 1] * dy
-    ady = 0.0 + a[1, 0] * dx + a[1, 1] * dy
-    return 0.5 * ((0.0 + dx * adx + dy * ady) - r2)
-
-
-@njit(inline="always")
 def normalize(pm, pe):
     # field::normalize: the mantissa into [1, 2), its exponent into pe (equal for the
     # positive normal mantissas that products of sensible factors have).
@@ -126,7 +118,7 @@ def make_run(**jit):
             x, y = starts[i, 0], starts[i, 1]
             free = radius0_sq - ((0.0 + (x - c0[0]) ** 2) + (y - c0[1]) ** 2) > 0.0
             for j in range(m):
-                if not beta_i(x, y, centers[j, 0], centers[j, 1], mats[j], r2[j]) > 0.0:
+                if not obstacle_terms(x, y, centers[j, 0], centers[j, 1], mats[j], r2[j])[4] > 0.0:
                     free = False
             if not free:
                 outcome[i] = INVALID
