@@ -59,18 +59,8 @@ pub struct SweepArgs {
     pub no_stall: bool,
     #[command(flatten)]
     pub backend: BackendArgs,
-    /// One row per (trial, field, k)
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Per-cell statistics as CSV (also printed)
-    #[arg(long)]
-    pub summary: Option<PathBuf>,
-    /// The success plot as PNG, and SVG beside it
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
-    /// What the plot's x axis shows
-    #[arg(long, value_enum, default_value = "m")]
-    pub plot_against: AgainstArg,
+    #[command(flatten)]
+    pub outputs: SweepOutputs,
     /// Run shard I of N (0-based): every N-th (m, trial) from the I-th
     #[arg(long)]
     pub shard: Option<String>,
@@ -86,6 +76,33 @@ pub struct SweepArgs {
 pub enum AgainstArg {
     M,
     K,
+}
+
+/// What `sweep` and `merge` write.
+#[derive(Args, Debug)]
+pub struct SweepOutputs {
+    /// One row per (trial, field, k)
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Per-cell statistics as CSV (also printed)
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// The success plot as PNG, and SVG beside it
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// What the plot's x axis shows
+    #[arg(long, value_enum, default_value = "m")]
+    pub plot_against: AgainstArg,
+}
+
+impl SweepOutputs {
+    /// Refuses, before any work, a file that could not be written.
+    fn check_writable(&self) -> Result<()> {
+        for p in [Some(&self.out), self.summary.as_ref(), self.plot.as_ref()].into_iter().flatten() {
+            check_writable(p)?;
+        }
+        Ok(())
+    }
 }
 
 /// Rows read from a trials file; a torn last line (an interrupted write) is dropped.
@@ -169,14 +186,8 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
     }
 }
 
-fn report(
-    rows: &[TrialRow],
-    with_eta: bool,
-    ks: usize,
-    summary: &Option<PathBuf>,
-    plot: &Option<PathBuf>,
-    against: AgainstArg,
-) -> Result<()> {
+fn report(rows: &[TrialRow], with_eta: bool, ks: usize, outputs: &SweepOutputs) -> Result<()> {
+    let SweepOutputs { summary, plot, plot_against: against, .. } = outputs;
     let cells = cells(rows);
     print_summary(&cells, ks, with_eta);
     if let Some(path) = summary {
@@ -220,16 +231,15 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     };
     plan.check()?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    for p in [Some(&args.out), args.summary.as_ref(), args.plot.as_ref()].into_iter().flatten() {
-        check_writable(p)?;
-    }
+    args.outputs.check_writable()?;
     let with_eta = plan.etas.len() > 1;
     let head = header(with_eta);
-    let partial = PathBuf::from(format!("{}.partial", args.out.display()));
+    let out = &args.outputs.out;
+    let partial = PathBuf::from(format!("{}.partial", out.display()));
 
     let mut done: Vec<TrialRow> = Vec::new();
     if args.resume {
-        for p in [&args.out, &partial] {
+        for p in [out, &partial] {
             if p.exists() {
                 done.extend(read_rows(p, with_eta, plan.etas[0], &head)?);
             }
@@ -288,9 +298,9 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     drop(w);
     rows.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
-    write_rows(&args.out, &rows, with_eta)?;
+    write_rows(out, &rows, with_eta)?;
     std::fs::remove_file(&partial).map_err(|e| Error::io(&partial, e))?;
-    report(&rows, with_eta, plan.ks.len(), &args.summary, &args.plot, args.plot_against)?;
+    report(&rows, with_eta, plan.ks.len(), &args.outputs)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -303,20 +313,12 @@ pub struct MergeArgs {
     /// Trials files of the shards (same sweep)
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    #[arg(long)]
-    pub out: PathBuf,
-    #[arg(long)]
-    pub summary: Option<PathBuf>,
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
-    #[arg(long, value_enum, default_value = "m")]
-    pub plot_against: AgainstArg,
+    #[command(flatten)]
+    pub outputs: SweepOutputs,
 }
 
 pub fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    for p in [Some(&args.out), args.summary.as_ref(), args.plot.as_ref()].into_iter().flatten() {
-        check_writable(p)?;
-    }
+    args.outputs.check_writable()?;
     let first = &args.inputs[0];
     let head = std::io::BufReader::new(std::fs::File::open(first).map_err(|e| Error::io(first, e))?)
         .lines()
@@ -348,13 +350,13 @@ pub fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         ))
         .into());
     }
-    write_rows(&args.out, &rows, with_eta)?;
+    write_rows(&args.outputs.out, &rows, with_eta)?;
     let ks = {
         let mut k: Vec<f64> = rows.iter().map(|r| r.k).collect();
         k.sort_by(f64::total_cmp);
         k.dedup();
         k.len()
     };
-    report(&rows, with_eta, ks, &args.summary, &args.plot, args.plot_against)?;
+    report(&rows, with_eta, ks, &args.outputs)?;
     Ok(ExitCode::SUCCESS)
 }
