@@ -3,8 +3,8 @@
 // DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, EXPONENT_CLAMP, STALL_*) come from the
 // generated prelude.
 //
-// The obstacle data is read from `obstacles`, an array<Obstacle> that the entry module
-// declares: WGSL cannot pass a storage array to a function.
+// The obstacle data is read from `obstacles`, the array<Obstacle> that scene.wgsl binds:
+// WGSL cannot pass a storage array to a function.
 
 // beta_i(x) = 1/2 (x - c)^T A (x - c) - 1/2 r^2, A by rows (A is symmetric).
 struct Obstacle {

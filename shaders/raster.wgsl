@@ -21,9 +21,6 @@ struct RasterParams {
 }
 
 @group(0) @binding(0) var<uniform> params: RasterParams;
-@group(0) @binding(1) var<storage, read> worlds: array<World>;
-@group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
-@group(0) @binding(3) var<storage, read> jobs: array<Job>;
 @group(0) @binding(4) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> samples: array<FieldSample>;
 

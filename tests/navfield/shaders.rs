@@ -2,7 +2,7 @@
 //! layout of the Rust twins, their functions have Rust twins of the same name, and their
 //! constants come from one place.
 
-use navfield::shaders::{ADVANCE, FIELD, RASTER, advance_module, raster_module};
+use navfield::shaders::{ADVANCE, FIELD, RASTER, SCENE, advance_module, raster_module};
 
 fn validated(source: &str) -> naga::Module {
     let module =
@@ -112,7 +112,7 @@ fn every_field_function_has_a_rust_twin_of_the_same_name() {
 
 #[test]
 fn shader_constants_have_one_source() {
-    for (name, source) in [("field", FIELD), ("advance", ADVANCE), ("raster", RASTER)] {
+    for (name, source) in [("field", FIELD), ("scene", SCENE), ("advance", ADVANCE), ("raster", RASTER)] {
         assert!(
             !source.lines().any(|l| l.trim_start().starts_with("const ")),
             "shaders/{name}.wgsl declares its own constants; they belong in src/consts.rs"
