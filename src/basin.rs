@@ -6,6 +6,8 @@ use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
 use crate::flow::{FlowParams, Outcome};
+use crate::output::OutputSet;
+use crate::provenance::{Provenance, field_record, flow_record};
 use crate::world::World;
 
 /// `width x height` pixel centres on the plane through `origin` spanned by coordinate axes
@@ -149,6 +151,8 @@ pub struct BasinMap {
     pub finals: Vec<f32>,
     pub attractors: Vec<Attractor>,
     pub backend: String,
+    /// `Backend::identity`: what decides the results.
+    pub backend_identity: String,
     pub wall_seconds: f64,
 }
 
@@ -182,6 +186,7 @@ impl BasinMap {
             finals: Vec::with_capacity(n * dim),
             attractors: Vec::new(),
             backend: backend.name(),
+            backend_identity: backend.identity(),
             wall_seconds: 0.0,
         };
         for first in (0..n).step_by(BLOCK) {
@@ -334,24 +339,64 @@ impl BasinMap {
     }
 }
 
+impl Grid {
+    /// The grid as outputs record it: box, resolution, axes, origin (`dim` numbers) and the
+    /// pixel-centre rule.
+    pub fn record(&self, dim: usize) -> serde_json::Value {
+        let axis = |a: usize| ["x", "y", "z"][a];
+        serde_json::json!({
+            "box": [self.u_range.0, self.u_range.1, self.v_range.0, self.v_range.1],
+            "resolution": [self.width, self.height],
+            "axes": [axis(self.axes.0), axis(self.axes.1)],
+            "origin": &self.origin[..dim],
+            "pixel_centers": "pixel (col, row) is the start u = umin + (col + 0.5)(umax - umin)/W, v = vmax - (row + 0.5)(vmax - vmin)/H; row 0 is the top (largest v); the other coordinates are those of origin",
+        })
+    }
+}
+
+/// The files `--npy PREFIX` writes: the four arrays and their manifest.
+pub fn npy_files(prefix: &str) -> [std::path::PathBuf; 5] {
+    ["labels.npy", "attractor.npy", "steps.npy", "final.npy", "manifest.json"]
+        .map(|what| std::path::PathBuf::from(format!("{prefix}.{what}")))
+}
+
 impl BasinMap {
-    /// Writes `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
-    /// `PREFIX.steps.npy` (u32) and `PREFIX.final.npy` (f32, H x W x n); row 0 is the top.
-    pub fn write_npy(&self, prefix: &str) -> Result<Vec<String>> {
+    /// Stages `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
+    /// `PREFIX.steps.npy` (u32), `PREFIX.final.npy` (f32, H x W x n), row 0 at the top, and
+    /// `PREFIX.manifest.json`: the summary (with `record`, what made the map) and each array's
+    /// file, dtype, shape and SHA-256. All must have been declared.
+    pub fn stage_npy(&self, outputs: &mut OutputSet, prefix: &str, record: Provenance) -> Result<()> {
         let (h, w) = (u64::from(self.grid.height), u64::from(self.grid.width));
-        let path = |what: &str| format!("{prefix}.{what}.npy");
-        let names = [path("labels"), path("attractor"), path("steps"), path("final")];
-        crate::output::write_npy(std::path::Path::new(&names[0]), &self.labels, &[h, w])?;
-        crate::output::write_npy(std::path::Path::new(&names[1]), &self.attractor, &[h, w])?;
-        crate::output::write_npy(std::path::Path::new(&names[2]), &self.steps, &[h, w])?;
-        crate::output::write_npy(std::path::Path::new(&names[3]), &self.finals, &[h, w, self.dim as u64])?;
-        Ok(names.to_vec())
+        let files = npy_files(prefix);
+        let hw = [h, w];
+        let hwn = [h, w, self.dim as u64];
+        let hashes = [
+            outputs.write_npy(&files[0], &self.labels, &hw)?,
+            outputs.write_npy(&files[1], &self.attractor, &hw)?,
+            outputs.write_npy(&files[2], &self.steps, &hw)?,
+            outputs.write_npy(&files[3], &self.finals, &hwn)?,
+        ];
+        let dtypes = ["uint8", "int32", "uint32", "float32"];
+        let arrays: serde_json::Map<String, serde_json::Value> = ["labels", "attractor", "steps", "final"]
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let shape: &[u64] = if i == 3 { &hwn } else { &hw };
+                let file = files[i].file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+                (
+                    (*name).to_string(),
+                    serde_json::json!({ "file": file, "dtype": dtypes[i], "shape": shape, "sha256": hashes[i] }),
+                )
+            })
+            .collect();
+        let manifest = self.summary(record.with("output", "basin arrays").with("arrays", arrays));
+        outputs.write_json(&files[4], &manifest)
     }
 
-    /// The JSON summary: grid, world, parameters, backend, timing, fractions, attractors.
-    pub fn summary(&self, world_name: &str) -> serde_json::Value {
+    /// The JSON summary: `record` (version, command, world: see `provenance`), the field and
+    /// flow parameters, the backend, the grid, timing, fractions and attractors.
+    pub fn summary(&self, record: Provenance) -> serde_json::Value {
         let g = &self.grid;
-        let axis = |a: usize| ["x", "y", "z"][a];
         let fractions: serde_json::Map<String, serde_json::Value> =
             self.fractions().into_iter().map(|(o, f)| (o.name().to_string(), f.into())).collect();
         let attractors: Vec<serde_json::Value> = self
@@ -366,30 +411,20 @@ impl BasinMap {
                 })
             })
             .collect();
-        serde_json::json!({
-            "grid": {
-                "box": [g.u_range.0, g.u_range.1, g.v_range.0, g.v_range.1],
-                "resolution": [g.width, g.height],
-                "axes": [axis(g.axes.0), axis(g.axes.1)],
-                "origin": &g.origin[..self.dim],
-                "pixel_centers": "pixel (col, row) is the start u = umin + (col + 0.5)(umax - umin)/W, v = vmax - (row + 0.5)(vmax - vmin)/H; row 0 is the top (largest v); the other coordinates are those of origin",
-            },
-            "world": world_name,
-            "field": self.field.kind.name(),
-            "outer_barrier": self.field.outer_barrier,
-            "k": self.field.k,
-            "eta": self.flow.eta,
-            "eps": self.flow.eps,
-            "max_steps": self.flow.max_steps,
-            "tol": self.flow.tol,
-            "stall_detection": self.flow.stall,
+        record
+            .extend(field_record(&self.field))
+            .extend(flow_record(&self.flow))
+            .extend(serde_json::json!({
             "backend": self.backend,
+            "backend_identity": self.backend_identity,
+            "grid": g.record(self.dim),
             "wall_seconds": self.wall_seconds,
             "agent_steps": self.agent_steps(),
             "pixels": self.labels.len(),
             "free_pixels": self.free_pixels(),
             "fractions": fractions,
             "attractors": attractors,
-        })
+        }))
+        .value()
     }
 }

@@ -17,6 +17,7 @@ pub mod field;
 pub mod flow;
 pub mod geometry;
 pub mod output;
+pub mod provenance;
 pub mod render;
 pub mod shaders;
 pub mod sweep;

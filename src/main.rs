@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     quiet_vulkan_layers();
+    unix_signals();
     match cli::run() {
         Ok(code) => code,
         Err(err) => {
@@ -27,3 +28,28 @@ fn quiet_vulkan_layers() {
         unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
     }
 }
+
+/// Unix manners. A closed pipe on stdout ends the program quietly, as it does `head` or
+/// `grep` (Rust ignores SIGPIPE, and a failed print would panic). SIGINT, SIGTERM and SIGHUP
+/// remove the temporary files of outputs not yet in place before the program exits with
+/// 128 + the signal; a sweep's journal stays, for `--resume`.
+#[cfg(unix)]
+fn unix_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    // SAFETY: restoring the default disposition of SIGPIPE, before any other thread exists.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
+    match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+        Ok(mut signals) => {
+            std::thread::spawn(move || {
+                if let Some(signal) = signals.forever().next() {
+                    navfield::output::remove_temporaries();
+                    std::process::exit(128 + signal);
+                }
+            });
+        }
+        Err(e) => eprintln!("note: cannot watch for interruptions ({e}); an interrupted run may leave .navfield-* files"),
+    }
+}
+
+#[cfg(not(unix))]
+fn unix_signals() {}

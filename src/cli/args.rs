@@ -82,22 +82,54 @@ impl FlowArgs {
     }
 }
 
-#[derive(Args, Debug, Clone)]
-pub struct BackendArgs {
-    /// Where to run: auto (a hardware GPU if there is one, else the CPU), cpu or gpu
-    /// [default: NAVFIELD_BACKEND, else auto]
-    #[arg(long, value_parser = parse_backend)]
-    pub backend: Option<BackendChoice>,
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BackendArg {
+    /// A hardware GPU if there is one, else the CPU
+    Auto,
+    Cpu,
+    Gpu,
 }
 
-fn parse_backend(s: &str) -> std::result::Result<BackendChoice, String> {
-    s.parse()
+#[derive(Args, Debug, Clone)]
+pub struct BackendArgs {
+    /// Where to run [default: NAVFIELD_BACKEND, else auto]
+    #[arg(long, value_enum)]
+    pub backend: Option<BackendArg>,
+}
+
+/// A chosen backend, and the note to show (after the input is checked) when `auto` fell
+/// back to the CPU.
+pub struct Selected {
+    pub backend: Box<dyn Backend>,
+    note: Option<String>,
+}
+
+impl Selected {
+    /// Shows the note: once, when the input is checked and the work is about to start.
+    pub fn announce(&self) {
+        if let Some(n) = &self.note {
+            eprintln!("note: {n}");
+        }
+    }
 }
 
 impl BackendArgs {
-    pub fn select(&self) -> Result<Box<dyn Backend>> {
-        select_backend(BackendChoice::resolve(self.backend)?)
+    pub fn select(&self) -> Result<Selected> {
+        let flag = self.backend.map(|b| match b {
+            BackendArg::Auto => BackendChoice::Auto,
+            BackendArg::Cpu => BackendChoice::Cpu,
+            BackendArg::Gpu => BackendChoice::Gpu,
+        });
+        let (backend, note) = select_backend(BackendChoice::resolve(flag)?)?;
+        Ok(Selected { backend, note })
     }
+}
+
+/// The command line, for the provenance of every output; the program is named `navfield`
+/// wherever it was installed.
+pub fn command_line() -> Vec<String> {
+    let args = std::env::args_os().skip(1).map(|a| a.to_string_lossy().into_owned());
+    std::iter::once("navfield".to_string()).chain(args).collect()
 }
 
 /// Parses `X,Y` or `X,Y,Z`.

@@ -1,15 +1,16 @@
 //! `navfield basin`: where the flow from every pixel centre ends, as a picture and arrays.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::basin::BasinMap;
-use navfield::output::{check_writable, write_json, write_png};
+use navfield::basin::{BasinMap, npy_files};
+use navfield::output::OutputSet;
+use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
 use navfield::{Error, World};
 
-use super::args::{BackendArgs, FlowArgs};
+use super::args::{BackendArgs, FlowArgs, command_line};
 use super::view::{ViewArgs, progress};
 
 /// Compute a basin-of-attraction map: the flow from every pixel centre of a grid, each pixel
@@ -24,7 +25,10 @@ use super::view::{ViewArgs, progress};
 
 Arrays (--npy PREFIX): PREFIX.labels.npy (u8 outcome codes, H x W, row 0 at the top),
 PREFIX.attractor.npy (i32: 0 the target, 1.. spurious attractors, -1 none), PREFIX.steps.npy
-(u32) and PREFIX.final.npy (f32, H x W x n)."
+(u32) and PREFIX.final.npy (f32, H x W x n), and PREFIX.manifest.json. Every output records
+what made it (navfield's version, the command, the world with its SHA-256, the parameters,
+the backend): the JSON files in their keys, the PNG in an iTXt chunk 'navfield-provenance'.
+All outputs are written, or none."
 )]
 pub struct BasinArgs {
     /// The world file (TOML)
@@ -38,7 +42,8 @@ pub struct BasinArgs {
     /// The picture (PNG)
     #[arg(long)]
     pub out: PathBuf,
-    /// Write the arrays as PREFIX.labels.npy, PREFIX.attractor.npy, PREFIX.steps.npy, PREFIX.final.npy
+    /// Write the arrays as PREFIX.labels.npy, PREFIX.attractor.npy, PREFIX.steps.npy, PREFIX.final.npy,
+    /// with PREFIX.manifest.json (what made them, dtypes, shapes, SHA-256s)
     #[arg(long)]
     pub npy: Option<String>,
     /// Write a JSON summary (grid, parameters, fractions, attractors)
@@ -80,31 +85,39 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let world = World::load(&args.world)?;
     let (field, flow) = args.flow.resolve(&world.run_defaults())?;
     let grid = args.view.grid(&world)?;
-    let mut outputs: Vec<PathBuf> = vec![args.out.clone()];
-    outputs.extend(args.json.clone());
+    let mut outputs = OutputSet::new();
+    outputs.input("the world file", &args.world);
+    outputs.declare("--out", &args.out)?;
+    if let Some(path) = &args.json {
+        outputs.declare("--json", path)?;
+    }
     if let Some(prefix) = &args.npy {
         if prefix.is_empty() {
             return Err(Error::Input("--npy needs a prefix".into()).into());
         }
-        outputs.push(PathBuf::from(format!("{prefix}.labels.npy")));
+        for f in npy_files(prefix) {
+            outputs.declare("--npy", &f)?;
+        }
     }
-    for o in &outputs {
-        check_writable(o)?;
-    }
-    let backend = args.backend.select()?;
+    let selected = args.backend.select()?;
+    selected.announce();
+    let backend = selected.backend.as_ref();
     let bar = progress(args.view.quiet, grid.len(), "basin");
-    let map = BasinMap::compute(&world, field, flow, grid, backend.as_ref(), &|done| {
-        bar.set_position(done as u64)
-    })?;
+    let map = BasinMap::compute(&world, field, flow, grid, backend, &|done| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let title = format!("{} field, k = {}", field.kind.name(), field.k);
-    write_png(&args.out, &basin_picture(&world, &map, &title))?;
+    let command = command_line();
+    let source = args.world.display().to_string();
+    let record =
+        |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
+    outputs.write_png(&args.out, &basin_picture(&world, &map, &title), &map.summary(record("basin picture")))?;
     if let Some(prefix) = &args.npy {
-        map.write_npy(prefix)?;
+        map.stage_npy(&mut outputs, prefix, record("basin arrays"))?;
     }
     if let Some(path) = &args.json {
-        write_json(Path::new(path), &map.summary(world.name()))?;
+        outputs.write_json(path, &map.summary(record("basin summary")))?;
     }
+    outputs.commit()?;
     print_summary(&format!("{} ({})", world.name(), title), &map);
     Ok(ExitCode::SUCCESS)
 }

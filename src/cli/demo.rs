@@ -8,12 +8,14 @@ use std::time::Instant;
 use clap::Args;
 use navfield::basin::{BasinMap, Grid};
 use navfield::flow::in_free_space;
-use navfield::output::{check_writable, write_json, write_png};
+use image::RgbImage;
+use navfield::output::OutputSet;
+use navfield::provenance::{Provenance, run_record, world_record};
 use navfield::render::{basin::basin_picture, compose, field::field_picture};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
-use super::args::BackendArgs;
+use super::args::{BackendArgs, command_line};
 use super::basin::print_summary;
 use super::view::progress;
 
@@ -55,7 +57,6 @@ fn starts(scene: &Scene) -> Vec<[f64; 3]> {
 
 pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let file = |name: &str| args.out.join(name);
     let names = [
         "figure3.png",
@@ -63,26 +64,38 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         "field-corrected.png",
         "basin-navigation.png",
         "basin-corrected.png",
+        "basin-navigation.json",
+        "basin-corrected.json",
     ];
-    for n in names {
-        check_writable(&file(n))?;
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(Error::Input(format!("--out {}: not a folder", args.out.display())).into());
+    }
+    // The folder is made only when the outputs are about to be staged, so a refused or failed
+    // run leaves no empty folder behind; until then its files are checked through its parent.
+    let made_folder = !args.out.exists();
+    if made_folder {
+        let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        navfield::output::check_writable(&parent.join(".navfield-demo-check"))?;
     }
     let world = embedded::eight();
     let scene = Scene::from_world(&world);
     let k = 15.0;
     let r = world.radius0;
     let grid = Grid::planar(-r, r, -r, r, args.res, args.res)?;
-    let backend = args.backend.select()?;
+    let selected = args.backend.select()?;
+    selected.announce();
+    let backend = selected.backend.as_ref();
     let flow = FlowParams::default();
     let starts = starts(&scene);
+    let command = command_line();
     let mut fields = Vec::new();
     let mut basins = Vec::new();
+    let mut summaries = Vec::new();
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
         let field = Field::new(kind, None, k);
         let title = format!("{} field, k = {k}", kind.name());
         let bar = progress(args.quiet, grid.len(), kind.name());
-        let map =
-            BasinMap::compute(&world, field, flow, grid, backend.as_ref(), &|d| bar.set_position(d as u64))?;
+        let map = BasinMap::compute(&world, field, flow, grid, backend, &|d| bar.set_position(d as u64))?;
         bar.finish_and_clear();
         let samples = backend.raster(&scene, &field, &grid)?;
         let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
@@ -93,9 +106,16 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
             .collect();
         let trapped = paths.iter().filter(|(_, r)| r.outcome != navfield::Outcome::Converged).count();
-        fields.push(field_picture(&world, &grid, &samples, false, &paths, &title));
-        basins.push(basin_picture(&world, &map, &title));
-        write_json(&file(&format!("basin-{}.json", kind.name())), &map.summary(world.name()))?;
+        let record = |output: &str| {
+            run_record(output, Some(&command), (&world, "embedded: eight"), &field, Some(&flow), backend)
+                .with("grid", grid.record(world.dim))
+        };
+        fields.push((field_picture(&world, &grid, &samples, false, &paths, &title), record("demo field picture")));
+        let summary = |output: &str| {
+            map.summary(Provenance::new(output, Some(&command)).with("world", world_record(&world, "embedded: eight")))
+        };
+        basins.push((basin_picture(&world, &map, &title), summary("demo basin picture")));
+        summaries.push(summary("demo basin summary"));
         print_summary(&title, &map);
         println!(
             "  trajectories: {} of {} from the ring of starts do not reach the target",
@@ -103,17 +123,39 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             paths.len()
         );
     }
-    write_png(&file("field-navigation.png"), &fields[0])?;
-    write_png(&file("field-corrected.png"), &fields[1])?;
-    write_png(&file("basin-navigation.png"), &basins[0])?;
-    write_png(&file("basin-corrected.png"), &basins[1])?;
-    let figure = compose(&[fields[0].clone(), fields[1].clone(), basins[0].clone(), basins[1].clone()], 2);
-    write_png(&file("figure3.png"), &figure)?;
-    println!(
-        "wrote {} in {:.1} s on {}",
-        Path::new(&args.out).join("figure3.png").display(),
-        started.elapsed().as_secs_f64(),
-        backend.name()
-    );
+    if made_folder {
+        std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    }
+    let mut outputs = OutputSet::new();
+    for n in names {
+        outputs.declare("--out", &file(n))?;
+    }
+    let panels: Vec<RgbImage> =
+        [&fields[0].0, &fields[1].0, &basins[0].0, &basins[1].0].into_iter().cloned().collect();
+    let figure = compose(&panels, 2);
+    let demo = Provenance::new("demo figure 3", Some(&command))
+        .with("world", world_record(&world, "embedded: eight"))
+        .with("k", k)
+        .with("panels", vec![fields[0].1.value(), fields[1].1.value(), basins[0].1.clone(), basins[1].1.clone()]);
+    outputs.write_png(&file(names[0]), &figure, &demo.value())?;
+    outputs.write_png(&file(names[1]), &fields[0].0, &fields[0].1.value())?;
+    outputs.write_png(&file(names[2]), &fields[1].0, &fields[1].1.value())?;
+    outputs.write_png(&file(names[3]), &basins[0].0, &basins[0].1)?;
+    outputs.write_png(&file(names[4]), &basins[1].0, &basins[1].1)?;
+    outputs.write_json(&file(names[5]), &summaries[0])?;
+    outputs.write_json(&file(names[6]), &summaries[1])?;
+    let written = match outputs.commit() {
+        Ok(w) => w,
+        Err(e) => {
+            if made_folder {
+                let _ = std::fs::remove_dir(&args.out);
+            }
+            return Err(e.into());
+        }
+    };
+    for path in &written {
+        println!("wrote {}", path.display());
+    }
+    println!("in {:.1} s on {}", started.elapsed().as_secs_f64(), backend.name());
     Ok(ExitCode::SUCCESS)
 }

@@ -4,11 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::output::{check_writable, write_png};
+use navfield::output::OutputSet;
+use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
 use navfield::{Scene, World};
 
-use super::args::{BackendArgs, FlowArgs};
+use super::args::{BackendArgs, FlowArgs, command_line};
 use super::view::ViewArgs;
 
 /// Draw the normalized field over the workspace as line-integral convolution coloured by
@@ -41,11 +42,22 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let world = World::load(&args.world)?;
     let (field, _) = args.flow.resolve(&world.run_defaults())?;
     let grid = args.view.grid(&world)?;
-    check_writable(&args.out)?;
-    let backend = args.backend.select()?;
+    let mut outputs = OutputSet::new();
+    outputs.input("the world file", &args.world);
+    outputs.declare("--out", &args.out)?;
+    let selected = args.backend.select()?;
+    selected.announce();
+    let backend = selected.backend.as_ref();
     let samples = backend.raster(&Scene::from_world(&world), &field, &grid)?;
     let what = if args.potential { "log phi_k" } else { "field" };
     let title = format!("{} {what}, k = {}", field.kind.name(), field.k);
-    write_png(&args.out, &field_picture(&world, &grid, &samples, args.potential, &[], &title))?;
+    let output = if args.potential { "potential picture" } else { "field picture" };
+    let source = args.world.display().to_string();
+    let record = run_record(output, Some(&command_line()), (&world, &source), &field, None, backend)
+        .with("grid", grid.record(world.dim));
+    let picture = field_picture(&world, &grid, &samples, args.potential, &[], &title);
+    outputs.write_png(&args.out, &picture, &record.value())?;
+    outputs.commit()?;
+    println!("wrote {} ({title}, {} x {} pixels)", args.out.display(), grid.width, grid.height);
     Ok(ExitCode::SUCCESS)
 }

@@ -58,14 +58,51 @@ fn parse() -> anyhow::Result<Result<Cli, ExitCode>> {
                 e.print()?;
                 Ok(Err(ExitCode::from(2)))
             }
-            _ => {
-                let text = e.to_string();
-                let first = text.lines().next().unwrap_or("invalid arguments");
-                let first = first.strip_prefix("error: ").unwrap_or(first);
-                Err(navfield::Error::Input(format!("{first} (see --help)")).into())
-            }
+            _ => Err(navfield::Error::Input(one_line(&e.render().to_string())).into()),
         },
     }
+}
+
+/// clap's whole message on one line: what is wrong, the arguments it names, the allowed
+/// values and its suggestion; the usage block gives way to "see --help".
+fn one_line(message: &str) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut in_list = false;
+    let mut lines = message.lines().peekable();
+    while let Some(raw) = lines.next() {
+        let line = raw.trim();
+        if line.starts_with("Usage:") {
+            // The usage block runs to the next blank line.
+            while lines.peek().is_some_and(|l| !l.trim().is_empty()) {
+                lines.next();
+            }
+            continue;
+        }
+        if line.is_empty() || line.starts_with("For more information") {
+            continue;
+        }
+        let indented = raw.starts_with(' ');
+        match parts.last_mut() {
+            Some(last) if indented && !line.starts_with("tip:") => {
+                // Indented lines continue the message above: a list after "...:" or a note
+                // such as clap's "[possible values: ...]".
+                if in_list {
+                    last.push(',');
+                }
+                in_list = in_list || last.ends_with(':');
+                last.push(' ');
+                last.push_str(line);
+            }
+            _ => {
+                in_list = false;
+                parts.push(line.strip_prefix("error: ").unwrap_or(line).to_string());
+            }
+        }
+    }
+    if parts.is_empty() {
+        parts.push("invalid arguments".into());
+    }
+    format!("{} (see --help)", parts.join("; "))
 }
 
 pub fn run() -> anyhow::Result<ExitCode> {

@@ -6,7 +6,10 @@ use std::process::ExitCode;
 use clap::Args;
 use navfield::sweep::paper_world;
 
-use navfield::output::{check_writable, write_atomic};
+use navfield::output::OutputSet;
+use navfield::provenance::VERSION;
+
+use super::args::command_line;
 
 /// Draw one world from the paper's random generator (section "Obstacles in R^2"), with its
 /// start position in a [run] table. The same seed gives the same world on every machine.
@@ -30,13 +33,25 @@ pub struct RandomArgs {
 }
 
 pub fn run(args: RandomArgs) -> anyhow::Result<ExitCode> {
+    let mut outputs = OutputSet::new();
     if let Some(out) = &args.out {
-        check_writable(out)?;
+        outputs.declare("--out", out)?;
     }
     let pw = paper_world(args.seed, args.m, args.trial)?;
-    let text = pw.world.to_toml();
+    // What made the world, as a TOML comment: reading the file back ignores it.
+    let text = format!(
+        "# navfield {VERSION}: the paper's random world for seed {}, m = {}, trial {} ({})\n{}",
+        args.seed,
+        args.m,
+        args.trial,
+        command_line().join(" "),
+        pw.world.to_toml()
+    );
     match &args.out {
-        Some(out) => write_atomic(out, |w| w.write_all(text.as_bytes()))?,
+        Some(out) => {
+            outputs.write(out, |w| w.write_all(text.as_bytes()))?;
+            outputs.commit()?;
+        }
         None => print!("{text}"),
     }
     Ok(ExitCode::SUCCESS)

@@ -8,9 +8,10 @@ use clap::Args;
 use navfield::flow::TracedPath;
 use navfield::{Agent, AgentResult, Batch, Error, Job, Result, Scene, World};
 
-use super::args::{BackendArgs, FlowArgs, parse_point};
+use super::args::{BackendArgs, FlowArgs, command_line, parse_point};
 use super::view::ViewArgs;
-use navfield::output::{check_writable, write_atomic, write_png};
+use navfield::output::OutputSet;
+use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
 
 /// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
@@ -123,8 +124,19 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let plot_grid = args.plot.as_ref().map(|_| args.view.grid(&world)).transpose()?;
-    for out in [&args.out, &args.trajectory, &args.plot].into_iter().flatten() {
-        check_writable(out)?;
+    let mut outputs = OutputSet::new();
+    outputs.input("the world file", &args.world);
+    if let Some(path) = &args.starts {
+        outputs.input("the starts file", path);
+    }
+    if let Some(path) = &args.out {
+        outputs.declare_with_manifest("--out", path)?;
+    }
+    if let Some(path) = &args.trajectory {
+        outputs.declare_with_manifest("--trajectory", path)?;
+    }
+    if let Some(path) = &args.plot {
+        outputs.declare("--plot", path)?;
     }
 
     let padded: Vec<[f64; 3]> = starts
@@ -139,7 +151,16 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let job = Job { field, flow };
     let agents = padded.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
     let batch = Batch::new(vec![scene.clone()], vec![job], agents)?;
-    let backend = args.backend.select()?;
+    let selected = args.backend.select()?;
+    selected.announce();
+    let backend = selected.backend.as_ref();
+    let source = args.world.display().to_string();
+    let starts_source = args.starts.as_ref().map_or("--start".to_string(), |p| p.display().to_string());
+    let record = |output: &str| {
+        run_record(output, Some(&command_line()), (&world, &source), &field, Some(&flow), backend)
+            .with("starts", starts_source.clone())
+            .with("agents", padded.len())
+    };
     // Paths come from the same backend run as the results: one run, traced when asked for.
     let (results, paths): (Vec<AgentResult>, Vec<TracedPath>) =
         if args.trajectory.is_some() || args.plot.is_some() {
@@ -155,10 +176,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         let drawn: Vec<(Vec<[f64; 3]>, AgentResult)> =
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = format!("{}, k = {}", field.kind.name(), field.k);
-        write_png(path, &field_picture(&world, grid, &samples, false, &drawn, &title))?;
+        let picture = field_picture(&world, grid, &samples, false, &drawn, &title);
+        outputs.write_png(path, &picture, &record("trajectory picture").with("grid", grid.record(dim)).value())?;
     }
     if let Some(path) = &args.trajectory {
-        write_atomic(path, |w| {
+        outputs.write_with_manifest(path, record("trajectories").with("every", args.every).value(), |w| {
             writeln!(w, "index,step,{}", ["x", "y", "z"][..dim].join(","))?;
             for (i, path) in paths.iter().enumerate() {
                 for (t, p) in path {
@@ -172,9 +194,12 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             Ok(())
         })?;
     }
-    match &args.out {
-        Some(path) => write_atomic(path, |w| write_results(w, &results, dim))?,
-        None => {
+    if let Some(path) = &args.out {
+        outputs.write_with_manifest(path, record("simulate results").value(), |w| write_results(w, &results, dim))?;
+    }
+    outputs.commit()?;
+    if args.out.is_none() {
+        {
             let stdout = std::io::stdout();
             let mut lock = stdout.lock();
             write_results(&mut lock, &results, dim).map_err(|e| Error::io("standard output", e))?;

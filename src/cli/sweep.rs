@@ -1,19 +1,22 @@
 //! `navfield sweep` and `navfield merge`: the paper's Monte Carlo study, shardable and
 //! resumable.
 
-use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::output::{check_writable, write_atomic};
+use navfield::output::{OutputSet, is_special};
+use navfield::sweep::files::{write_summary, write_trials};
+use navfield::sweep::journal::{Journal, resumable_rows, run_sweep};
+use navfield::sweep::manifest::{SweepManifest, journal_path, manifest_path};
+use navfield::sweep::merge::merge_parts;
 use navfield::sweep::plan::{SweepField, SweepPlan, parse_shard, parse_values};
-use navfield::sweep::plot::{Against, plot_success};
+use navfield::sweep::plot::{Against, plot_files, plot_success};
 use navfield::sweep::summary::{Cell, cells, smallest_k, summary_csv};
-use navfield::sweep::trials::{TrialRow, header, run_units};
+use navfield::sweep::trials::{TrialRow, header};
 use navfield::{Error, FlowParams, Result};
 
-use super::args::BackendArgs;
+use super::args::{BackendArgs, command_line};
 use super::view::progress;
 
 /// Run the paper's Monte Carlo study (section "Obstacles in R^2", Figure 4): random worlds
@@ -81,13 +84,13 @@ pub enum AgainstArg {
 /// What `sweep` and `merge` write.
 #[derive(Args, Debug)]
 pub struct SweepOutputs {
-    /// One row per (trial, field, k)
+    /// One row per (trial, field, k); its manifest goes to OUT.json
     #[arg(long)]
     pub out: PathBuf,
-    /// Per-cell statistics as CSV (also printed)
+    /// Per-cell statistics as CSV (also printed), with its manifest SUMMARY.json
     #[arg(long)]
     pub summary: Option<PathBuf>,
-    /// The success plot as PNG, and SVG beside it
+    /// The success plot: PLOT.png (and the same as SVG beside it) or PLOT.svg
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// What the plot's x axis shows
@@ -96,52 +99,60 @@ pub struct SweepOutputs {
 }
 
 impl SweepOutputs {
-    /// Refuses, before any work, a file that could not be written.
-    fn check_writable(&self) -> Result<()> {
-        for p in [Some(&self.out), self.summary.as_ref(), self.plot.as_ref()].into_iter().flatten() {
-            check_writable(p)?;
-        }
-        Ok(())
-    }
-}
-
-/// Rows read from a trials file; a torn last line (an interrupted write) is dropped.
-fn read_rows(path: &Path, with_eta: bool, eta: f64, expect_header: &str) -> Result<Vec<TrialRow>> {
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut lines = std::io::BufReader::new(f).lines();
-    let first = lines.next().transpose().map_err(|e| Error::io(path, e))?;
-    match first {
-        None => return Ok(Vec::new()),
-        Some(h) if h == expect_header => {}
-        Some(h) => {
-            return Err(Error::Input(format!(
-                "{}: header '{h}' is not this sweep's '{expect_header}'",
-                path.display()
-            )));
-        }
-    }
-    let all: Vec<String> = lines.collect::<std::io::Result<_>>().map_err(|e| Error::io(path, e))?;
-    let mut rows = Vec::with_capacity(all.len());
-    for (i, line) in all.iter().enumerate() {
-        match TrialRow::parse(line, with_eta, eta) {
-            Some(r) => rows.push(r),
-            None if i + 1 == all.len() => {}
-            None => {
-                return Err(Error::Input(format!("{}: line {} is not a trial row", path.display(), i + 2)));
+    /// Declares every file these outputs write, before any work: each must be writable and
+    /// none may be an input or another output. `journal`: the sweep's journal files too.
+    fn declare(&self, outputs: &mut OutputSet, journal: bool) -> Result<()> {
+        let out = &self.out;
+        outputs.declare("--out", out)?;
+        if !is_special(out) {
+            outputs.declare("--out's manifest", &manifest_path(out))?;
+            if journal {
+                outputs.declare("the journal", &journal_path(out))?;
+                outputs.declare("the journal's manifest", &manifest_path(&journal_path(out)))?;
             }
         }
-    }
-    Ok(rows)
-}
-
-fn write_rows(path: &Path, rows: &[TrialRow], with_eta: bool) -> Result<()> {
-    write_atomic(path, |w| {
-        writeln!(w, "{}", header(with_eta))?;
-        for r in rows {
-            writeln!(w, "{}", r.line(with_eta))?;
+        if let Some(s) = &self.summary {
+            outputs.declare("--summary", s)?;
+            if !is_special(s) {
+                outputs.declare("--summary's manifest", &manifest_path(s))?;
+            }
+        }
+        if let Some(p) = &self.plot {
+            for f in plot_files(p)? {
+                outputs.declare("--plot", &f)?;
+            }
         }
         Ok(())
-    })
+    }
+
+    /// Stages every output of a finished sweep or merge.
+    fn stage(&self, outputs: &mut OutputSet, rows: &[TrialRow], cells: &[Cell], manifest: &SweepManifest) -> Result<()> {
+        let written = if is_special(&self.out) {
+            let with_eta = manifest.eta.len() > 1;
+            outputs.write(&self.out, |w| {
+                writeln!(w, "{}", header(with_eta))?;
+                rows.iter().try_for_each(|r| writeln!(w, "{}", r.line(with_eta)))
+            })?;
+            manifest.clone()
+        } else {
+            write_trials(outputs, &self.out, rows, manifest)?
+        };
+        if let Some(path) = &self.summary {
+            if is_special(path) {
+                let text = summary_csv(cells, manifest.eta.len() > 1);
+                outputs.write(path, |w| w.write_all(text.as_bytes()))?;
+            } else {
+                write_summary(outputs, path, cells, &written)?;
+            }
+        }
+        if let Some(path) = &self.plot {
+            let against = if matches!(self.plot_against, AgainstArg::K) { Against::K } else { Against::M };
+            let mut record = written.clone();
+            record.output = "sweep plot".into();
+            plot_success(outputs, path, cells, against, &record.to_json())?;
+        }
+        Ok(())
+    }
 }
 
 fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
@@ -186,19 +197,6 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
     }
 }
 
-fn report(rows: &[TrialRow], with_eta: bool, ks: usize, outputs: &SweepOutputs) -> Result<()> {
-    let SweepOutputs { summary, plot, plot_against: against, .. } = outputs;
-    let cells = cells(rows);
-    print_summary(&cells, ks, with_eta);
-    if let Some(path) = summary {
-        write_atomic(path, |w| w.write_all(summary_csv(&cells, with_eta).as_bytes()))?;
-    }
-    if let Some(path) = plot {
-        plot_success(path, &cells, if matches!(against, AgainstArg::K) { Against::K } else { Against::M })?;
-    }
-    Ok(())
-}
-
 pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let ms: Vec<u32> = parse_values("m", &args.m)?
         .into_iter()
@@ -231,76 +229,34 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     };
     plan.check()?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    args.outputs.check_writable()?;
-    let with_eta = plan.etas.len() > 1;
-    let head = header(with_eta);
     let out = &args.outputs.out;
-    let partial = PathBuf::from(format!("{}.partial", out.display()));
-
-    let mut done: Vec<TrialRow> = Vec::new();
-    if args.resume {
-        for p in [out, &partial] {
-            if p.exists() {
-                done.extend(read_rows(p, with_eta, plan.etas[0], &head)?);
-            }
-        }
+    if args.resume && is_special(out) {
+        return Err(Error::Input(format!("--resume needs --out to be a regular file, not {}", out.display())).into());
     }
-    let units = plan.shard_units(shard);
-    let variants = plan.variants();
-    let in_plan = |r: &TrialRow| {
-        units.binary_search(&navfield::sweep::plan::Unit { m: r.m, trial: r.trial }).is_ok()
-            && variants.iter().any(|v| v.field == r.field && v.k == r.k && v.eta == r.eta)
+    let mut outputs = OutputSet::new();
+    args.outputs.declare(&mut outputs, true)?;
+    let selected = args.backend.select()?;
+    let backend = selected.backend.as_ref();
+    let manifest = SweepManifest::new("sweep trials", &plan, shard, backend, Some(command_line()));
+    let kept = if args.resume { resumable_rows(out, &manifest)? } else { Vec::new() };
+    selected.announce();
+
+    let mut journal = Journal::start(out, &manifest, &kept)?;
+    let bar = progress(args.quiet, plan.shard_units(shard).len(), "sweep");
+    let rows = match run_sweep(&plan, shard, backend, &mut journal, kept, &|done, _| bar.set_position(done as u64)) {
+        Ok(rows) => rows,
+        Err(e) => {
+            journal.keep_if_useful();
+            return Err(e.into());
+        }
     };
-    if let Some(r) = done.iter().find(|r| !in_plan(r)) {
-        return Err(Error::Input(format!(
-            "{}: row '{}' is not part of this sweep",
-            partial.display(),
-            r.line(with_eta)
-        ))
-        .into());
-    }
-    done.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
-    done.dedup_by(|a, b| a.key().canonical_cmp(&b.key()).is_eq());
-
-    let backend = args.backend.select()?;
-    let mut file = std::fs::File::create(&partial).map_err(|e| Error::io(&partial, e))?;
-    let mut w = std::io::BufWriter::new(&mut file);
-    writeln!(w, "{head}").map_err(|e| Error::io(&partial, e))?;
-    for r in &done {
-        writeln!(w, "{}", r.line(with_eta)).map_err(|e| Error::io(&partial, e))?;
-    }
-    w.flush().map_err(|e| Error::io(&partial, e))?;
-    // Chunks of about 20 000 agents: a GPU stays busy, an interruption loses little.
-    let per_chunk = (20_000 / variants.len().max(1)).max(1);
-    let bar = progress(args.quiet, units.len(), "sweep");
-    let mut rows = done.clone();
-    let is_done =
-        |k: &navfield::sweep::trials::RowKey| done.binary_search_by(|r| r.key().canonical_cmp(k)).is_ok();
-    for (n, chunk) in units.chunks(per_chunk).enumerate() {
-        let new = match run_units(&plan, chunk, &is_done, backend.as_ref()) {
-            Ok(new) => new,
-            Err(e) => {
-                // A journal with no rows helps no resume: leave nothing behind.
-                if rows.is_empty() {
-                    drop(w);
-                    let _ = std::fs::remove_file(&partial);
-                }
-                return Err(e.into());
-            }
-        };
-        for r in &new {
-            writeln!(w, "{}", r.line(with_eta)).map_err(|e| Error::io(&partial, e))?;
-        }
-        w.flush().map_err(|e| Error::io(&partial, e))?;
-        rows.extend(new);
-        bar.set_position(((n + 1) * per_chunk).min(units.len()) as u64);
-    }
     bar.finish_and_clear();
-    drop(w);
-    rows.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
-    write_rows(out, &rows, with_eta)?;
-    std::fs::remove_file(&partial).map_err(|e| Error::io(&partial, e))?;
-    report(&rows, with_eta, plan.ks.len(), &args.outputs)?;
+    let cells = cells(&rows);
+    // The journal stays until every output is in place: a failed write can still resume.
+    args.outputs.stage(&mut outputs, &rows, &cells, &manifest)?;
+    outputs.commit()?;
+    journal.remove()?;
+    print_summary(&cells, plan.ks.len(), plan.etas.len() > 1);
     Ok(ExitCode::SUCCESS)
 }
 
@@ -318,45 +274,16 @@ pub struct MergeArgs {
 }
 
 pub fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    args.outputs.check_writable()?;
-    let first = &args.inputs[0];
-    let head = std::io::BufReader::new(std::fs::File::open(first).map_err(|e| Error::io(first, e))?)
-        .lines()
-        .next()
-        .transpose()
-        .map_err(|e| Error::io(first, e))?
-        .ok_or_else(|| Error::Input(format!("{}: empty", first.display())))?;
-    let with_eta = head == header(true);
-    if !with_eta && head != header(false) {
-        return Err(Error::Input(format!("{}: not a trials file (header '{head}')", first.display())).into());
-    }
-    let mut rows = Vec::new();
+    let mut outputs = OutputSet::new();
     for p in &args.inputs {
-        let before = rows.len();
-        let mut got = read_rows(p, with_eta, f64::NAN, &head)?;
-        if got.is_empty() && before == 0 && args.inputs.len() == 1 {
-            return Err(Error::Input(format!("{}: no rows", p.display())).into());
-        }
-        rows.append(&mut got);
+        outputs.input("a trials file to merge", p);
+        outputs.input("the manifest of a trials file to merge", &manifest_path(p));
     }
-    rows.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
-    if let Some(w) = rows.windows(2).find(|w| w[0].key().canonical_cmp(&w[1].key()).is_eq()) {
-        return Err(Error::Input(format!(
-            "the row for m {} trial {} {} k {} appears twice",
-            w[0].m,
-            w[0].trial,
-            w[0].field.name(),
-            w[0].k
-        ))
-        .into());
-    }
-    write_rows(&args.outputs.out, &rows, with_eta)?;
-    let ks = {
-        let mut k: Vec<f64> = rows.iter().map(|r| r.k).collect();
-        k.sort_by(f64::total_cmp);
-        k.dedup();
-        k.len()
-    };
-    report(&rows, with_eta, ks, &args.outputs)?;
+    args.outputs.declare(&mut outputs, false)?;
+    let merged = merge_parts(&args.inputs, Some(command_line()))?;
+    let cells = cells(&merged.rows);
+    args.outputs.stage(&mut outputs, &merged.rows, &cells, &merged.manifest)?;
+    outputs.commit()?;
+    print_summary(&cells, merged.manifest.k.len(), merged.manifest.eta.len() > 1);
     Ok(ExitCode::SUCCESS)
 }

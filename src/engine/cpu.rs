@@ -84,6 +84,11 @@ fn sample_at(scene: &Scene, field: &Field, x: &[f64; 3]) -> FieldSample {
 }
 
 impl Backend for CpuBackend {
+    fn identity(&self) -> String {
+        // The lanes kernel is bit-identical to the reference flow on every instruction set.
+        "cpu".to_string()
+    }
+
     fn name(&self) -> String {
         let threads = self.threads.unwrap_or_else(rayon::current_num_threads);
         let kernel = match self.kernel {

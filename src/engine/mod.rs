@@ -81,6 +81,10 @@ impl Batch {
 pub trait Backend {
     /// A short description for reports, e.g. `cpu (2 threads)`.
     fn name(&self) -> String;
+    /// What decides the results, for provenance and for refusing to mix runs: backends with
+    /// the same identity give the same results bit for bit (every CPU kernel is `cpu`; a GPU
+    /// is named by its adapter and API).
+    fn identity(&self) -> String;
     /// One result per agent, in the batch's order.
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>>;
     /// Every agent's path, every `every`-th step (the start and the end always), with its

@@ -41,17 +41,15 @@ impl BackendChoice {
     }
 }
 
-/// The backend for `choice`. With `Auto` and no adapter, the reason goes to stderr once.
-pub fn select_backend(choice: BackendChoice) -> Result<Box<dyn Backend>> {
+/// The backend for `choice`, and with `Auto` and no adapter a note saying why it runs on the
+/// CPU (for the caller to show once, after it has checked its input).
+pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Backend>, Option<String>)> {
     match choice {
-        BackendChoice::Cpu => Ok(Box::new(CpuBackend::default())),
-        BackendChoice::Gpu => gpu_backend(false),
+        BackendChoice::Cpu => Ok((Box::new(CpuBackend::default()), None)),
+        BackendChoice::Gpu => Ok((gpu_backend(false)?, None)),
         BackendChoice::Auto => match gpu_backend(true) {
-            Ok(b) => Ok(b),
-            Err(e) => {
-                eprintln!("note: running on the CPU: {e}");
-                Ok(Box::new(CpuBackend::default()))
-            }
+            Ok(b) => Ok((b, None)),
+            Err(e) => Ok((Box::new(CpuBackend::default()), Some(format!("running on the CPU: {e}")))),
         },
     }
 }

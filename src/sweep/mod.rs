@@ -1,7 +1,12 @@
 //! The paper's random worlds and Monte Carlo sweeps over them: plans, trials run as one
-//! batch of many worlds, per-cell statistics and the success plot.
+//! batch of many worlds, the journal that makes them resumable, the manifests that say what
+//! made each file, merging shards, per-cell statistics and the success plot.
 
+pub mod files;
 pub mod generator;
+pub mod journal;
+pub mod manifest;
+pub mod merge;
 pub mod plan;
 pub mod plot;
 pub mod summary;

@@ -1,7 +1,7 @@
 //! The paper's Figure 4: success ratio against m, one line per k, one panel per field (or
 //! against k, one line per m), with 95% Wilson intervals, as PNG and SVG.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -9,6 +9,8 @@ use plotters::prelude::*;
 use super::plan::SweepField;
 use super::summary::Cell;
 use crate::error::{Error, Result};
+use crate::output::OutputSet;
+use crate::provenance::svg_with_metadata;
 
 /// Which variable runs along the x axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -124,18 +126,39 @@ where
     Ok(())
 }
 
-/// Writes `path` (PNG) and the same figure as SVG beside it, each atomically.
-pub fn plot_success(path: &Path, cells: &[Cell], against: Against) -> Result<()> {
+/// The files `--plot PATH` writes: PATH.png and the same figure as SVG beside it, or the
+/// SVG alone for PATH.svg. Other extensions are refused.
+pub fn plot_files(path: &Path) -> Result<Vec<PathBuf>> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("png") => Ok(vec![path.to_path_buf(), path.with_extension("svg")]),
+        Some("svg") => Ok(vec![path.to_path_buf()]),
+        _ => Err(Error::Input(format!("--plot {}: the plot is written as .png (with .svg beside it) or .svg", path.display()))),
+    }
+}
+
+/// Stages the plot's files (see `plot_files`; declared before), each with `provenance` in its
+/// metadata.
+pub fn plot_success(
+    outputs: &mut OutputSet,
+    path: &Path,
+    cells: &[Cell],
+    against: Against,
+    provenance: &serde_json::Value,
+) -> Result<()> {
     register_font();
     let fields =
         SweepField::ALL.iter().filter(|f| cells.iter().any(|c| c.field == **f)).count().max(1) as u32;
     let size = (520 * fields, 460);
-    let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
-    draw(BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(), cells, against)?;
-    let img = image::RgbImage::from_raw(size.0, size.1, buf)
-        .ok_or_else(|| Error::Internal("plot buffer".into()))?;
-    crate::output::write_png(path, &img)?;
+    let files = plot_files(path)?;
+    if files.len() == 2 {
+        let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
+        draw(BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(), cells, against)?;
+        let img = image::RgbImage::from_raw(size.0, size.1, buf)
+            .ok_or_else(|| Error::Internal("plot buffer".into()))?;
+        outputs.write_png(&files[0], &img, provenance)?;
+    }
     let mut svg = String::new();
     draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), cells, against)?;
-    crate::output::write_atomic(&path.with_extension("svg"), |w| w.write_all(svg.as_bytes()))
+    let svg = svg_with_metadata(&svg, provenance);
+    outputs.write(files.last().unwrap_or(&files[0]), |w| w.write_all(svg.as_bytes()))
 }

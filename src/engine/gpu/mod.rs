@@ -363,6 +363,10 @@ impl GpuBackend {
 }
 
 impl Backend for GpuBackend {
+    fn identity(&self) -> String {
+        format!("gpu: {} ({:?})", self.ctx.info.name, self.ctx.info.backend)
+    }
+
     fn name(&self) -> String {
         format!("gpu ({}, {:?})", self.ctx.info.name, self.ctx.info.backend)
     }

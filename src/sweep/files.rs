@@ -1,0 +1,102 @@
+//! The files a sweep writes: `trials.csv` with its manifest, the summary CSV with its
+//! manifest, and reading trials files back (for `--resume` and `merge`).
+
+use std::io::BufRead;
+use std::path::Path;
+
+use super::manifest::{SweepManifest, manifest_path};
+use super::summary::{Cell, summary_csv};
+use super::trials::{TrialRow, header};
+use crate::error::{Error, Result};
+use crate::output::OutputSet;
+
+/// Stages `path` (rows in canonical order) and its manifest `path.json` (with the row count
+/// and the CSV's SHA-256 filled in). Both must have been declared.
+pub fn write_trials(
+    outputs: &mut OutputSet,
+    path: &Path,
+    rows: &[TrialRow],
+    manifest: &SweepManifest,
+) -> Result<SweepManifest> {
+    let with_eta = manifest.eta.len() > 1;
+    let digest = outputs.write_hashed(path, |w| {
+        writeln!(w, "{}", header(with_eta))?;
+        rows.iter().try_for_each(|r| writeln!(w, "{}", r.line(with_eta)))
+    })?;
+    let mut m = manifest.clone();
+    m.output = "sweep trials".into();
+    m.rows = Some(rows.len() as u64);
+    m.sha256 = Some(digest);
+    outputs.write_json(&manifest_path(path), &m.to_json())?;
+    Ok(m)
+}
+
+/// Stages the summary CSV and its manifest `path.json`.
+pub fn write_summary(outputs: &mut OutputSet, path: &Path, cells: &[Cell], manifest: &SweepManifest) -> Result<()> {
+    let text = summary_csv(cells, manifest.eta.len() > 1);
+    outputs.write(path, |w| w.write_all(text.as_bytes()))?;
+    let mut m = manifest.clone();
+    m.output = "sweep summary".into();
+    m.rows = Some(cells.len() as u64);
+    m.sha256 = Some(crate::provenance::sha256_hex(text.as_bytes()));
+    outputs.write_json(&manifest_path(path), &m.to_json())
+}
+
+/// How a trials file may end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// A finished file: every line whole.
+    Whole,
+    /// A journal: its last line may be torn by an interruption, and is then dropped.
+    MayBeTorn,
+}
+
+/// The rows of a trials file written for `manifest`'s sweep.
+pub fn read_trials(path: &Path, manifest: &SweepManifest, ending: Ending) -> Result<Vec<TrialRow>> {
+    let with_eta = manifest.eta.len() > 1;
+    let eta = manifest.eta.first().copied().unwrap_or(f64::NAN);
+    let expect = header(with_eta);
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut r = std::io::BufReader::new(f);
+    let mut rows = Vec::new();
+    let mut line = String::new();
+    let mut number = 0usize;
+    loop {
+        line.clear();
+        let n = r.read_line(&mut line).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        number += 1;
+        let whole = line.ends_with('\n');
+        let text = line.trim_end_matches('\n');
+        if number == 1 {
+            if !whole && ending == Ending::MayBeTorn {
+                break;
+            }
+            if text != expect || !whole {
+                return Err(Error::Input(format!(
+                    "{}: header '{text}' is not this sweep's '{expect}'",
+                    path.display()
+                )));
+            }
+            continue;
+        }
+        match TrialRow::parse(text, with_eta, eta) {
+            Some(row) if whole => rows.push(row),
+            // Only an interrupted journal's last line may be cut.
+            _ if !whole && ending == Ending::MayBeTorn => break,
+            _ => {
+                return Err(Error::Input(format!(
+                    "{}: line {number} is not a whole trial row{}",
+                    path.display(),
+                    if whole { "" } else { " (the file is cut)" }
+                )));
+            }
+        }
+    }
+    if number == 0 && ending == Ending::Whole {
+        return Err(Error::Input(format!("{}: empty, not a trials file", path.display())));
+    }
+    Ok(rows)
+}

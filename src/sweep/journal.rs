@@ -1,0 +1,155 @@
+//! Running a sweep with a journal: its manifest `OUT.partial.json` first, then rows appended
+//! to `OUT.partial` as batches finish, so that an interrupted sweep can resume where it
+//! stopped — and only a sweep with the same parameters, seed, backend and shard.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::files::{Ending, read_trials};
+use super::manifest::{SweepManifest, journal_path, manifest_path};
+use super::plan::{SweepPlan, Unit};
+use super::trials::{RowKey, TrialRow, header, run_units};
+use crate::engine::Backend;
+use crate::error::{Error, Result};
+use crate::output::file_sha256;
+
+/// The rows a resumed sweep keeps: those in `out` (a finished earlier run) and in its journal,
+/// each file checked against its manifest and against `manifest`, the command's. A file made
+/// by another sweep is refused, naming what differs.
+pub fn resumable_rows(out: &Path, manifest: &SweepManifest) -> Result<Vec<TrialRow>> {
+    let plan = manifest.plan()?;
+    let units = plan.shard_units(manifest.shard_pair());
+    let variants = plan.variants();
+    let mut done = Vec::new();
+    for (path, ending) in [(out.to_path_buf(), Ending::Whole), (journal_path(out), Ending::MayBeTorn)] {
+        if !path.exists() {
+            continue;
+        }
+        let theirs = SweepManifest::read_beside(&path)?;
+        let differs = theirs.differences(manifest, false);
+        if !differs.is_empty() {
+            return Err(Error::Input(format!(
+                "--resume: {} was made with other parameters ({}: the file's, then this command's); run with the same ones, or without --resume to start again",
+                path.display(),
+                differs.join(", ")
+            )));
+        }
+        if ending == Ending::Whole {
+            check_hash(&path, &theirs)?;
+        }
+        let rows = read_trials(&path, &theirs, ending)?;
+        if let Some(r) = rows.iter().find(|r| {
+            units.binary_search(&Unit { m: r.m, trial: r.trial }).is_err()
+                || !variants.iter().any(|v| v.field == r.field && v.k == r.k && v.eta == r.eta)
+        }) {
+            return Err(Error::Input(format!(
+                "{}: row '{}' is not part of this sweep",
+                path.display(),
+                r.line(manifest.eta.len() > 1)
+            )));
+        }
+        done.extend(rows);
+    }
+    done.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
+    done.dedup_by(|a, b| a.key().canonical_cmp(&b.key()).is_eq());
+    Ok(done)
+}
+
+/// Refuses a finished file whose bytes are not those its manifest records.
+pub fn check_hash(path: &Path, manifest: &SweepManifest) -> Result<()> {
+    let Some(expected) = &manifest.sha256 else {
+        return Err(Error::Input(format!("{}: its manifest records no SHA-256", path.display())));
+    };
+    if &file_sha256(path)? != expected {
+        return Err(Error::Input(format!(
+            "{}: its bytes are not those its manifest {} records (SHA-256 differs): the file was cut or changed after it was written",
+            path.display(),
+            manifest_path(path).display()
+        )));
+    }
+    Ok(())
+}
+
+/// The journal of a running sweep. An `--out` that is not a regular file (`/dev/null`, a
+/// FIFO) has none: nothing can be created beside it.
+pub struct Journal {
+    file: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
+    with_eta: bool,
+    rows: usize,
+}
+
+impl Journal {
+    /// Starts the journal of `out`: its manifest, then the header and the rows kept from
+    /// before.
+    pub fn start(out: &Path, manifest: &SweepManifest, kept: &[TrialRow]) -> Result<Journal> {
+        let with_eta = manifest.eta.len() > 1;
+        if crate::output::is_special(out) {
+            return Ok(Journal { file: None, with_eta, rows: 0 });
+        }
+        let path = journal_path(out);
+        let mut m = manifest.clone();
+        m.output = "sweep journal".into();
+        let meta = manifest_path(&path);
+        let text = serde_json::to_string_pretty(&m.to_json()).map_err(|e| Error::Internal(e.to_string()))?;
+        std::fs::write(&meta, text + "\n").map_err(|e| Error::io(&meta, e))?;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?);
+        writeln!(w, "{}", header(with_eta)).map_err(|e| Error::io(&path, e))?;
+        let mut j = Journal { file: Some((path, w)), with_eta, rows: 0 };
+        j.append(kept)?;
+        Ok(j)
+    }
+
+    /// Appends rows and flushes them, so an interruption loses at most a torn last line.
+    pub fn append(&mut self, rows: &[TrialRow]) -> Result<()> {
+        if let Some((path, w)) = &mut self.file {
+            for r in rows {
+                writeln!(w, "{}", r.line(self.with_eta)).map_err(|e| Error::io(&*path, e))?;
+            }
+            w.flush().map_err(|e| Error::io(&*path, e))?;
+        }
+        self.rows += rows.len();
+        Ok(())
+    }
+
+    /// Removes the journal and its manifest: the sweep's outputs are in place.
+    pub fn remove(self) -> Result<()> {
+        let Some((path, w)) = self.file else { return Ok(()) };
+        drop(w);
+        std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+        let meta = manifest_path(&path);
+        std::fs::remove_file(&meta).map_err(|e| Error::io(&meta, e))
+    }
+
+    /// After a failure: a journal with no rows helps no resume, so it goes; one with rows stays.
+    pub fn keep_if_useful(self) {
+        if self.rows == 0 {
+            let _ = self.remove();
+        }
+    }
+}
+
+/// Runs what `kept` lacks of the sweep, in chunks of about 20 000 agents (a GPU stays busy,
+/// an interruption loses little), appending each chunk's rows to the journal. `progress`
+/// gets the units done and the total. Returns every row, kept and new, in canonical order.
+pub fn run_sweep(
+    plan: &SweepPlan,
+    shard: Option<(u32, u32)>,
+    backend: &dyn Backend,
+    journal: &mut Journal,
+    kept: Vec<TrialRow>,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Vec<TrialRow>> {
+    let units = plan.shard_units(shard);
+    let per_chunk = (20_000 / plan.variants().len().max(1)).max(1);
+    let is_done = |k: &RowKey| kept.binary_search_by(|r| r.key().canonical_cmp(k)).is_ok();
+    let mut rows = Vec::new();
+    for (n, chunk) in units.chunks(per_chunk).enumerate() {
+        let new = run_units(plan, chunk, &is_done, backend)?;
+        journal.append(&new)?;
+        rows.extend(new);
+        progress(((n + 1) * per_chunk).min(units.len()), units.len());
+    }
+    rows.extend(kept);
+    rows.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
+    Ok(rows)
+}
