@@ -415,16 +415,16 @@ impl BasinMap {
             .extend(field_record(&self.field))
             .extend(flow_record(&self.flow))
             .extend(serde_json::json!({
-            "backend": self.backend,
-            "backend_identity": self.backend_identity,
-            "grid": g.record(self.dim),
-            "wall_seconds": self.wall_seconds,
-            "agent_steps": self.agent_steps(),
-            "pixels": self.labels.len(),
-            "free_pixels": self.free_pixels(),
-            "fractions": fractions,
-            "attractors": attractors,
-        }))
-        .value()
+                "backend": self.backend,
+                "backend_identity": self.backend_identity,
+                "grid": g.record(self.dim),
+                "wall_seconds": self.wall_seconds,
+                "agent_steps": self.agent_steps(),
+                "pixels": self.labels.len(),
+                "free_pixels": self.free_pixels(),
+                "fractions": fractions,
+                "attractors": attractors,
+            }))
+            .value()
     }
 }

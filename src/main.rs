@@ -47,7 +47,9 @@ fn unix_signals() {
                 }
             });
         }
-        Err(e) => eprintln!("note: cannot watch for interruptions ({e}); an interrupted run may leave .navfield-* files"),
+        Err(e) => eprintln!(
+            "note: cannot watch for interruptions ({e}); an interrupted run may leave .navfield-* files"
+        ),
     }
 }
 

@@ -148,11 +148,9 @@ pub fn check_writable(path: &Path) -> Result<()> {
         return Err(Error::io(path, "is a folder"));
     }
     if is_special(path) {
-        return std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map(drop)
-            .map_err(|e| Error::io(path, format!("cannot write here: {e}")));
+        // Opening a FIFO would wait for its reader (and end that reader's stream): it is
+        // opened once, at commit, before any file is renamed into place.
+        return Ok(());
     }
     let dir = folder(path);
     if !dir.is_dir() {
@@ -190,7 +188,11 @@ impl OutputSet {
     /// Names an input of the command (`what` says which, e.g. "the world file"), so that no
     /// output may replace it.
     pub fn input(&mut self, what: &str, path: &Path) {
-        self.inputs.push(Declared { flag: what.to_string(), path: path.to_path_buf(), place: Place::of(path) });
+        self.inputs.push(Declared {
+            flag: what.to_string(),
+            path: path.to_path_buf(),
+            place: Place::of(path),
+        });
     }
 
     /// Declares an output, before any work: refused when it is an input, another output, a
@@ -258,14 +260,18 @@ impl OutputSet {
 
     /// Stages the output `path` (declared before) with `fill`; nothing is in place until
     /// `commit`.
-    pub fn write(&mut self, path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+    pub fn write(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<()> {
         if !self.is_declared(path) {
             return Err(Error::Internal(format!("{}: written without being declared", path.display())));
         }
         let special = is_special(path);
         let dir = if special { std::env::temp_dir() } else { folder(path).to_path_buf() };
-        let (tmp, mut file) =
-            Temporary::create(&dir).map_err(|e| Error::io(path, format!("cannot create a file here: {e}")))?;
+        let (tmp, mut file) = Temporary::create(&dir)
+            .map_err(|e| Error::io(path, format!("cannot create a file here: {e}")))?;
         {
             let mut w = std::io::BufWriter::new(&mut file);
             fill(&mut w).map_err(|e| Error::io(path, e))?;
@@ -300,7 +306,12 @@ impl OutputSet {
     }
 
     /// Stages an image as PNG, with `provenance` as an iTXt chunk.
-    pub fn write_png(&mut self, path: &Path, img: &image::RgbImage, provenance: &serde_json::Value) -> Result<()> {
+    pub fn write_png(
+        &mut self,
+        path: &Path,
+        img: &image::RgbImage,
+        provenance: &serde_json::Value,
+    ) -> Result<()> {
         self.write(path, |w| encode_png(w, img, provenance))
     }
 
@@ -337,7 +348,8 @@ impl OutputSet {
         for s in special {
             let Staged::Special { tmp, to } = s else { continue };
             let mut from = std::fs::File::open(&tmp.path).map_err(|e| Error::io(&to, e))?;
-            let mut into = std::fs::OpenOptions::new().write(true).open(&to).map_err(|e| Error::io(&to, e))?;
+            let mut into =
+                std::fs::OpenOptions::new().write(true).open(&to).map_err(|e| Error::io(&to, e))?;
             std::io::copy(&mut from, &mut into).map_err(|e| Error::io(&to, e))?;
             into.flush().map_err(|e| Error::io(&to, e))?;
             written.push(to);
@@ -389,13 +401,18 @@ pub fn file_sha256(path: &Path) -> Result<String> {
 
 /// PNG bytes of `img`, with navfield's provenance in an iTXt chunk (keyword
 /// `navfield-provenance`) and `Software` in a tEXt chunk.
-pub fn encode_png(w: &mut dyn Write, img: &image::RgbImage, provenance: &serde_json::Value) -> std::io::Result<()> {
+pub fn encode_png(
+    w: &mut dyn Write,
+    img: &image::RgbImage,
+    provenance: &serde_json::Value,
+) -> std::io::Result<()> {
     let mut enc = png::Encoder::new(w, img.width(), img.height());
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.add_text_chunk("Software".into(), format!("navfield {}", env!("CARGO_PKG_VERSION")))
         .map_err(std::io::Error::other)?;
-    enc.add_itxt_chunk("navfield-provenance".into(), provenance.to_string()).map_err(std::io::Error::other)?;
+    enc.add_itxt_chunk("navfield-provenance".into(), provenance.to_string())
+        .map_err(std::io::Error::other)?;
     let mut writer = enc.write_header().map_err(std::io::Error::other)?;
     writer.write_image_data(img.as_raw()).map_err(std::io::Error::other)?;
     writer.finish().map_err(std::io::Error::other)

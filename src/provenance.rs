@@ -96,7 +96,9 @@ pub fn run_record(
     flow: Option<&FlowParams>,
     backend: &dyn crate::engine::Backend,
 ) -> Provenance {
-    let mut p = Provenance::new(output, command).with("world", world_record(world.0, world.1)).extend(field_record(field));
+    let mut p = Provenance::new(output, command)
+        .with("world", world_record(world.0, world.1))
+        .extend(field_record(field));
     if let Some(flow) = flow {
         p = p.extend(flow_record(flow));
     }

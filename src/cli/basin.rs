@@ -110,7 +110,11 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let source = args.world.display().to_string();
     let record =
         |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
-    outputs.write_png(&args.out, &basin_picture(&world, &map, &title), &map.summary(record("basin picture")))?;
+    outputs.write_png(
+        &args.out,
+        &basin_picture(&world, &map, &title),
+        &map.summary(record("basin picture")),
+    )?;
     if let Some(prefix) = &args.npy {
         map.stage_npy(&mut outputs, prefix, record("basin arrays"))?;
     }

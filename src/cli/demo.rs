@@ -6,9 +6,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Args;
+use image::RgbImage;
 use navfield::basin::{BasinMap, Grid};
 use navfield::flow::in_free_space;
-use image::RgbImage;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
 use navfield::render::{basin::basin_picture, compose, field::field_picture};
@@ -110,9 +110,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             run_record(output, Some(&command), (&world, "embedded: eight"), &field, Some(&flow), backend)
                 .with("grid", grid.record(world.dim))
         };
-        fields.push((field_picture(&world, &grid, &samples, false, &paths, &title), record("demo field picture")));
+        fields.push((
+            field_picture(&world, &grid, &samples, false, &paths, &title),
+            record("demo field picture"),
+        ));
         let summary = |output: &str| {
-            map.summary(Provenance::new(output, Some(&command)).with("world", world_record(&world, "embedded: eight")))
+            map.summary(
+                Provenance::new(output, Some(&command))
+                    .with("world", world_record(&world, "embedded: eight")),
+            )
         };
         basins.push((basin_picture(&world, &map, &title), summary("demo basin picture")));
         summaries.push(summary("demo basin summary"));
@@ -136,7 +142,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let demo = Provenance::new("demo figure 3", Some(&command))
         .with("world", world_record(&world, "embedded: eight"))
         .with("k", k)
-        .with("panels", vec![fields[0].1.value(), fields[1].1.value(), basins[0].1.clone(), basins[1].1.clone()]);
+        .with(
+            "panels",
+            vec![fields[0].1.value(), fields[1].1.value(), basins[0].1.clone(), basins[1].1.clone()],
+        );
     outputs.write_png(&file(names[0]), &figure, &demo.value())?;
     outputs.write_png(&file(names[1]), &fields[0].0, &fields[0].1.value())?;
     outputs.write_png(&file(names[2]), &fields[1].0, &fields[1].1.value())?;

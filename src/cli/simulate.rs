@@ -177,7 +177,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = format!("{}, k = {}", field.kind.name(), field.k);
         let picture = field_picture(&world, grid, &samples, false, &drawn, &title);
-        outputs.write_png(path, &picture, &record("trajectory picture").with("grid", grid.record(dim)).value())?;
+        outputs.write_png(
+            path,
+            &picture,
+            &record("trajectory picture").with("grid", grid.record(dim)).value(),
+        )?;
     }
     if let Some(path) = &args.trajectory {
         outputs.write_with_manifest(path, record("trajectories").with("every", args.every).value(), |w| {
@@ -195,7 +199,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         })?;
     }
     if let Some(path) = &args.out {
-        outputs.write_with_manifest(path, record("simulate results").value(), |w| write_results(w, &results, dim))?;
+        outputs.write_with_manifest(path, record("simulate results").value(), |w| {
+            write_results(w, &results, dim)
+        })?;
     }
     outputs.commit()?;
     if args.out.is_none() {

@@ -30,8 +30,12 @@ use super::view::progress;
 
 Lists are a,b,c; ranges lo..hi (step 1) or lo..hi:step, inclusive. A trial's world depends
 only on (seed, m, trial index), so shards merged give the unsharded output byte for byte.
-Rows are written to OUT.partial as they finish; --resume picks up from there after an
-interruption.")]
+Every file gets a manifest beside it (OUT.json, SUMMARY.json): navfield's version, the
+command, the seed, every parameter, the backend, the shard, the row count and the file's
+SHA-256. Rows are written to OUT.partial as they finish; --resume picks up from there after an
+interruption, and refuses (exit 2, saying what differs) a partial file made with other
+parameters, seed, backend or shard. merge refuses an incomplete or inconsistent set of
+shards, and a file that does not match its manifest.")]
 pub struct SweepArgs {
     /// Obstacle counts
     #[arg(long, default_value = "2..7")]
@@ -67,7 +71,8 @@ pub struct SweepArgs {
     /// Run shard I of N (0-based): every N-th (m, trial) from the I-th
     #[arg(long)]
     pub shard: Option<String>,
-    /// Skip the trials already in OUT.partial (or OUT) after an interruption
+    /// Keep the rows already in OUT.partial (or OUT) and run only the rest; refused when they
+    /// were made with other parameters
     #[arg(long)]
     pub resume: bool,
     /// No progress bar
@@ -126,7 +131,13 @@ impl SweepOutputs {
     }
 
     /// Stages every output of a finished sweep or merge.
-    fn stage(&self, outputs: &mut OutputSet, rows: &[TrialRow], cells: &[Cell], manifest: &SweepManifest) -> Result<()> {
+    fn stage(
+        &self,
+        outputs: &mut OutputSet,
+        rows: &[TrialRow],
+        cells: &[Cell],
+        manifest: &SweepManifest,
+    ) -> Result<()> {
         let written = if is_special(&self.out) {
             let with_eta = manifest.eta.len() > 1;
             outputs.write(&self.out, |w| {
@@ -231,7 +242,11 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let out = &args.outputs.out;
     if args.resume && is_special(out) {
-        return Err(Error::Input(format!("--resume needs --out to be a regular file, not {}", out.display())).into());
+        return Err(Error::Input(format!(
+            "--resume needs --out to be a regular file, not {}",
+            out.display()
+        ))
+        .into());
     }
     let mut outputs = OutputSet::new();
     args.outputs.declare(&mut outputs, true)?;
@@ -239,11 +254,14 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let backend = selected.backend.as_ref();
     let manifest = SweepManifest::new("sweep trials", &plan, shard, backend, Some(command_line()));
     let kept = if args.resume { resumable_rows(out, &manifest)? } else { Vec::new() };
+    plan.check_worlds(shard)?;
     selected.announce();
 
     let mut journal = Journal::start(out, &manifest, &kept)?;
     let bar = progress(args.quiet, plan.shard_units(shard).len(), "sweep");
-    let rows = match run_sweep(&plan, shard, backend, &mut journal, kept, &|done, _| bar.set_position(done as u64)) {
+    let rows = match run_sweep(&plan, shard, backend, &mut journal, kept, &|done, _| {
+        bar.set_position(done as u64)
+    }) {
         Ok(rows) => rows,
         Err(e) => {
             journal.keep_if_useful();

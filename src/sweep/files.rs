@@ -32,7 +32,12 @@ pub fn write_trials(
 }
 
 /// Stages the summary CSV and its manifest `path.json`.
-pub fn write_summary(outputs: &mut OutputSet, path: &Path, cells: &[Cell], manifest: &SweepManifest) -> Result<()> {
+pub fn write_summary(
+    outputs: &mut OutputSet,
+    path: &Path,
+    cells: &[Cell],
+    manifest: &SweepManifest,
+) -> Result<()> {
     let text = summary_csv(cells, manifest.eta.len() > 1);
     outputs.write(path, |w| w.write_all(text.as_bytes()))?;
     let mut m = manifest.clone();

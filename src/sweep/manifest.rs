@@ -155,7 +155,11 @@ impl SweepManifest {
         cmp("eta", list(&self.eta), list(&other.eta));
         cmp("eps", format!("{:?}", self.eps), format!("{:?}", other.eps));
         cmp("max-steps", self.max_steps.to_string(), other.max_steps.to_string());
-        cmp("tol", self.tol.map_or("eta".into(), |t| format!("{t:?}")), other.tol.map_or("eta".into(), |t| format!("{t:?}")));
+        cmp(
+            "tol",
+            self.tol.map_or("eta".into(), |t| format!("{t:?}")),
+            other.tol.map_or("eta".into(), |t| format!("{t:?}")),
+        );
         cmp(
             "stall detection",
             if self.stall_detection { "on" } else { "off" }.into(),

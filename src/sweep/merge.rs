@@ -25,7 +25,13 @@ fn expected_keys(manifest: &SweepManifest) -> Result<Vec<RowKey>> {
         .shard_units(manifest.shard_pair())
         .iter()
         .flat_map(|u| {
-            variants.iter().map(move |v| RowKey { m: u.m, trial: u.trial, field: v.field, k: v.k, eta: v.eta })
+            variants.iter().map(move |v| RowKey {
+                m: u.m,
+                trial: u.trial,
+                field: v.field,
+                k: v.k,
+                eta: v.eta,
+            })
         })
         .collect();
     keys.sort_by(|a, b| a.canonical_cmp(b));
@@ -56,7 +62,17 @@ pub fn merge_parts(parts: &[PathBuf], command: Option<Vec<String>>) -> Result<Me
         check_hash(p, &m)?;
         manifests.push(m);
     }
+    // A whole sweep merges only alone.
+    if let Some(i) = manifests.iter().position(|m| m.shard.is_none())
+        && parts.len() > 1
+    {
+        return Err(Error::Input(format!(
+            "{}: holds the whole sweep, not a shard; merged with other files its rows would appear twice",
+            parts[i].display()
+        )));
+    }
     let first = &manifests[0];
+    // Then one sweep, every shard of it exactly once.
     for (p, m) in parts.iter().zip(&manifests).skip(1) {
         let d = m.differences(first, true);
         if !d.is_empty() {
@@ -67,15 +83,6 @@ pub fn merge_parts(parts: &[PathBuf], command: Option<Vec<String>>) -> Result<Me
                 d.join(", ")
             )));
         }
-    }
-    // The shards: all of them, each once; a whole sweep only alone.
-    if let Some(i) = manifests.iter().position(|m| m.shard.is_none())
-        && parts.len() > 1
-    {
-        return Err(Error::Input(format!(
-            "{}: holds the whole sweep, not a shard; merged with other files its rows would appear twice",
-            parts[i].display()
-        )));
     }
     if let Some(count) = first.shard.map(|s| s.count) {
         let mut owner: Vec<Option<usize>> = vec![None; count as usize];
@@ -112,7 +119,8 @@ pub fn merge_parts(parts: &[PathBuf], command: Option<Vec<String>>) -> Result<Me
         let mut keys: Vec<RowKey> = got.iter().map(TrialRow::key).collect();
         keys.sort_by(|a, b| a.canonical_cmp(b));
         let expected = expected_keys(m)?;
-        let same = keys.len() == expected.len() && keys.iter().zip(&expected).all(|(a, b)| a.canonical_cmp(b).is_eq());
+        let same = keys.len() == expected.len()
+            && keys.iter().zip(&expected).all(|(a, b)| a.canonical_cmp(b).is_eq());
         if !same {
             return Err(Error::Input(format!(
                 "{}: does not hold exactly the rows of {} ({} rows, {} expected)",

@@ -145,6 +145,18 @@ impl SweepPlan {
         }
     }
 
+    /// Draws the first world of every m the shard runs, so that an m whose obstacles do not
+    /// fit the workspace is refused before any work starts.
+    pub fn check_worlds(&self, shard: Option<(u32, u32)>) -> Result<()> {
+        let units = self.shard_units(shard);
+        for &m in &self.ms {
+            if let Some(u) = units.iter().find(|u| u.m == m) {
+                super::generator::paper_world(self.seed, u.m, u.trial)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Every variant in canonical order: field, then k, then eta.
     pub fn variants(&self) -> Vec<Variant> {
         let mut v = Vec::new();

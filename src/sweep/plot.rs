@@ -132,7 +132,10 @@ pub fn plot_files(path: &Path) -> Result<Vec<PathBuf>> {
     match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("png") => Ok(vec![path.to_path_buf(), path.with_extension("svg")]),
         Some("svg") => Ok(vec![path.to_path_buf()]),
-        _ => Err(Error::Input(format!("--plot {}: the plot is written as .png (with .svg beside it) or .svg", path.display()))),
+        _ => Err(Error::Input(format!(
+            "--plot {}: the plot is written as .png (with .svg beside it) or .svg",
+            path.display()
+        ))),
     }
 }
 

@@ -280,7 +280,17 @@ fn simulate_refuses_bad_input_and_writes_nothing() {
 fn random_is_reproducible_and_valid() {
     let o = navfield(&["random", "--m", "4", "--seed", "7"]);
     assert!(o.status.success());
-    assert_eq!(stdout(&o), std::fs::read_to_string("tests/data/random-m4-seed7.toml").unwrap());
+    // The first line says what made the world; the rest is the world, the same on every machine.
+    let out = stdout(&o);
+    let (made_by, world) = out.split_once('\n').unwrap();
+    assert_eq!(
+        made_by,
+        format!(
+            "# navfield {}: the paper's random world for seed 7, m = 4, trial 0 (navfield random --m 4 --seed 7)",
+            env!("CARGO_PKG_VERSION")
+        )
+    );
+    assert_eq!(world, std::fs::read_to_string("tests/data/random-m4-seed7.toml").unwrap());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("w.toml");
     let o = navfield(&["random", "--m", "7", "--seed", "3", "--trial", "9", "--out", path.to_str().unwrap()]);

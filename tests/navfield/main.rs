@@ -12,4 +12,5 @@ mod lanes;
 mod pictures;
 mod shaders;
 mod sweep;
+mod trust;
 mod worlds;

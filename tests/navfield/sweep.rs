@@ -205,6 +205,16 @@ fn shards_merge_into_the_unsharded_output_byte_for_byte() {
     assert!(!Path::new(&p("bad.csv")).exists());
 }
 
+/// The manifest a journal of the run that wrote `finished` has: the same, as a journal.
+pub fn journal_manifest(finished: &str, journal: &str) {
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(format!("{finished}.json")).unwrap()).unwrap();
+    m["output"] = "sweep journal".into();
+    m["rows"] = serde_json::Value::Null;
+    m["sha256"] = serde_json::Value::Null;
+    std::fs::write(format!("{journal}.json"), m.to_string()).unwrap();
+}
+
 #[test]
 fn resume_skips_the_rows_already_written() {
     let dir = tempfile::tempdir().unwrap();
@@ -221,9 +231,10 @@ fn resume_skips_the_rows_already_written() {
     partial[1] = planted.clone();
     let torn = &lines[keep][..lines[keep].len() / 2];
     std::fs::write(p("out.csv.partial"), format!("{}\n{torn}", partial.join("\n"))).unwrap();
+    journal_manifest(&p("full.csv"), &p("out.csv.partial"));
     sweep(&["--out", &p("out.csv"), "--resume"]);
     let resumed = std::fs::read_to_string(p("out.csv")).unwrap();
-    assert!(!Path::new(&p("out.csv.partial")).exists());
+    assert!(!Path::new(&p("out.csv.partial")).exists() && !Path::new(&p("out.csv.partial.json")).exists());
     let expected = full.replacen(lines[1], &planted, 1);
     assert_eq!(resumed, expected);
     // Without --resume the partial file is ignored and everything is recomputed.
