@@ -269,7 +269,15 @@ impl OutputSet {
             return Err(Error::Internal(format!("{}: written without being declared", path.display())));
         }
         let special = is_special(path);
-        let dir = if special { std::env::temp_dir() } else { folder(path).to_path_buf() };
+        // Through a symbolic link, the file it names is replaced, not the link (so that
+        // `--out /dev/stdout > file` writes the file and leaves /dev/stdout alone).
+        let to = match std::fs::symlink_metadata(path) {
+            Ok(m) if m.file_type().is_symlink() && !special => {
+                std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+            }
+            _ => path.to_path_buf(),
+        };
+        let dir = if special { std::env::temp_dir() } else { folder(&to).to_path_buf() };
         let (tmp, mut file) = Temporary::create(&dir)
             .map_err(|e| Error::io(path, format!("cannot create a file here: {e}")))?;
         {
@@ -284,7 +292,6 @@ impl OutputSet {
             use std::os::unix::fs::PermissionsExt;
             let _ = file.set_permissions(std::fs::Permissions::from_mode(0o644));
         }
-        let to = path.to_path_buf();
         self.staged.push(if special { Staged::Special { tmp, to } } else { Staged::File { tmp, to } });
         Ok(())
     }

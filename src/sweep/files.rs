@@ -1,7 +1,7 @@
 //! The files a sweep writes: `trials.csv` with its manifest, the summary CSV with its
 //! manifest, and reading trials files back (for `--resume` and `merge`).
 
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 use super::manifest::{SweepManifest, manifest_path};
@@ -56,6 +56,8 @@ pub enum Ending {
     MayBeTorn,
 }
 
+const MAX_LINE: u64 = 4096;
+
 /// The rows of a trials file written for `manifest`'s sweep.
 pub fn read_trials(path: &Path, manifest: &SweepManifest, ending: Ending) -> Result<Vec<TrialRow>> {
     let with_eta = manifest.eta.len() > 1;
@@ -68,7 +70,8 @@ pub fn read_trials(path: &Path, manifest: &SweepManifest, ending: Ending) -> Res
     let mut number = 0usize;
     loop {
         line.clear();
-        let n = r.read_line(&mut line).map_err(|e| Error::io(path, e))?;
+        // No row is near this long: a bound keeps a garbage file from filling the memory.
+        let n = (&mut r).take(MAX_LINE).read_line(&mut line).map_err(|e| Error::io(path, e))?;
         if n == 0 {
             break;
         }
