@@ -6,12 +6,13 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::output::{OutputSet, is_special};
+use navfield::render::formats::Format;
 use navfield::sweep::files::{write_summary, write_trials};
 use navfield::sweep::journal::{Journal, resumable_rows, run_sweep};
 use navfield::sweep::manifest::{SweepManifest, journal_path, manifest_path};
 use navfield::sweep::merge::merge_parts;
 use navfield::sweep::plan::{SweepField, SweepPlan, parse_shard, parse_values};
-use navfield::sweep::plot::{Against, plot_files, plot_success};
+use navfield::sweep::plot::{Against, YRange, plot_success};
 use navfield::sweep::summary::{Cell, cells, smallest_k, summary_csv};
 use navfield::sweep::trials::{TrialRow, header};
 use navfield::{Error, FlowParams, Result};
@@ -95,12 +96,21 @@ pub struct SweepOutputs {
     /// Per-cell statistics as CSV (also printed), with its manifest SUMMARY.json
     #[arg(long)]
     pub summary: Option<PathBuf>,
-    /// The success plot: PLOT.png (and the same as SVG beside it) or PLOT.svg
+    /// The success plot, as .png, .svg or .pdf by the extension
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// What the plot's x axis shows
     #[arg(long, value_enum, default_value = "m")]
     pub plot_against: AgainstArg,
+    /// The plot's y axis: fitted to the intervals, or the full 0 to 1
+    #[arg(long, value_enum, default_value = "fit")]
+    pub plot_y: PlotY,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum PlotY {
+    Fit,
+    Full,
 }
 
 impl SweepOutputs {
@@ -123,9 +133,8 @@ impl SweepOutputs {
             }
         }
         if let Some(p) = &self.plot {
-            for f in plot_files(p)? {
-                outputs.declare("--plot", &f)?;
-            }
+            Format::of("--plot", p)?;
+            outputs.declare("--plot", p)?;
         }
         Ok(())
     }
@@ -160,7 +169,8 @@ impl SweepOutputs {
             let against = if matches!(self.plot_against, AgainstArg::K) { Against::K } else { Against::M };
             let mut record = written.clone();
             record.output = "sweep plot".into();
-            plot_success(outputs, path, cells, against, &record.to_json())?;
+            let y = if matches!(self.plot_y, PlotY::Full) { YRange::Full } else { YRange::Fit };
+            plot_success(outputs, path, cells, (against, y), &record.to_json())?;
         }
         Ok(())
     }

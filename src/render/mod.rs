@@ -5,6 +5,7 @@ pub mod basin;
 pub mod canvas;
 pub mod colormap;
 pub mod field;
+pub mod formats;
 
 use image::RgbImage;
 

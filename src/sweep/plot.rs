@@ -1,7 +1,7 @@
 //! The paper's Figure 4: success ratio against m, one line per k, one panel per field (or
-//! against k, one line per m), with 95% Wilson intervals, as PNG and SVG.
+//! against k, one line per m), with 95% Wilson intervals, as PNG, SVG or PDF.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -10,7 +10,7 @@ use super::plan::SweepField;
 use super::summary::Cell;
 use crate::error::{Error, Result};
 use crate::output::OutputSet;
-use crate::provenance::svg_with_metadata;
+use crate::render::formats::write_figure;
 
 /// Which variable runs along the x axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,7 +37,24 @@ const LINES: [RGBColor; 7] = [
     RGBColor(0, 0, 0),
 ];
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, cells: &[Cell], against: Against) -> Result<()>
+/// The y axis: fitted to the data's intervals, or the whole of 0 to 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum YRange {
+    Fit,
+    Full,
+}
+
+/// Ticks at whole numbers only, so that m is never shown as 2.5 rounded to "2".
+fn whole(x: &f64) -> String {
+    if (x - x.round()).abs() < 1e-9 { format!("{}", x.round()) } else { String::new() }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    cells: &[Cell],
+    against: Against,
+    y: YRange,
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -49,32 +66,53 @@ where
     let xs = |c: &Cell| if against == Against::M { f64::from(c.m) } else { c.k };
     let series = |c: &Cell| if against == Against::M { c.k } else { f64::from(c.m) };
     let (xmin, xmax) = cells.iter().map(xs).fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
-    let pad = ((xmax - xmin) * 0.05).max(0.5);
+    // The closest two x values: series are dodged by a fraction of it so their intervals
+    // stay apart.
+    let mut distinct: Vec<f64> = cells.iter().map(xs).collect();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    let spacing = distinct.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+    let spacing = if spacing.is_finite() { spacing } else { 1.0 };
+    let pad = ((xmax - xmin) * 0.05).max(0.5 * spacing);
+    let (ylo, yhi) = match y {
+        YRange::Full => (0.0, 1.02),
+        YRange::Fit => {
+            let lo = cells.iter().map(|c| c.interval().0).fold(1.0, f64::min);
+            let hi = cells.iter().map(|c| c.interval().1).fold(0.0, f64::max);
+            let margin = ((hi - lo) * 0.08).max(0.02);
+            ((lo - margin).max(0.0), (hi + margin).min(1.02))
+        }
+    };
+    let etas: Vec<f64> = {
+        let mut e: Vec<f64> = cells.iter().map(|c| c.eta).collect();
+        e.sort_by(f64::total_cmp);
+        e.dedup();
+        e
+    };
     for (panel, field) in panels.iter().zip(&fields) {
         let mut chart = ChartBuilder::on(panel)
             .caption(field.name(), ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d(xmin - pad..xmax + pad, 0.0..1.02)
+            .build_cartesian_2d(xmin - pad..xmax + pad, ylo..yhi)
             .map_err(|e| err(&e))?;
+        let ticks = if against == Against::M { (xmax - xmin).round() as usize + 1 } else { 10 };
         chart
             .configure_mesh()
             .x_desc(if against == Against::M { "obstacles m" } else { "k" })
             .y_desc("success ratio")
             .label_style(("sans-serif", 16))
-            .x_label_formatter(&|x| if against == Against::M { format!("{x:.0}") } else { format!("{x}") })
+            .x_labels(ticks.clamp(2, 12))
+            .x_label_formatter(&|x| if against == Against::M { whole(x) } else { format!("{x}") })
+            .light_line_style(WHITE)
+            .bold_line_style(RGBColor(225, 225, 225))
             .draw()
             .map_err(|e| err(&e))?;
         let mut keys: Vec<f64> = cells.iter().filter(|c| c.field == *field).map(series).collect();
         keys.sort_by(f64::total_cmp);
         keys.dedup();
-        let etas: Vec<f64> = {
-            let mut e: Vec<f64> = cells.iter().map(|c| c.eta).collect();
-            e.sort_by(f64::total_cmp);
-            e.dedup();
-            e
-        };
+        let lines = keys.len() * etas.len();
         let mut line = 0;
         for &key in &keys {
             for &eta in &etas {
@@ -85,6 +123,8 @@ where
                 }
                 pts.sort_by(|a, b| xs(a).total_cmp(&xs(b)));
                 let colour = LINES[line % LINES.len()];
+                let dodge = (line as f64 - (lines as f64 - 1.0) / 2.0) * 0.25 * spacing / lines.max(1) as f64;
+                let at = |c: &Cell| xs(c) + dodge;
                 line += 1;
                 let name = match (against, etas.len()) {
                     (Against::M, 1) => format!("k = {key}"),
@@ -94,7 +134,7 @@ where
                 };
                 chart
                     .draw_series(LineSeries::new(
-                        pts.iter().map(|c| (xs(c), c.ratio())),
+                        pts.iter().map(|c| (at(c), c.ratio())),
                         colour.stroke_width(2),
                     ))
                     .map_err(|e| err(&e))?
@@ -105,14 +145,20 @@ where
                 chart
                     .draw_series(pts.iter().map(|c| {
                         let (lo, hi) = c.interval();
-                        ErrorBar::new_vertical(xs(c), lo, c.ratio(), hi, colour.filled(), 6)
+                        ErrorBar::new_vertical(at(c), lo, c.ratio(), hi, colour.filled(), 6)
                     }))
                     .map_err(|e| err(&e))?;
                 chart
-                    .draw_series(pts.iter().map(|c| Circle::new((xs(c), c.ratio()), 4, colour.filled())))
+                    .draw_series(pts.iter().map(|c| Circle::new((at(c), c.ratio()), 4, colour.filled())))
                     .map_err(|e| err(&e))?;
             }
         }
+        // What the bars are.
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(|e| err(&e))?
+            .label("bars: 95% Wilson interval")
+            .legend(|(x, y)| PathElement::new(vec![(x + 10, y - 7), (x + 10, y + 7)], BLACK.stroke_width(1)));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerLeft)
@@ -126,42 +172,21 @@ where
     Ok(())
 }
 
-/// The files `--plot PATH` writes: PATH.png and the same figure as SVG beside it, or the
-/// SVG alone for PATH.svg. Other extensions are refused.
-pub fn plot_files(path: &Path) -> Result<Vec<PathBuf>> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("png") => Ok(vec![path.to_path_buf(), path.with_extension("svg")]),
-        Some("svg") => Ok(vec![path.to_path_buf()]),
-        _ => Err(Error::Input(format!(
-            "--plot {}: the plot is written as .png (with .svg beside it) or .svg",
-            path.display()
-        ))),
-    }
-}
-
-/// Stages the plot's files (see `plot_files`; declared before), each with `provenance` in its
-/// metadata.
+/// Stages the plot at `path` (declared before) in the format its extension names (`.png`,
+/// `.svg`, `.pdf`), with `provenance` in its metadata.
 pub fn plot_success(
     outputs: &mut OutputSet,
     path: &Path,
     cells: &[Cell],
-    against: Against,
+    (against, y): (Against, YRange),
     provenance: &serde_json::Value,
 ) -> Result<()> {
-    register_font();
     let fields =
         SweepField::ALL.iter().filter(|f| cells.iter().any(|c| c.field == **f)).count().max(1) as u32;
     let size = (520 * fields, 460);
-    let files = plot_files(path)?;
-    if files.len() == 2 {
-        let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
-        draw(BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(), cells, against)?;
-        let img = image::RgbImage::from_raw(size.0, size.1, buf)
-            .ok_or_else(|| Error::Internal("plot buffer".into()))?;
-        outputs.write_png(&files[0], &img, provenance)?;
-    }
+    // plotters lays out text with this font; the figure's formats render it with the same.
+    register_font();
     let mut svg = String::new();
-    draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), cells, against)?;
-    let svg = svg_with_metadata(&svg, provenance);
-    outputs.write(files.last().unwrap_or(&files[0]), |w| w.write_all(svg.as_bytes()))
+    draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), cells, against, y)?;
+    write_figure(outputs, path, &svg, provenance)
 }

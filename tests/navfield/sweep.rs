@@ -250,13 +250,23 @@ fn sweep_writes_its_plot_and_refuses_bad_input() {
     let o = sweep(&["--out", &p("t.csv"), "--plot", &p("s.png")]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("95% interval"));
     assert!(image::open(p("s.png")).is_ok());
-    assert!(std::fs::read_to_string(p("s.svg")).unwrap().contains("<svg"));
+    assert!(!Path::new(&p("s.svg")).exists(), "one format, one file");
+    // The format follows the extension: SVG with its text as text, PDF with one page.
+    sweep(&["--out", &p("t2.csv"), "--plot", &p("s.svg")]);
+    let svg = std::fs::read_to_string(p("s.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("obstacles m") && svg.contains("95% Wilson interval"));
+    sweep(&["--out", &p("t3.csv"), "--plot", &p("s.pdf"), "--plot-y", "full"]);
+    let pdf = std::fs::read(p("s.pdf")).unwrap();
+    assert!(pdf.starts_with(b"%PDF-"));
+    let text = String::from_utf8_lossy(&pdf);
+    assert_eq!(text.matches("/Type /Page").count() - text.matches("/Type /Pages").count(), 1);
     for (args, mention) in [
         (vec!["sweep", "--shard", "3/3", "--out", &p("x.csv")], "--shard"),
         (vec!["sweep", "--k", "0", "--out", &p("x.csv")], "--k"),
         (vec!["sweep", "--m", "two", "--out", &p("x.csv")], "--m"),
         (vec!["sweep", "--trials", "0", "--out", &p("x.csv")], "--trials"),
         (vec!["sweep", "--fields", "gradient", "--out", &p("x.csv")], "gradient"),
+        (vec!["sweep", "--plot", &p("x.jpg"), "--out", &p("x.csv")], ".pdf"),
         (
             vec!["sweep", "--m", "300", "--trials", "1", "--backend", "cpu", "--out", &p("x.csv")],
             "do not fit",

@@ -384,7 +384,6 @@ fn outputs_never_replace_inputs_or_each_other() {
         ),
         (run(&sweep_args(&["--out", &p(d, "q.csv"), "--summary", &p(d, "q.csv.json")])), vec!["same file"]),
         (run(&sweep_args(&["--out", &p(d, "q.png"), "--plot", &p(d, "q.png")])), vec!["same file"]),
-        (run(&sweep_args(&["--out", &p(d, "q.svg"), "--plot", &p(d, "q.png")])), vec!["same file"]),
         (run(&sweep_args(&["--out", &p(d, "q.csv"), "--plot", &p(d, "q.csv")])), vec!["--plot", ".png"]),
     ];
     for (o, mentions) in cases {
