@@ -42,8 +42,13 @@ pub fn contact_value(a: &Ellipsoid, b: &Ellipsoid) -> f64 {
     let (Some(a_inv), Some(b_inv)) = (a.shape.clone().try_inverse(), b.shape.clone().try_inverse()) else {
         return f64::NAN;
     };
-    let d = &b.center - &a.center;
-    let f = |l: f64| contact_function(&a_inv, &b_inv, &d, l);
+    contact_value_of_inverses(&a_inv, &b_inv, &(&b.center - &a.center))
+}
+
+/// `contact_value` from the inverse shape matrices and `d = cb - ca`, so that a loop over
+/// many pairs inverts each matrix once.
+fn contact_value_of_inverses(a_inv: &DMatrix<f64>, b_inv: &DMatrix<f64>, d: &DVector<f64>) -> f64 {
+    let f = |l: f64| contact_function(a_inv, b_inv, d, l);
     let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let mut x1 = hi - inv_phi * (hi - lo);
@@ -125,4 +130,79 @@ pub fn semi_axes(e: &Ellipsoid) -> Vec<f64> {
     let mut axes: Vec<f64> = symmetric_eigenvalues(&e.shape).iter().map(|m| 1.0 / m.sqrt()).collect();
     axes.sort_by(f64::total_cmp);
     axes
+}
+
+/// The first pair `(i, j)`, `i < j`, in lexicographic order whose ellipsoids are not disjoint
+/// (contact value not above 1, or not a number), with its contact value: the pair the loop
+/// over all pairs would report first, found in about `n log n` time. A broad phase lists the
+/// pairs whose bounding boxes meet (`near_pairs`); every other pair is disjoint, so only the
+/// near ones get the exact Perram–Wertheim test.
+pub fn first_overlap(es: &[Ellipsoid]) -> Option<(usize, usize, f64)> {
+    let inverses: Vec<Option<DMatrix<f64>>> = es.iter().map(|e| e.shape.clone().try_inverse()).collect();
+    near_pairs_of(es, &inverses).into_iter().find_map(|(i, j)| {
+        let contact = match (&inverses[i], &inverses[j]) {
+            (Some(a_inv), Some(b_inv)) => {
+                contact_value_of_inverses(a_inv, b_inv, &(&es[j].center - &es[i].center))
+            }
+            _ => f64::NAN,
+        };
+        (contact.is_nan() || contact <= 1.0).then_some((i, j, contact))
+    })
+}
+
+/// The pairs `(i, j)`, `i < j`, ascending, whose axis-aligned bounding boxes meet: a superset
+/// of the pairs that are not disjoint. An ellipsoid whose shape cannot be inverted is paired
+/// with every other one, so that the exact test reports it.
+pub fn near_pairs(es: &[Ellipsoid]) -> Vec<(usize, usize)> {
+    let inverses: Vec<Option<DMatrix<f64>>> = es.iter().map(|e| e.shape.clone().try_inverse()).collect();
+    near_pairs_of(es, &inverses)
+}
+
+fn near_pairs_of(es: &[Ellipsoid], inverses: &[Option<DMatrix<f64>>]) -> Vec<(usize, usize)> {
+    let Some(dim) = es.first().map(|e| e.center.len()) else { return Vec::new() };
+    // The box's half-width along axis k is the support of the ellipsoid, sqrt((M^-1)_kk),
+    // widened by a relative margin far above the rounding of M^-1, so that rounding never
+    // drops a touching pair. A box that is not finite covers everything.
+    let boxes: Vec<(Vec<f64>, Vec<f64>)> = es
+        .iter()
+        .zip(inverses)
+        .map(|(e, inv)| {
+            let half = |k: usize| match inv {
+                Some(m) if m[(k, k)].is_finite() && m[(k, k)] >= 0.0 => m[(k, k)].sqrt() * (1.0 + 1e-6),
+                _ => f64::INFINITY,
+            };
+            let lo = (0..dim)
+                .map(|k| e.center[k] - half(k))
+                .map(|v| if v.is_nan() { f64::NEG_INFINITY } else { v });
+            let hi =
+                (0..dim).map(|k| e.center[k] + half(k)).map(|v| if v.is_nan() { f64::INFINITY } else { v });
+            (lo.collect(), hi.collect())
+        })
+        .collect();
+    // Sweep along the axis where the centres spread most, so that few boxes share a slab.
+    let spread = |k: usize| {
+        let (lo, hi) = es.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), e| {
+            (lo.min(e.center[k]), hi.max(e.center[k]))
+        });
+        hi - lo
+    };
+    let axis = (0..dim).max_by(|&a, &b| spread(a).total_cmp(&spread(b))).unwrap_or(0);
+    let mut order: Vec<usize> = (0..es.len()).collect();
+    order.sort_by(|&a, &b| boxes[a].0[axis].total_cmp(&boxes[b].0[axis]));
+    let meet = |a: usize, b: usize| {
+        (0..dim).all(|k| boxes[a].0[k] <= boxes[b].1[k] && boxes[b].0[k] <= boxes[a].1[k])
+    };
+    let mut pairs = Vec::new();
+    for (p, &a) in order.iter().enumerate() {
+        for &b in &order[p + 1..] {
+            if boxes[b].0[axis] > boxes[a].1[axis] {
+                break;
+            }
+            if meet(a, b) {
+                pairs.push((a.min(b), a.max(b)));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs
 }

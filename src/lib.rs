@@ -16,9 +16,11 @@ pub mod error;
 pub mod field;
 pub mod flow;
 pub mod geometry;
+pub mod input;
 pub mod output;
 pub mod render;
 pub mod shaders;
+pub mod starts;
 pub mod sweep;
 pub mod world;
 

@@ -1,11 +1,13 @@
 //! `navfield check`: validate a world and report the paper's condition per obstacle.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::World;
 use navfield::geometry::{semi_axes, symmetric_eigenvalues};
+use navfield::world::RunSpec;
+use navfield::{Error, World};
 
 /// Validate a world file and print its summary and, per obstacle, the paper's sufficient
 /// condition for the navigation function.
@@ -23,34 +25,66 @@ fn fmt_vec(v: &[f64]) -> String {
     format!("({})", parts.join(", "))
 }
 
+/// The `[run]` table as `key = value` pairs in the file's order, or what stands in for it.
+fn fmt_run(run: Option<&RunSpec>) -> String {
+    let Some(run) = run else { return "none (every run parameter comes from the flags)".into() };
+    let mut parts = Vec::new();
+    let mut push = |key: &str, value: Option<String>| {
+        if let Some(v) = value {
+            parts.push(format!("{key} = {v}"));
+        }
+    };
+    push("field", run.field.map(|f| f.name().to_string()));
+    push("outer_barrier", run.outer_barrier.map(|v| v.to_string()));
+    push("k", run.k.map(|v| v.to_string()));
+    push("eta", run.eta.map(|v| v.to_string()));
+    push("eps", run.eps.map(|v| v.to_string()));
+    push("max_steps", run.max_steps.map(|v| v.to_string()));
+    push("tol", run.tol.map(|v| v.to_string()));
+    push("stall", run.stall.map(|v| v.to_string()));
+    push("start", run.start.as_deref().map(fmt_vec));
+    if parts.is_empty() { "empty".into() } else { parts.join(", ") }
+}
+
 pub fn run(args: CheckArgs) -> anyhow::Result<ExitCode> {
     let w = World::load(&args.world)?;
+    let stdout = std::io::stdout();
+    // A closed pipe (`navfield check w.toml | head`) is an error to report, not a panic.
+    report(&mut stdout.lock(), &args, &w).map_err(|e| Error::io("standard output", e))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn report(out: &mut dyn Write, args: &CheckArgs, w: &World) -> std::io::Result<()> {
     let lam = symmetric_eigenvalues(&w.q);
-    println!("world      {} ({})", w.name(), args.world.display());
-    println!("dimension  {}", w.dim);
-    println!("workspace  centre {}, radius {}", fmt_vec(w.center0.as_slice()), w.radius0);
-    println!(
+    writeln!(out, "world      {} ({})", w.name(), args.world.display())?;
+    writeln!(out, "dimension  {}", w.dim)?;
+    writeln!(out, "workspace  centre {}, radius {}", fmt_vec(w.center0.as_slice()), w.radius0)?;
+    writeln!(
+        out,
         "potential  target {}, Q eigenvalues {:.4} .. {:.4} (ratio {:.4})",
         fmt_vec(w.target.as_slice()),
         lam[0],
         lam[lam.len() - 1],
         lam[lam.len() - 1] / lam[0]
-    );
-    println!("obstacles  {}", w.obstacles.len());
+    )?;
+    writeln!(out, "run        {}", fmt_run(w.spec().run.as_ref()))?;
+    writeln!(out, "obstacles  {}", w.obstacles.len())?;
     if w.obstacles.is_empty() {
-        return Ok(ExitCode::SUCCESS);
+        return Ok(());
     }
-    println!();
-    println!("condition (lambda_max/lambda_min)(mu_max/mu_min) < 1 + d_i/(r_i mu_max), per obstacle:");
-    println!(
+    writeln!(out)?;
+    writeln!(out, "condition (lambda_max/lambda_min)(mu_max/mu_min) < 1 + d_i/(r_i mu_max), per obstacle:")?;
+    writeln!(
+        out,
         "{:>5}  {:<24} {:<24} {:>9} {:>9} {:>9} {:>11} {:>11}  holds",
         "index", "centre", "semi-axes", "mu_min", "mu_max", "d_i", "lhs", "rhs"
-    );
+    )?;
     let mut holding = 0;
     for (i, o) in w.obstacles.iter().enumerate() {
         let c = w.condition(i);
         holding += usize::from(c.holds);
-        println!(
+        writeln!(
+            out,
             "{:>5}  {:<24} {:<24} {:>9.4} {:>9.4} {:>9.4} {:>11.4} {:>11.4}  {}",
             i,
             fmt_vec(o.center.as_slice()),
@@ -61,10 +95,11 @@ pub fn run(args: CheckArgs) -> anyhow::Result<ExitCode> {
             c.lhs,
             c.rhs,
             if c.holds { "yes" } else { "no" }
-        );
+        )?;
     }
-    println!();
-    println!(
+    writeln!(out)?;
+    writeln!(
+        out,
         "the condition holds for {holding} of {} obstacles{}",
         w.obstacles.len(),
         if holding == w.obstacles.len() {
@@ -72,6 +107,5 @@ pub fn run(args: CheckArgs) -> anyhow::Result<ExitCode> {
         } else {
             "; where it fails, the navigation field may have a spurious minimum behind the obstacle"
         }
-    );
-    Ok(ExitCode::SUCCESS)
+    )
 }

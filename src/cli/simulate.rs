@@ -1,12 +1,12 @@
 //! `navfield simulate`: run the flow from given starts in one world.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
 use navfield::flow::TracedPath;
-use navfield::{Agent, AgentResult, Batch, Error, Job, Result, Scene, World};
+use navfield::{Agent, AgentResult, Batch, Error, Job, Scene, World};
 
 use super::args::{BackendArgs, FlowArgs, parse_point};
 use super::view::ViewArgs;
@@ -57,37 +57,6 @@ pub struct SimulateArgs {
     pub view: ViewArgs,
 }
 
-fn read_starts(path: &Path, dim: usize) -> Result<Vec<Vec<f64>>> {
-    let bad = |msg: String| Error::Input(format!("{}: {msg}", path.display()));
-    let mut rdr =
-        csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::io(path, e))?;
-    let header: Vec<String> =
-        rdr.headers().map_err(|e| bad(e.to_string()))?.iter().map(str::to_string).collect();
-    let expected: Vec<&str> = ["x", "y", "z"][..dim].to_vec();
-    if header != expected {
-        return Err(bad(format!(
-            "the header must be {} for a {dim}-D world, found {}",
-            expected.join(","),
-            header.join(",")
-        )));
-    }
-    let mut starts = Vec::new();
-    for (i, rec) in rdr.records().enumerate() {
-        let line = i + 2;
-        let rec = rec.map_err(|e| bad(format!("line {line}: {e}")))?;
-        let p: Vec<f64> = rec
-            .iter()
-            .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
-            .collect::<Option<_>>()
-            .ok_or_else(|| bad(format!("line {line}: not {dim} finite numbers")))?;
-        starts.push(p);
-    }
-    if starts.is_empty() {
-        return Err(bad("no starts".into()));
-    }
-    Ok(starts)
-}
-
 fn write_results(w: &mut dyn Write, results: &[AgentResult], dim: usize) -> std::io::Result<()> {
     let axes = &["x", "y", "z"][..dim];
     writeln!(w, "index,outcome,steps,obstacle,{}", axes.join(","))?;
@@ -109,7 +78,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let (field, flow) = args.flow.resolve(&run_defaults)?;
 
     let starts: Vec<Vec<f64>> = if let Some(path) = &args.starts {
-        read_starts(path, dim)?
+        navfield::starts::read_starts(path, dim)?
     } else if !args.start.is_empty() {
         args.start.clone()
     } else if let Some(s) = run_defaults.start {

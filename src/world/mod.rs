@@ -2,6 +2,7 @@
 //! and written to TOML (DESIGN.md §2) and validated in full before anything runs.
 
 pub mod embedded;
+mod parse;
 mod spec;
 mod validate;
 
@@ -12,6 +13,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
+pub use parse::parse_spec;
 pub use spec::{ObstacleSpec, PotentialSpec, RunSpec, WorkspaceSpec, WorldSpec};
 
 use crate::error::{Error, Result};
@@ -20,8 +22,9 @@ use crate::geometry::{Ellipsoid, symmetric_eigenvalues};
 /// Why a world was refused. `what` names the offending item, e.g. `obstacle 2: A`.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum WorldError {
-    #[error("line {line}, column {column}: {message}")]
-    Syntax { line: usize, column: usize, message: String },
+    /// The file does not parse as a world; `table` names where, e.g. `[[obstacles]] 2`.
+    #[error("line {line}, column {column}: {}{message}", table.as_ref().map(|t| format!("{t}: ")).unwrap_or_default())]
+    Syntax { line: usize, column: usize, table: Option<String>, message: String },
     #[error("{what}: the dimension must be 2 or 3, found {found}")]
     BadDimension { what: String, found: usize },
     #[error("{what}: expected {expected} numbers, found {found}")]
@@ -46,6 +49,10 @@ pub enum WorldError {
     OutsideWorkspace { index: usize, reach: f64, radius: f64 },
     #[error("potential.target is not in free space: {reason}")]
     TargetNotFree { reason: String },
+    /// A quantity derived from the written numbers is out of f64's useful range (README,
+    /// "World files"); `rule` says what it must be.
+    #[error("{what}: {quantity} is {value:e}, not {rule}")]
+    Extreme { what: String, quantity: String, value: f64, rule: &'static str },
     #[error("[run] {what}: {message}")]
     Run { what: String, message: String },
 }
@@ -96,7 +103,7 @@ impl World {
     /// Reads, parses and validates a world file; errors name the file.
     pub fn load(path: &Path) -> Result<World> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input::read_text(path)?;
         World::from_toml(&text).map_err(|error| Error::World { file, error })
     }
 
@@ -156,22 +163,6 @@ pub struct Condition {
     pub lhs: f64,
     pub rhs: f64,
     pub holds: bool,
-}
-
-/// Parses TOML into a spec, with the error's position as line and column.
-pub fn parse_spec(text: &str) -> Result<WorldSpec, WorldError> {
-    toml::from_str(text).map_err(|e: toml::de::Error| {
-        let (line, column) = e
-            .span()
-            .map(|s| {
-                let before = &text[..s.start.min(text.len())];
-                let line = before.matches('\n').count() + 1;
-                let column = before.len() - before.rfind('\n').map_or(0, |p| p + 1) + 1;
-                (line, column)
-            })
-            .unwrap_or((0, 0));
-        WorldError::Syntax { line, column, message: e.message().trim().to_string() }
-    })
 }
 
 pub fn spec_to_toml(spec: &WorldSpec) -> String {

@@ -1,13 +1,16 @@
 //! navfield's tests in one binary: the library's reference math and the command line.
 
+mod check_command;
 mod cli;
 mod common;
 mod determinism;
+mod extremes;
 mod field;
 mod flow;
 mod geometry;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod inputs;
 mod lanes;
 mod pictures;
 mod shaders;

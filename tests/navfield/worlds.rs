@@ -213,3 +213,128 @@ fn the_embedded_world_is_the_shipped_file() {
     assert_eq!(embedded.spec(), shipped.spec());
     assert_eq!(embedded.obstacles.len(), 8);
 }
+
+/// The message of a world refused while parsing.
+fn parse_message(text: &str) -> String {
+    match refused(text) {
+        e @ WorldError::Syntax { .. } => e.to_string(),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn parse_errors_name_their_table() {
+    let three_d = std::fs::read_to_string("worlds/ellipsoids3d.toml").unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("missing workspace radius", with("radius = 20.0", ""), "[workspace]: missing field `radius`"),
+        ("missing workspace centre", with("center = [0.0, 0.0]", ""), "[workspace]: missing field `center`"),
+        ("missing target", with("target = [0.0, 0.0]", ""), "[potential]: missing field `target`"),
+        (
+            "missing centre of obstacle 1",
+            with("center = [-9.0, 3.0]", ""),
+            "[[obstacles]] 1: missing field `center`",
+        ),
+        (
+            "unknown key in obstacle 0",
+            with("r = 4.0", "r = 4.0\ncolour = 2.0"),
+            "[[obstacles]] 0: unknown field `colour`",
+        ),
+        (
+            "unknown key in obstacle 1",
+            with("rotation_deg = 70.0", "rotation_deg = 70.0\nmass = 1"),
+            "[[obstacles]] 1: unknown field `mass`",
+        ),
+        (
+            "unknown key in [workspace]",
+            with("radius = 20.0", "radius = 20.0\nshape = \"ball\""),
+            "[workspace]: unknown field `shape`",
+        ),
+        ("unknown key in [run]", format!("{BASE}\n[run]\nspeed = 3.0\n"), "[run]: unknown field `speed`"),
+        ("unknown top-level key", format!("colour = 3\n{BASE}"), "top level: unknown field `colour`"),
+        (
+            "a string for a number",
+            with("radius = 20.0", "radius = \"twenty\""),
+            "[workspace]: radius: invalid type",
+        ),
+        (
+            "a string in obstacle 1",
+            with("semi_axes = [3.5, 0.5]", "semi_axes = [3.5, \"half\"]"),
+            "[[obstacles]] 1: semi_axes[1]: invalid type",
+        ),
+        (
+            "a bad matrix row in Q",
+            with("Q = [[1.0, 0.0], [0.0, 4.0]]", "Q = [[1.0, 0.0], true]"),
+            "[potential]: Q[1]: invalid type",
+        ),
+        ("a string k", format!("{BASE}\n[run]\nk = \"15\"\n"), "[run]: k: invalid type"),
+        ("3-D, obstacle 2", three_d.replace("r = 3.0", "r = [3.0]"), "[[obstacles]] 2: r: invalid type"),
+    ];
+    for (name, text, mention) in cases {
+        let msg = parse_message(&text);
+        assert!(msg.contains(mention), "{name}: {msg}");
+        assert!(msg.starts_with("line "), "{name}: {msg}");
+    }
+}
+
+#[test]
+fn easy_mistakes_get_a_hint() {
+    let three_d = std::fs::read_to_string("worlds/ellipsoids3d.toml").unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "rotation = 30.0 in 2-D",
+            with("rotation_deg = 70.0", "rotation = 30.0"),
+            "rotation_deg = <degrees>",
+        ),
+        ("rotation = 30 in 2-D", with("rotation_deg = 70.0", "rotation = 30"), "rotation_deg = <degrees>"),
+        (
+            "rotation = 30.0 in 3-D",
+            three_d.replacen(
+                "semi_axes = [5.0, 4.0, 1.0]",
+                "semi_axes = [5.0, 4.0, 1.0]\nrotation = 30.0",
+                1,
+            ),
+            "rotation_deg = <degrees>",
+        ),
+        ("q for Q", with("Q = [", "q = ["), "did you mean `Q`?"),
+        ("a for A", with("A = [", "a = ["), "did you mean `A`?"),
+        ("R for r", with("r = 4.0", "R = 4.0"), "did you mean `r`?"),
+        ("Radius for radius", with("radius = 20.0", "Radius = 20.0"), "did you mean `radius`?"),
+        ("centre for center", with("center = [8.0, 0.0]", "centre = [8.0, 0.0]"), "did you mean `center`?"),
+        ("radius for r", with("r = 4.0", "radius = 4.0"), "did you mean `r`?"),
+        (
+            "angle for rotation_deg",
+            with("rotation_deg = 70.0", "angle = 70.0"),
+            "did you mean `rotation_deg`?",
+        ),
+        ("Q as a diagonal", with("Q = [[1.0, 0.0], [0.0, 4.0]]", "Q = [1.0, 4.0]"), "Q is a matrix"),
+        ("A as a number", with("A = [[1.0, 0.0], [0.0, 25.0]]", "A = 25.0"), "A is a matrix"),
+        ("max_steps as a float", format!("{BASE}\n[run]\nmax_steps = 5e4\n"), "whole number"),
+        (
+            "[obstacle] for [[obstacles]]",
+            BASE.replacen("[[obstacles]]", "[obstacle]", 1),
+            "did you mean `[[obstacles]]`?",
+        ),
+        (
+            "[obstacles] as one table",
+            BASE.replacen("[[obstacles]]", "[obstacles]", 1)
+                .split("[[obstacles]]")
+                .next()
+                .unwrap()
+                .to_string(),
+            "write [[obstacles]]",
+        ),
+    ];
+    for (name, text, hint) in cases {
+        let msg = parse_message(&text);
+        assert!(msg.contains(hint), "{name}: {msg}");
+    }
+    // rotation_deg in 3-D is a type-correct key in the wrong world: validation says what to write.
+    let deg = three_d.replacen(
+        "semi_axes = [5.0, 4.0, 1.0]",
+        "semi_axes = [5.0, 4.0, 1.0]\nrotation_deg = 30.0",
+        1,
+    );
+    assert!(refused(&deg).to_string().contains("take rotation = [["), "{}", refused(&deg));
+    let matrix = with("rotation_deg = 70.0", "rotation = [[1.0, 0.0], [0.0, 1.0]]");
+    assert!(refused(&matrix).to_string().contains("take rotation_deg"), "{}", refused(&matrix));
+}
