@@ -1,7 +1,7 @@
 //! The exact predicates against dense sampling.
 
 use nalgebra::{DMatrix, DVector};
-use navfield::geometry::{Ellipsoid, contact_value, disjoint, max_distance_from};
+use navfield::geometry::{Ellipsoid, contact_value, disjoint, first_overlap, max_distance_from, near_pairs};
 
 use crate::common::Draws;
 
@@ -157,4 +157,105 @@ fn max_distance_from_a_point_agrees_with_sampling() {
     let p = DVector::from_vec(vec![0.0, 0.5]);
     let (d, sampled) = (max_distance_from(&e, &p), max_sampled_distance(&e, &p));
     assert!((d - sampled).abs() < 1e-6, "{d} vs {sampled}");
+}
+
+/// A random ellipsoid in `dim` dimensions centred at `c`, semi-axes from `axes` (sometimes
+/// thin), randomly rotated.
+fn random_ellipsoid(rng: &mut Draws, c: &[f64], thin: bool) -> Ellipsoid {
+    let dim = c.len();
+    let long = rng.uniform(0.3, 2.0);
+    let axes: Vec<f64> =
+        (0..dim).map(|_| if thin { long * rng.uniform(0.001, 0.05) } else { long * rng.uniform(0.2, 1.0) }).collect();
+    // A random orthonormal basis: QR of a random matrix.
+    let q = DMatrix::from_fn(dim, dim, |_, _| rng.uniform(-1.0, 1.0)).qr().q();
+    let scale = DMatrix::from_diagonal(&DVector::from_iterator(dim, axes.iter().map(|a| 1.0 / (a * a))));
+    let shape = &q * scale * q.transpose();
+    Ellipsoid::new(DVector::from_column_slice(c), (&shape + shape.transpose()) * 0.5)
+}
+
+/// `b` moved along `dir` from `a`'s centre to where the two touch, then by a relative
+/// `offset` (positive: apart).
+fn touching(a: &Ellipsoid, b: &Ellipsoid, dir: &DVector<f64>, offset: f64) -> Ellipsoid {
+    let at = |s: f64| Ellipsoid::new(&a.center + dir * s, b.shape.clone());
+    let (mut lo, mut hi) = (0.0, 10.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if contact_value(a, &at(mid)) <= 1.0 { lo = mid } else { hi = mid }
+    }
+    at(hi * (1.0 + offset))
+}
+
+/// The all-pairs loop that validation ran before the broad phase.
+fn first_overlap_all_pairs(es: &[Ellipsoid]) -> Option<(usize, usize)> {
+    for i in 0..es.len() {
+        for j in i + 1..es.len() {
+            let c = contact_value(&es[i], &es[j]);
+            if c.is_nan() || c <= 1.0 {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn the_broad_phase_finds_the_same_first_overlap_as_all_pairs() {
+    let mut rng = Draws::new(3);
+    let (mut with_overlap, mut without, mut near_cases) = (0, 0, 0);
+    for world in 0..300 {
+        let dim = 2 + world / 2 % 2;
+        let n = 10 + world % 40;
+        // Half the worlds sparse, with near-touching pairs only on the disjoint side, so that
+        // many worlds have no overlap; the other half dense.
+        let sparse = world % 2 == 0;
+        let spacing = if sparse { rng.uniform(8.0, 20.0) } else { rng.uniform(2.0, 8.0) };
+        let side = spacing * (n as f64).powf(1.0 / dim as f64);
+        let mut es: Vec<Ellipsoid> = Vec::new();
+        for k in 0..n {
+            let thin = (world + k) % 5 == 0;
+            if k > 0 && (world + k) % 4 == 0 {
+                // Near touching an earlier one, on either side of contact by 1e-7.
+                let j = (rng.uniform(0.0, k as f64) as usize).min(k - 1);
+                let dir = DVector::from_fn(dim, |_, _| rng.uniform(-1.0, 1.0)).normalize();
+                let b = random_ellipsoid(&mut rng, &vec![0.0; dim], thin);
+                let offset = if sparse || (world + k) % 8 == 0 { 1e-7 } else { -1e-7 };
+                es.push(touching(&es[j], &b, &dir, offset));
+                near_cases += 1;
+            } else {
+                let c: Vec<f64> = (0..dim).map(|_| rng.uniform(0.0, side)).collect();
+                es.push(random_ellipsoid(&mut rng, &c, thin));
+            }
+        }
+        let truth = first_overlap_all_pairs(&es);
+        let found = first_overlap(&es).map(|(i, j, _)| (i, j));
+        assert_eq!(found, truth, "world {world}");
+        // Every pair that is not disjoint is among the broad phase's near pairs.
+        let near = near_pairs(&es);
+        for i in 0..n {
+            for j in i + 1..n {
+                if !disjoint(&es[i], &es[j]) {
+                    assert!(near.binary_search(&(i, j)).is_ok(), "world {world}: pair ({i}, {j}) missed");
+                }
+            }
+        }
+        if truth.is_some() { with_overlap += 1 } else { without += 1 }
+    }
+    // Both verdicts occur often enough for the comparison to mean something.
+    assert!(with_overlap > 50 && without > 30, "{with_overlap} worlds overlap, {without} do not");
+    assert!(near_cases > 1000, "{near_cases}");
+}
+
+#[test]
+fn the_broad_phase_pairs_boxes_that_meet_and_no_others() {
+    // Unit circles on a line, 2.5 apart: only neighbours' boxes could meet, and they do not;
+    // at 1.9 apart every neighbour pair is near (and overlaps).
+    for (gap, expected) in [(2.5, 0), (1.9, 9)] {
+        let es: Vec<Ellipsoid> = (0..10)
+            .map(|i| Ellipsoid::new(DVector::from_vec(vec![i as f64 * gap, 0.0]), DMatrix::identity(2, 2)))
+            .collect();
+        let near = near_pairs(&es);
+        assert_eq!(near.len(), expected, "{near:?}");
+        assert!(near.iter().all(|&(i, j)| j == i + 1));
+    }
+    assert!(near_pairs(&[]).is_empty() && first_overlap(&[]).is_none());
 }
