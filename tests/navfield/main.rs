@@ -13,6 +13,7 @@ mod gpu;
 mod inputs;
 mod lanes;
 mod pictures;
+mod robustness;
 mod shaders;
 mod sweep;
 mod worlds;
