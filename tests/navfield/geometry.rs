@@ -164,8 +164,9 @@ fn max_distance_from_a_point_agrees_with_sampling() {
 fn random_ellipsoid(rng: &mut Draws, c: &[f64], thin: bool) -> Ellipsoid {
     let dim = c.len();
     let long = rng.uniform(0.3, 2.0);
-    let axes: Vec<f64> =
-        (0..dim).map(|_| if thin { long * rng.uniform(0.001, 0.05) } else { long * rng.uniform(0.2, 1.0) }).collect();
+    let axes: Vec<f64> = (0..dim)
+        .map(|_| if thin { long * rng.uniform(0.001, 0.05) } else { long * rng.uniform(0.2, 1.0) })
+        .collect();
     // A random orthonormal basis: QR of a random matrix.
     let q = DMatrix::from_fn(dim, dim, |_, _| rng.uniform(-1.0, 1.0)).qr().q();
     let scale = DMatrix::from_diagonal(&DVector::from_iterator(dim, axes.iter().map(|a| 1.0 / (a * a))));
