@@ -20,8 +20,19 @@ pub struct CheckArgs {
     pub world: PathBuf,
 }
 
+/// Four decimals, or four significant digits in exponent form where decimals would print
+/// hundreds of digits or none (a valid world's numbers span 1e-308 to 1e308).
+fn fmt_num(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e7).contains(&x.abs()) { format!("{x:.4}") } else { format!("{x:.3e}") }
+}
+
+/// The shortest form that reads back, in exponent form outside the same range.
+fn fmt_short(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e7).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") }
+}
+
 fn fmt_vec(v: &[f64]) -> String {
-    let parts: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+    let parts: Vec<String> = v.iter().map(|&x| fmt_num(x)).collect();
     format!("({})", parts.join(", "))
 }
 
@@ -36,11 +47,11 @@ fn fmt_run(run: Option<&RunSpec>) -> String {
     };
     push("field", run.field.map(|f| f.name().to_string()));
     push("outer_barrier", run.outer_barrier.map(|v| v.to_string()));
-    push("k", run.k.map(|v| v.to_string()));
-    push("eta", run.eta.map(|v| v.to_string()));
-    push("eps", run.eps.map(|v| v.to_string()));
+    push("k", run.k.map(fmt_short));
+    push("eta", run.eta.map(fmt_short));
+    push("eps", run.eps.map(fmt_short));
     push("max_steps", run.max_steps.map(|v| v.to_string()));
-    push("tol", run.tol.map(|v| v.to_string()));
+    push("tol", run.tol.map(fmt_short));
     push("stall", run.stall.map(|v| v.to_string()));
     push("start", run.start.as_deref().map(fmt_vec));
     if parts.is_empty() { "empty".into() } else { parts.join(", ") }
@@ -58,14 +69,14 @@ fn report(out: &mut dyn Write, args: &CheckArgs, w: &World) -> std::io::Result<(
     let lam = symmetric_eigenvalues(&w.q);
     writeln!(out, "world      {} ({})", w.name(), args.world.display())?;
     writeln!(out, "dimension  {}", w.dim)?;
-    writeln!(out, "workspace  centre {}, radius {}", fmt_vec(w.center0.as_slice()), w.radius0)?;
+    writeln!(out, "workspace  centre {}, radius {}", fmt_vec(w.center0.as_slice()), fmt_short(w.radius0))?;
     writeln!(
         out,
-        "potential  target {}, Q eigenvalues {:.4} .. {:.4} (ratio {:.4})",
+        "potential  target {}, Q eigenvalues {} .. {} (ratio {})",
         fmt_vec(w.target.as_slice()),
-        lam[0],
-        lam[lam.len() - 1],
-        lam[lam.len() - 1] / lam[0]
+        fmt_num(lam[0]),
+        fmt_num(lam[lam.len() - 1]),
+        fmt_num(lam[lam.len() - 1] / lam[0])
     )?;
     writeln!(out, "run        {}", fmt_run(w.spec().run.as_ref()))?;
     writeln!(out, "obstacles  {}", w.obstacles.len())?;
@@ -85,15 +96,15 @@ fn report(out: &mut dyn Write, args: &CheckArgs, w: &World) -> std::io::Result<(
         holding += usize::from(c.holds);
         writeln!(
             out,
-            "{:>5}  {:<24} {:<24} {:>9.4} {:>9.4} {:>9.4} {:>11.4} {:>11.4}  {}",
+            "{:>5}  {:<24} {:<24} {:>9} {:>9} {:>9} {:>11} {:>11}  {}",
             i,
             fmt_vec(o.center.as_slice()),
             fmt_vec(&semi_axes(&o.ellipsoid())),
-            c.mu_min,
-            c.mu_max,
-            c.distance,
-            c.lhs,
-            c.rhs,
+            fmt_num(c.mu_min),
+            fmt_num(c.mu_max),
+            fmt_num(c.distance),
+            fmt_num(c.lhs),
+            fmt_num(c.rhs),
             if c.holds { "yes" } else { "no" }
         )?;
     }

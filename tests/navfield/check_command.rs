@@ -87,3 +87,20 @@ fn a_closed_pipe_is_an_error_not_a_panic() {
     assert_eq!(status.code(), Some(2), "{err}");
     assert!(err.starts_with("error: standard output"), "{err}");
 }
+
+#[test]
+fn extreme_valid_worlds_print_in_exponent_form() {
+    // Valid (A and r^2 scaled together, Q large), but 1e308 in fixed-point is 309 digits.
+    let text = "[workspace]\ncenter = [0.0, 0.0]\nradius = 1.0\n[potential]\ntarget = [0.0, 0.0]\n\
+        Q = [[1e300, 0.0], [0.0, 1e300]]\n[[obstacles]]\ncenter = [0.3, 0.0]\n\
+        A = [[1e308, 5e307], [5e307, 1e308]]\nr = 1e153\n[run]\nk = 1e-9\neta = 1e-12\n";
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("w.toml");
+    std::fs::write(&path, text).unwrap();
+    let o = check(&path);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.lines().all(|l| l.len() < 160), "{out}");
+    assert!(out.contains("Q eigenvalues 1.000e300 .. 1.000e300") && out.contains("1.500e308"), "{out}");
+    assert!(out.contains("run        k = 1e-9, eta = 1e-12"), "{out}");
+}
