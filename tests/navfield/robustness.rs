@@ -207,7 +207,7 @@ fn in_range(w: &World) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 8000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 25000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_worlds_are_valid_or_cleanly_refused(base in 0..5usize, mutations in prop::collection::vec(mutation(), 1..5)) {
