@@ -181,17 +181,14 @@ impl SweepManifest {
     /// Reads the manifest beside `file`.
     pub fn read_beside(file: &Path) -> Result<SweepManifest> {
         let path = manifest_path(file);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(Error::Input(format!(
-                    "{}: no manifest {} beside it, so what made it cannot be checked",
-                    file.display(),
-                    path.display()
-                )));
-            }
-            Err(e) => return Err(Error::io(&path, e)),
-        };
+        if !path.exists() {
+            return Err(Error::Input(format!(
+                "{}: no manifest {} beside it, so what made it cannot be checked",
+                file.display(),
+                path.display()
+            )));
+        }
+        let text = crate::input::read_text(&path)?;
         serde_json::from_str(&text)
             .map_err(|e| Error::Input(format!("{}: not a sweep manifest ({e})", path.display())))
     }
