@@ -1,7 +1,7 @@
 //! Grids of points over a world (pixel centres of a picture, starts of a basin map) and
 //! basin-of-attraction maps: where the flow from every pixel ends.
 
-use crate::consts::OUTCOME_INVALID_START;
+use crate::consts::{MIN_PIXEL_SPACING_ULPS, OUTCOME_INVALID_START};
 use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
@@ -40,10 +40,26 @@ impl Grid {
         let (u0, u1) = self.u_range;
         let (v0, v1) = self.v_range;
         if !(u0.is_finite() && u1.is_finite() && v0.is_finite() && v1.is_finite() && u0 < u1 && v0 < v1) {
-            return Err(Error::Input(format!("the box {u0},{u1},{v0},{v1} is empty or not finite")));
+            return Err(Error::Input(format!("the box {u0:?},{u1:?},{v0:?},{v1:?} is empty or not finite")));
         }
         if self.width == 0 || self.height == 0 {
             return Err(Error::Input("the resolution must be at least 1x1".into()));
+        }
+        for (lo, hi, pixels) in [(u0, u1, self.width), (v0, v1, self.height)] {
+            let span = hi - lo;
+            let magnitude = lo.abs().max(hi.abs());
+            let ulp = magnitude.next_up() - magnitude;
+            let spacing = span / f64::from(pixels);
+            if !span.is_finite() {
+                return Err(Error::Input(format!("the box {u0:?},{u1:?},{v0:?},{v1:?} is too wide for f64")));
+            }
+            if spacing < MIN_PIXEL_SPACING_ULPS * ulp {
+                return Err(Error::Input(format!(
+                    "the box {u0:?},{u1:?},{v0:?},{v1:?} is too narrow for {}x{} pixels: a pixel spacing of \
+                     {spacing:.3e} is below {MIN_PIXEL_SPACING_ULPS} ulps ({ulp:.3e} each) of its coordinates",
+                    self.width, self.height
+                )));
+            }
         }
         if self.axes.0 == self.axes.1 || self.axes.0 > 2 || self.axes.1 > 2 {
             return Err(Error::Input("a grid needs two different axes".into()));

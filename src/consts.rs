@@ -40,6 +40,11 @@ pub const PAIR_GROUP_F32: u32 = 2;
 pub const EXPONENT_CLAMP: i32 = 2000;
 pub const EXPONENT_CLAMP_F32: i32 = 250;
 
+/// A picture's pixel spacing must be at least this many ulps of its box's largest coordinate
+/// magnitude: below it neighbouring pixel centres round to the same f64 or nearly, and the
+/// picture shows rounding, not the field.
+pub const MIN_PIXEL_SPACING_ULPS: f64 = 4.0;
+
 /// The outcome of an agent that is still moving (GPU state buffers only).
 pub const OUTCOME_LIVE: u32 = u32::MAX;
 /// The obstacle index of an agent that entered none.

@@ -111,9 +111,7 @@ pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64)) {
     canvas.text(x0 as i32, (size * 0.8) as i32, size, EDGE, title);
     for y in 0..bar_h {
         let c = viridis(1.0 - f64::from(y) / f64::from(bar_h.max(1)));
-        for x in 0..bar_w {
-            canvas.img.put_pixel(x0 + x, top + y, c);
-        }
+        canvas.fill_rect(x0 as i32, (top + y) as i32, bar_w, 1, c);
     }
     let label_x = (x0 + bar_w) as i32 + (size * 0.4) as i32;
     canvas.text(label_x, top as i32 - (size * 0.4) as i32, size, EDGE, &format!("{:.2}", range.1));
@@ -126,7 +124,7 @@ pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64)) {
 pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResult)]) {
     let u = canvas.unit();
     for (path, _) in paths {
-        let px: Vec<(f32, f32)> = path.iter().map(|p| canvas.to_px(p)).collect();
+        let px: Vec<(f64, f64)> = path.iter().map(|p| canvas.to_px(p)).collect();
         for seg in px.windows(2) {
             canvas.line(seg[0], seg[1], 3.0 * u, EDGE);
         }
@@ -142,7 +140,7 @@ pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResu
             Outcome::Converged => canvas.disc(end, 2.5 * u, Rgb([255, 255, 255]), EDGE),
             Outcome::Stalled => canvas.square(end, 3.0 * u, MINIMUM, EDGE),
             Outcome::Obstacle => {
-                let d = 3.0 * u;
+                let d = f64::from(3.0 * u);
                 canvas.line((end.0 - d, end.1 - d), (end.0 + d, end.1 + d), 1.5 * u, EDGE);
                 canvas.line((end.0 - d, end.1 + d), (end.0 + d, end.1 - d), 1.5 * u, EDGE);
             }

@@ -7,7 +7,10 @@ use image::Rgb;
 use navfield::basin::{BasinMap, Grid};
 use navfield::render::basin::basin_picture;
 use navfield::render::colormap::{BACKGROUND, OBSTACLE};
-use navfield::{CpuBackend, Field, FieldKind, FlowParams, Outcome, World};
+use navfield::render::field::field_picture;
+use navfield::{
+    Agent, AgentResult, Backend, Batch, CpuBackend, Field, FieldKind, FlowParams, Job, Outcome, Scene, World,
+};
 
 fn load(name: &str) -> World {
     World::load(Path::new(name)).unwrap()
@@ -116,4 +119,194 @@ fn agents_resting_on_a_saddle_make_no_attractor() {
     // The navigation field's minimum on the same axis is an attractor.
     let nav = map(&world, FieldKind::Navigation, 10.0, 41);
     assert_eq!(nav.attractors.len(), 1);
+}
+
+/// Short flows: the pictures' drawing is under test here, not the flow.
+fn short_flow() -> FlowParams {
+    FlowParams { max_steps: 60, ..FlowParams::default() }
+}
+
+/// A basin picture and both field pictures, with trajectories that start inside and far
+/// outside the view, on `grid`.
+fn draw_all(world: &World, grid: Grid) -> Vec<image::RgbImage> {
+    let backend = CpuBackend::default();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let scene = Scene::from_world(world);
+    let map = BasinMap::compute(world, field, short_flow(), grid, &backend, &|_| {}).unwrap();
+    let samples = backend.raster(&scene, &field, &grid).unwrap();
+    let starts = [[0.5, 16.0, 0.0], [16.0, 5.0, 0.0], [-12.0, -9.0, 0.0], [0.3, 0.2, 0.0]];
+    let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+    let batch = Batch::new(vec![scene], vec![Job { field, flow: short_flow() }], agents).unwrap();
+    let paths: Vec<(Vec<[f64; 3]>, AgentResult)> = backend
+        .trace(&batch, 1)
+        .unwrap()
+        .into_iter()
+        .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
+        .collect();
+    let mut out = vec![basin_picture(world, &map, "basin")];
+    for potential in [false, true] {
+        out.push(field_picture(world, &grid, &samples, potential, &paths, "field"));
+    }
+    for img in &out {
+        assert_eq!(img.height(), grid.height);
+        assert!(img.width() >= grid.width);
+    }
+    out
+}
+
+#[test]
+fn pictures_of_every_size_render() {
+    let world = load("worlds/eight.toml");
+    let r = world.radius0;
+    let mut sizes: Vec<(u32, u32)> = (1..=64).map(|n| (n, n)).collect();
+    sizes.extend([
+        (1, 64),
+        (64, 1),
+        (7, 3),
+        (3, 7),
+        (1, 2),
+        (2, 1),
+        (64, 5),
+        (5, 64),
+        (33, 1),
+        (1, 33),
+        (40, 32),
+    ]);
+    for (w, h) in sizes {
+        let grid = Grid::planar(-r, r, -r, r, w, h).unwrap();
+        draw_all(&world, grid);
+    }
+}
+
+/// Runs `f` on its own thread and fails, rather than hangs, if it has not finished within
+/// a minute (a generous bound: each call here takes milliseconds).
+fn finishes<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || tx.send(f()));
+    rx.recv_timeout(std::time::Duration::from_secs(60)).unwrap_or_else(|e| panic!("{what}: {e}"))
+}
+
+#[test]
+fn narrow_boxes_draw_only_what_lies_in_view() {
+    let world = load("worlds/eight.toml");
+    // Near the origin (the target) and away from it, down to a few dozen ulps per pixel.
+    let boxes = [
+        (1.0, 1.0 + 1e-9, 1.0, 1.0 + 1e-9),
+        (-1e-12, 1e-12, -1e-12, 1e-12),
+        (0.0, 1e-300, 0.0, 1e-300),
+        (10.0, 10.0 + 1e-12, -3.0, -3.0 + 1e-12),
+        (-15.0, -15.0 + 1e-12, 2.0, 2.0 + 1e-3),
+    ];
+    for (u0, u1, v0, v1) in boxes {
+        let grid = Grid::planar(u0, u1, v0, v1, 24, 16).unwrap();
+        let w = world.clone();
+        let pictures = finishes(&format!("pictures of {grid:?}"), move || draw_all(&w, grid));
+        // A view of the target shows its white disc; a view of nothing but free space, away
+        // from the short trajectories, shows no white pixel.
+        let white = |img: &image::RgbImage| {
+            (0..grid.height).any(|y| (0..grid.width).any(|x| *img.get_pixel(x, y) == Rgb([255, 255, 255])))
+        };
+        let sees_target = u0 <= 0.0 && u1 >= 0.0 && v0 <= 0.0 && v1 >= 0.0;
+        for img in &pictures {
+            assert_eq!(white(img), sees_target, "{grid:?}");
+        }
+    }
+}
+
+#[test]
+fn boxes_narrower_than_f64_resolves_are_refused() {
+    let narrow = [
+        (100.0, 100.0 + 3e-14, 5.0, 6.0, 64, 64),
+        (0.0, 1.0, 1e6, 1e6 + 1e-10, 64, 64),
+        (1.0, 1.0 + 4e-16, 1.0, 2.0, 1, 1),
+        (0.5, 0.5 + 1e-16, 0.0, 1.0, 1, 1),
+        (0.0, 1.0, -1e308, 1e308, 8, 8),
+    ];
+    for (u0, u1, v0, v1, w, h) in narrow {
+        let e = Grid::planar(u0, u1, v0, v1, w, h).unwrap_err().to_string();
+        assert!(e.contains(&format!("{u0:?},{u1:?},{v0:?},{v1:?}")), "{e}");
+    }
+    // The same spans pass where f64 resolves them, or with fewer pixels.
+    assert!(Grid::planar(0.0, 3e-14, 5.0, 6.0, 64, 64).is_ok());
+    assert!(Grid::planar(1.0, 1.0 + 4e-15, 1.0, 2.0, 1, 1).is_ok());
+}
+
+/// Every command that draws, at tiny and lopsided resolutions, and on narrow boxes: a
+/// picture or a one-line refusal, never a panic or a hang.
+#[test]
+fn every_picture_command_draws_or_refuses_at_any_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.png");
+    let out = out.to_str().unwrap();
+    let demo = dir.path().join("demo");
+    let demo = demo.to_str().unwrap();
+    let commands: Vec<Vec<&str>> = vec![
+        vec![
+            "basin",
+            "worlds/eight.toml",
+            "--field",
+            "navigation",
+            "--k",
+            "15",
+            "--max-steps",
+            "200",
+            "--out",
+            out,
+        ],
+        vec!["field", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--out", out],
+        vec!["field", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--potential", "--out", out],
+        vec![
+            "simulate",
+            "worlds/eight.toml",
+            "--field",
+            "navigation",
+            "--k",
+            "15",
+            "--start",
+            "0.5,16",
+            "--start",
+            "16,5",
+            "--max-steps",
+            "300",
+            "--plot",
+            out,
+        ],
+    ];
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+            .args(args)
+            .args(["--quiet", "--backend", "cpu"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(matches!(o.status.code(), Some(0 | 2)) && !err.contains("panicked"), "{args:?}: {err}");
+        o.status.code()
+    };
+    for res in ["1", "2", "5", "1x9", "9x1", "7x3", "17x40"] {
+        for c in &commands {
+            let mut args = c.clone();
+            args.extend(["--res", res]);
+            assert_eq!(run(&args), Some(0), "{args:?}");
+        }
+    }
+    for b in
+        ["1,1.000000001,1,1.000000001", "-1e-12,1e-12,-1e-12,1e-12", "10,10.000000000001,-3,-2.999999999999"]
+    {
+        for c in &commands {
+            let mut args = c.clone();
+            args.extend(["--res", "24x16", "--box", b]);
+            assert_eq!(run(&args), Some(0), "{args:?}");
+        }
+    }
+    for b in ["100,100.00000000000003,5,6", "1e6,1000000.0000000005,0,1"] {
+        for c in &commands {
+            let mut args = c.clone();
+            args.extend(["--res", "64", "--box", b]);
+            assert_eq!(run(&args), Some(2), "{args:?}");
+        }
+    }
+    // demo draws panels of at least 16 pixels and refuses smaller ones.
+    for (res, code) in [("1", 2), ("15", 2), ("16", 0), ("17", 0), ("32", 0)] {
+        assert_eq!(run(&["demo", "--out", demo, "--res", res]), Some(code), "demo --res {res}");
+    }
 }
