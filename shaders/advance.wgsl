@@ -38,12 +38,13 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let w = worlds[s.world];
     let job = jobs[s.job];
     var stall = StallState(s.anchor, s.quiet_windows);
+    let tol = tolerance(job.tol);
     for (var n = 0u; n < params.steps; n++) {
         if s.steps == 0u && !in_free_space(s.pos, w) {
             s.outcome = OUTCOME_INVALID_START;
             break;
         }
-        let o = outcome_at(s.pos, w, job.tol);
+        let o = outcome_at(s.pos, w, tol);
         if o.x != OUTCOME_LIVE {
             s.outcome = o.x;
             s.obstacle = o.y;

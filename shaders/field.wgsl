@@ -45,6 +45,11 @@ struct Job {
     stall: u32,
 }
 
+struct Tolerance {
+    scale: f32,
+    scaled_sq: f32,
+}
+
 struct ScaledProduct {
     mantissa: f32,
     exponent: i32,
@@ -218,10 +223,21 @@ fn in_free_space(x: vec3<f32>, w: World) -> bool {
     return true;
 }
 
+// The success radius as outcome_at compares it: |x - x*| < tol as
+// |scale (x - x*)|^2 < (scale tol)^2, with scale the power of two that brings scale tol into
+// [1, 2), kept to f32's normal powers of two. Exact scaling: the plain squared test wherever
+// that one neither underflows nor overflows, and right where it would (below about 1e-19).
+fn tolerance(tol: f32) -> Tolerance {
+    let exponent = i32((bitcast<u32>(tol) >> 23u) & 0xffu) - 127;
+    let scale = bitcast<f32>(u32(clamp(-exponent, -126, 127) + 127) << 23u);
+    let scaled = tol * scale;
+    return Tolerance(scale, scaled * scaled);
+}
+
 // The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
-fn outcome_at(x: vec3<f32>, w: World, tol: f32) -> vec2<u32> {
-    let d = x - w.target_pos;
-    if dot(d, d) < tol * tol {
+fn outcome_at(x: vec3<f32>, w: World, tol: Tolerance) -> vec2<u32> {
+    let d = (x - w.target_pos) * tol.scale;
+    if dot(d, d) < tol.scaled_sq {
         return vec2<u32>(OUTCOME_CONVERGED, NO_OBSTACLE);
     }
     if beta0(x, w) <= 0.0 {

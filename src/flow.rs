@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::consts::*;
-use crate::field::{Field, Scene, beta_i, beta0, eps_over_p, field_h, normalized_step};
+use crate::field::{Field, Scene, beta_i, beta0, eps_over_p, field_h, normalized_step, pow2};
 
 /// Where a trajectory ends. Codes and names are fixed by DESIGN.md §1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -125,16 +125,42 @@ pub struct AgentResult {
     pub position: [f64; 3],
 }
 
+/// The success radius as the outcome test compares it: `|x - x*| < tol` as
+/// `|scale (x - x*)|^2 < (scale tol)^2`, squared so that no step takes a square root, with
+/// `scale` the power of two that brings `scale tol` into `[1, 2)`. Scaling by a power of two
+/// is exact, so this is the plain squared test wherever that one neither underflows nor
+/// overflows (every ordinary tol), and it stays right where it would: `tol^2` is 0 below
+/// about 1e-162 and infinite above about 1e154.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerance {
+    pub scale: f64,
+    /// `(scale tol)^2`, in `[1, 4)` for every normal tol.
+    pub scaled_sq: f64,
+}
+
+/// The job's `Tolerance`: a per-job constant, computed once, not per step.
+pub fn tolerance(tol: f64) -> Tolerance {
+    // tol's binary exponent (-1023 for a subnormal, whose scaled value then lies below 1 but
+    // far from underflowing when squared), negated and kept to normal powers of two.
+    let exponent = ((tol.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let scale = pow2((-exponent).clamp(-1022, 1023));
+    let scaled = tol * scale;
+    Tolerance { scale, scaled_sq: scaled * scaled }
+}
+
 /// The outcome test at one position, in DESIGN.md's order: converged, boundary, obstacle
 /// (the first one entered). `None` while the agent is in free space and away from the target.
-pub fn outcome_at<const N: usize>(x: &[f64; N], scene: &Scene, tol: f64) -> Option<(Outcome, Option<u32>)> {
+pub fn outcome_at<const N: usize>(
+    x: &[f64; N],
+    scene: &Scene,
+    tol: Tolerance,
+) -> Option<(Outcome, Option<u32>)> {
     let mut r2 = 0.0;
     for d in 0..N {
-        let v = x[d] - scene.target[d];
+        let v = (x[d] - scene.target[d]) * tol.scale;
         r2 += v * v;
     }
-    // |x - x*| < tol, compared squared: no square root per step.
-    if r2 < tol * tol {
+    if r2 < tol.scaled_sq {
         return Some((Outcome::Converged, None));
     }
     if beta0(x, scene) <= 0.0 {
@@ -204,9 +230,10 @@ pub fn run_agent_with<const N: usize>(
         return finish(Outcome::InvalidStart, 0, None, &x);
     }
     let mut stall = StallState { anchor: x, quiet_windows: 0 };
+    let tol = tolerance(params.tol);
     let mut t = 0u32;
     loop {
-        if let Some((outcome, obstacle)) = outcome_at(&x, scene, params.tol) {
+        if let Some((outcome, obstacle)) = outcome_at(&x, scene, tol) {
             return finish(outcome, t, obstacle, &x);
         }
         if t == params.max_steps {

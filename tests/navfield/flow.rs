@@ -137,3 +137,36 @@ fn stall_detection_changes_no_success_or_failure() {
     }
     assert!(stalled > 20, "only {stalled} agents stalled: the comparison would be empty");
 }
+
+/// Starts at and next to the target (the origin) for tolerances far below and far above
+/// where `tol^2` underflows or overflows, with their expected outcome at step 0.
+pub fn tolerance_cases() -> Vec<(f64, [f64; 3], Outcome)> {
+    let mut cases = Vec::new();
+    for tol in [1e-30, 1e-160, 1e-200, 1e-300, 1e-310, 5e-324] {
+        cases.push((tol, [0.0; 3], Outcome::Converged));
+        // Half the radius away along a diagonal, and just beyond it (max_steps 0: a start
+        // outside the radius ends at the step limit).
+        let d = 0.5 * tol;
+        cases.push((tol, [d, d, 0.0], Outcome::Converged));
+        if tol >= 1e-300 {
+            cases.push((tol, [0.70712 * tol, 0.70712 * tol, 0.0], Outcome::StepLimit));
+            cases.push((tol, [0.70709 * tol, 0.70709 * tol, 0.0], Outcome::Converged));
+            cases.push((tol, [0.0, 1.0000001 * tol, 0.0], Outcome::StepLimit));
+        }
+    }
+    for tol in [1e150, 1e200, 1e300, f64::MAX] {
+        cases.push((tol, [5.0, 5.0, 0.0], Outcome::Converged));
+    }
+    cases
+}
+
+#[test]
+fn convergence_is_decided_exactly_for_tiny_and_huge_tol() {
+    let world = load("worlds/eight.toml");
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    for (tol, start, want) in tolerance_cases() {
+        let flow = FlowParams { tol, max_steps: 0, ..FlowParams::default() };
+        let r = run2(&world, field, flow, [start[0], start[1]]);
+        assert_eq!((r.outcome, r.steps), (want, 0), "tol {tol:e}, start {start:?}");
+    }
+}

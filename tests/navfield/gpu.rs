@@ -338,3 +338,39 @@ fn gpu_trajectories_follow_the_cpu_ones() {
         }
     }
 }
+
+#[test]
+fn the_gpu_decides_convergence_exactly_for_tiny_and_huge_tol() {
+    let Some(gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = Field::new(FieldKind::Corrected, None, 15.0);
+    // In f32, tol^2 underflows below about 1e-19; tols below f32's range ask for |x - x*| = 0.
+    let mut cases = Vec::new();
+    for tol in [1e-19, 1e-30, 1e-36] {
+        cases.push((tol, [0.0; 3], Outcome::Converged));
+        cases.push((tol, [0.5 * tol, 0.5 * tol, 0.0], Outcome::Converged));
+        cases.push((tol, [0.70 * tol, 0.70 * tol, 0.0], Outcome::Converged));
+        cases.push((tol, [0.71 * tol, 0.71 * tol, 0.0], Outcome::StepLimit));
+        cases.push((tol, [0.0, 1.01 * tol, 0.0], Outcome::StepLimit));
+    }
+    for tol in [1e-45, 1e-160, 1e-200] {
+        cases.push((tol, [0.0; 3], Outcome::Converged));
+        cases.push((tol, [0.0, 1e-30, 0.0], Outcome::StepLimit));
+    }
+    for tol in [1e30, 1e38, 1e39, 1e300] {
+        cases.push((tol, [5.0, 5.0, 0.0], Outcome::Converged));
+    }
+    let jobs = cases
+        .iter()
+        .map(|(tol, _, _)| Job {
+            field,
+            flow: FlowParams { tol: *tol, max_steps: 0, ..FlowParams::default() },
+        })
+        .collect();
+    let agents =
+        cases.iter().enumerate().map(|(i, c)| Agent { scene: 0, job: i as u32, start: c.1 }).collect();
+    let results = gpu.run(&Batch::new(vec![Scene::from_world(&world)], jobs, agents).unwrap()).unwrap();
+    for (r, (tol, start, want)) in results.iter().zip(&cases) {
+        assert_eq!((r.outcome, r.steps), (*want, 0), "tol {tol:e}, start {start:?}");
+    }
+}

@@ -192,3 +192,32 @@ fn lanes_equal_the_oracle_where_pairs_of_factors_leave_the_paired_range() {
     let results = assert_lanes_match_oracle(&Batch::new(scenes, jobs, agents).unwrap());
     assert!(results.iter().any(|r| r.outcome == Outcome::Converged && r.steps > 100));
 }
+
+#[test]
+fn lanes_decide_convergence_like_the_oracle_for_tiny_and_huge_tol() {
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = navfield::Field::new(navfield::FieldKind::Corrected, None, 15.0);
+    let cases = crate::flow::tolerance_cases();
+    let mut jobs = Vec::new();
+    let mut agents = Vec::new();
+    let mut want = Vec::new();
+    for (i, (tol, start, outcome)) in cases.iter().enumerate() {
+        // At step 0 (the expected outcome), and over a few hundred steps from the same
+        // start and from a start away from the target (oracle and lanes alike).
+        for max_steps in [0, 300] {
+            jobs.push(Job { field, flow: FlowParams { tol: *tol, max_steps, ..FlowParams::default() } });
+            let job = (2 * i + usize::from(max_steps > 0)) as u32;
+            for s in [*start, [3.0, -2.0, 0.0]] {
+                agents.push(Agent { scene: 0, job, start: s });
+                want.push((max_steps == 0 && s == *start).then_some(*outcome));
+            }
+        }
+    }
+    let batch = Batch::new(vec![Scene::from_world(&world)], jobs, agents).unwrap();
+    let results = assert_lanes_match_oracle(&batch);
+    for (r, w) in results.iter().zip(&want) {
+        if let Some(w) = w {
+            assert_eq!((r.outcome, r.steps), (*w, 0), "{r:?}");
+        }
+    }
+}

@@ -86,7 +86,10 @@ impl Job {
             k: j.field.k as f32,
             eta: j.flow.eta as f32,
             eps: j.flow.eps as f32,
-            tol: j.flow.tol as f32,
+            // A tol below f32's normal range would round to 0 or a subnormal (which GPUs
+            // may flush to 0), and no agent would ever converge; the smallest normal one
+            // still asks for |x - x*| = 0 of normal differences. One above it stays finite.
+            tol: (j.flow.tol as f32).clamp(f32::MIN_POSITIVE, f32::MAX),
             max_steps: j.flow.max_steps,
             kind: match j.field.kind {
                 FieldKind::Navigation => crate::consts::FIELD_NAVIGATION,

@@ -12,7 +12,9 @@ use super::lanes::{F64s, Mask, W};
 use crate::consts::{EXPONENT_CLAMP, PAIR_GROUP, STALL_WINDOW};
 use crate::engine::Batch;
 use crate::field::{self, PAIR_MAX, PAIR_MIN, ScaledProduct};
-use crate::flow::{AgentResult, FlowParams, Outcome, StallState, in_free_space, outcome_at, stall_update};
+use crate::flow::{
+    AgentResult, FlowParams, Outcome, StallState, in_free_space, outcome_at, stall_update, tolerance,
+};
 
 /// The moving part of a chunk: positions, step counters and who runs in which lane.
 struct Lanes<const N: usize> {
@@ -94,7 +96,7 @@ impl<const N: usize> Chunk<'_, N> {
         let flow = &self.batch.jobs()[agent.job as usize].flow;
         let x = self.lane_x(l);
         let t = self.lanes.t.0[l] as u32;
-        let verdict = if let Some((outcome, obstacle)) = outcome_at(&x, scene, flow.tol) {
+        let verdict = if let Some((outcome, obstacle)) = outcome_at(&x, scene, tolerance(flow.tol)) {
             Some((outcome, obstacle))
         } else if t == flow.max_steps {
             Some((Outcome::StepLimit, None))
@@ -302,9 +304,10 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
         let mut r2 = zero;
         for d in 0..N {
             dt[d] = x[d] - w.target[d];
-            r2 = r2 + dt[d] * dt[d];
+            let v = dt[d] * w.tol_scale;
+            r2 = r2 + v * v;
         }
-        let converged = r2.lt(w.tol2);
+        let converged = r2.lt(w.tol_scaled_sq);
         let mut d0 = [zero; N];
         let mut s0 = zero;
         for d in 0..N {

@@ -5,6 +5,7 @@
 use super::lanes::{F64s, W};
 use crate::engine::Job;
 use crate::field::Scene;
+use crate::flow::tolerance;
 
 #[derive(Clone, Debug)]
 pub struct ObstacleLanes<const N: usize> {
@@ -24,8 +25,9 @@ pub struct LaneWorld<const N: usize> {
     pub inv_k: F64s,
     pub eta: F64s,
     pub eps: F64s,
-    /// `tol * tol`, as `outcome_at` computes it.
-    pub tol2: F64s,
+    /// The job's `tolerance`, as `outcome_at` uses it.
+    pub tol_scale: F64s,
+    pub tol_scaled_sq: F64s,
 }
 
 impl<const N: usize> LaneWorld<N> {
@@ -41,7 +43,8 @@ impl<const N: usize> LaneWorld<N> {
             inv_k: z,
             eta: z,
             eps: z,
-            tol2: z,
+            tol_scale: z,
+            tol_scaled_sq: z,
         }
     }
 
@@ -68,6 +71,8 @@ impl<const N: usize> LaneWorld<N> {
         self.inv_k.0[l] = 1.0 / job.field.k;
         self.eta.0[l] = job.flow.eta;
         self.eps.0[l] = job.flow.eps;
-        self.tol2.0[l] = job.flow.tol * job.flow.tol;
+        let tol = tolerance(job.flow.tol);
+        self.tol_scale.0[l] = tol.scale;
+        self.tol_scaled_sq.0[l] = tol.scaled_sq;
     }
 }
