@@ -374,3 +374,66 @@ fn the_gpu_decides_convergence_exactly_for_tiny_and_huge_tol() {
         assert_eq!((r.outcome, r.steps), (*want, 0), "tol {tol:e}, start {start:?}");
     }
 }
+
+/// A long job: a grid of agents with a large step budget.
+fn long_batch() -> Batch {
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let flow = FlowParams { max_steps: 50_000, stall: false, ..FlowParams::default() };
+    grid_batch(&world, Field::new(FieldKind::Navigation, None, 15.0), 256, flow)
+}
+
+#[test]
+fn a_wait_past_the_timeout_is_a_gpu_error() {
+    let Some(mut gpu) = gpu() else { return };
+    gpu.set_timeout(std::time::Duration::from_millis(1));
+    let e = gpu.run(&long_batch()).unwrap_err();
+    assert!(matches!(e, navfield::Error::Gpu(_)), "{e:?}");
+    assert!(e.to_string().contains("NAVFIELD_GPU_TIMEOUT_MS"), "{e}");
+}
+
+#[test]
+fn the_cli_exits_1_when_the_gpu_times_out_and_2_on_a_bad_timeout() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("b.png");
+    let run = |timeout: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+            .args(["basin", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--res", "200"])
+            .args(["--backend", "gpu", "--quiet", "--out", out.to_str().unwrap()])
+            .env("NAVFIELD_GPU_TIMEOUT_MS", timeout)
+            .output()
+            .unwrap()
+    };
+    for (timeout, code, mention) in
+        [("1", 1, "NAVFIELD_GPU_TIMEOUT_MS"), ("soon", 2, "NAVFIELD_GPU_TIMEOUT_MS=soon")]
+    {
+        let o = run(timeout);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{err}");
+        assert!(err.starts_with("error: ") && err.contains(mention) && !err.contains("panicked"), "{err}");
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_lost_device_is_a_gpu_error_not_a_panic() {
+    let Some(gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let small = grid_batch(&world, field, 8, FlowParams { max_steps: 100, ..FlowParams::default() });
+    gpu.run(&small).unwrap();
+    gpu.context().destroy_device();
+    for e in [
+        gpu.run(&small).unwrap_err(),
+        gpu.raster(
+            &Scene::from_world(&world),
+            &field,
+            &Grid::planar(-20.0, 20.0, -20.0, 20.0, 8, 8).unwrap(),
+        )
+        .unwrap_err(),
+    ] {
+        assert!(matches!(e, navfield::Error::Gpu(_)) && e.to_string().contains("lost"), "{e:?}");
+    }
+}

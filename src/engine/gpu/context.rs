@@ -3,15 +3,38 @@
 //! a GPU failure becomes an `Error`, never a panic.
 
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use crate::error::{Error, Result};
+
+/// The environment variable that sets how long one wait for the GPU may take, in
+/// milliseconds (README, Backends).
+pub const TIMEOUT_VAR: &str = "NAVFIELD_GPU_TIMEOUT_MS";
+
+/// One wait covers one dispatch (sized to well under 100 ms) or one read-back: a wait this
+/// long means a hung or far too slow device, not a long job.
+const DEFAULT_TIMEOUT: Duration = Duration::from_secs(60);
 
 pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
+    /// How long one wait for submitted work may take before it fails with `Error::Gpu`.
+    pub timeout: Duration,
     errors: Arc<Mutex<Vec<String>>>,
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+/// `NAVFIELD_GPU_TIMEOUT_MS`, or the default when it is unset.
+fn timeout_from_env() -> Result<Duration> {
+    match std::env::var(TIMEOUT_VAR) {
+        Err(_) => Ok(DEFAULT_TIMEOUT),
+        Ok(v) => match v.trim().parse::<u64>() {
+            Ok(ms) if ms > 0 => Ok(Duration::from_millis(ms)),
+            _ => Err(Error::Input(format!("{TIMEOUT_VAR}={v}: expected a positive number of milliseconds"))),
+        },
+    }
 }
 
 fn instance() -> wgpu::Instance {
@@ -47,6 +70,7 @@ fn choose_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
 
 impl GpuContext {
     pub fn new() -> Result<GpuContext> {
+        let timeout = timeout_from_env()?;
         let instance = instance();
         let adapter = choose_adapter(&instance)?;
         let info = adapter.get_info();
@@ -64,11 +88,50 @@ impl GpuContext {
                 v.push(e.to_string());
             }
         }));
-        Ok(GpuContext { device, queue, info, limits, errors })
+        let lost = Arc::new(Mutex::new(None));
+        let sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut v) = sink.lock() {
+                let detail = if message.is_empty() { String::new() } else { format!(": {message}") };
+                *v = Some(format!("the GPU device was lost ({reason:?}){detail}"));
+            }
+        });
+        Ok(GpuContext { device, queue, info, limits, timeout, errors, lost })
     }
 
-    /// Fails with the first error the device reported since the last check.
+    /// Fails if the device was lost.
+    fn lost(&self) -> Result<()> {
+        match self.lost.lock().map_err(|_| Error::Gpu("device state poisoned".into()))?.clone() {
+            Some(e) => Err(Error::Gpu(e)),
+            None => Ok(()),
+        }
+    }
+
+    /// wgpu's poll, with its failures as `Error::Gpu`. It panics where the driver reports
+    /// the device lost: that panic is caught here, and the device-lost callback, which
+    /// wgpu runs before it, has the reason.
+    fn poll(&self, poll_type: wgpu::PollType) -> Result<()> {
+        self.lost()?;
+        let polled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.device.poll(poll_type)));
+        match polled {
+            Ok(Ok(_)) => self.lost(),
+            Ok(Err(wgpu::PollError::Timeout)) => Err(Error::Gpu(format!(
+                "the GPU did not finish within {} ms ({TIMEOUT_VAR} sets the limit)",
+                self.timeout.as_millis()
+            ))),
+            Ok(Err(e)) => Err(Error::Gpu(format!("waiting for the GPU: {e}"))),
+            Err(_) => {
+                self.lost()?;
+                Err(Error::Gpu("the GPU failed while navfield waited for it".into()))
+            }
+        }
+    }
+
+    /// Fails if the device was lost, or with the first error it reported since the last
+    /// check.
     pub fn check(&self) -> Result<()> {
+        // A poll runs the device-lost callback of a device that was lost since.
+        self.poll(wgpu::PollType::Poll)?;
         let mut errors = self.errors.lock().map_err(|_| Error::Gpu("error log poisoned".into()))?;
         match errors.drain(..).next() {
             Some(e) => Err(Error::Gpu(e)),
@@ -76,12 +139,16 @@ impl GpuContext {
         }
     }
 
-    /// Waits for all submitted work.
+    /// Waits for all submitted work, at most `timeout`.
     pub fn wait(&self) -> Result<()> {
-        self.device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
-            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+        self.poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(self.timeout) })?;
         self.check()
+    }
+
+    /// Destroys the device, as a lost one: for tests of the failure path.
+    #[doc(hidden)]
+    pub fn destroy_device(&self) {
+        self.device.destroy();
     }
 
     /// The most elements of `elem` bytes one storage binding may hold.
@@ -102,31 +169,50 @@ impl GpuContext {
     }
 
     pub fn storage_buffer(&self, label: &str, bytes: &[u8]) -> wgpu::Buffer {
-        use wgpu::util::DeviceExt;
-        // Zero-length bindings are invalid; an empty array still gets one element's room.
-        let mut padded;
-        let contents = if bytes.is_empty() {
-            padded = vec![0u8; 64];
-            padded.as_mut_slice() as &[u8]
-        } else {
-            bytes
-        };
-        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        self.buffer_with(label, bytes, usage)
+    }
+
+    /// A buffer holding `bytes`, written through the queue rather than mapped at creation:
+    /// wgpu panics when it cannot map a new buffer (on a lost device), while a failed write
+    /// is reported as a device error, which `check` turns into `Error::Gpu`.
+    pub fn buffer_with(&self, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        // Zero-length bindings are invalid: an empty array still gets 64 bytes of room.
+        let size = (bytes.len() as u64).max(64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            contents,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
-        })
+            size,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if !bytes.is_empty() {
+            let mut padded = bytes.to_vec();
+            padded.resize(bytes.len().next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT as usize), 0);
+            self.queue.write_buffer(&buffer, 0, &padded);
+        }
+        buffer
     }
 
     /// Reads back `size` bytes of `buffer` from offset 0.
     pub fn read_back(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        self.submit_and_read(self.device.create_command_encoder(&Default::default()), buffer, size)
+    }
+
+    /// Submits the work in `enc` and reads back `size` bytes of `buffer` after it, in one
+    /// submission: some drivers (llvmpipe) block a submit until the previous one is done,
+    /// which a second submit would do outside the time-limited wait.
+    pub fn submit_and_read(
+        &self,
+        mut enc: wgpu::CommandEncoder,
+        buffer: &wgpu::Buffer,
+        size: u64,
+    ) -> Result<Vec<u8>> {
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
             size,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut enc = self.device.create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
         self.queue.submit([enc.finish()]);
         let slice = staging.slice(..);
@@ -135,7 +221,8 @@ impl GpuContext {
             let _ = tx.send(r);
         });
         self.wait()?;
-        rx.recv()
+        // A completed wait has run the callback: never block on it.
+        rx.try_recv()
             .map_err(|_| Error::Gpu("the read-back never finished".into()))?
             .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
         let data = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("reading back: {e}")))?.to_vec();

@@ -99,12 +99,7 @@ fn bind(
 }
 
 fn uniform(ctx: &GpuContext, bytes: &[u8]) -> wgpu::Buffer {
-    use wgpu::util::DeviceExt;
-    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("params"),
-        contents: bytes,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-    })
+    ctx.buffer_with("params", bytes, wgpu::BufferUsages::UNIFORM)
 }
 
 fn pos_of(s: &layout::AgentState) -> [f64; 3] {
@@ -158,13 +153,22 @@ impl GpuBackend {
         &self.ctx
     }
 
+    /// How long one wait for the GPU may take (default: `NAVFIELD_GPU_TIMEOUT_MS`, or a
+    /// minute); a longer one fails with `Error::Gpu`.
+    pub fn set_timeout(&mut self, timeout: std::time::Duration) {
+        self.ctx.timeout = timeout;
+    }
+
     fn batch_buffers(&self, batch: &Batch) -> Result<SceneBuffers> {
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
         let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
         self.scene_buffers(&scenes, &jobs)
     }
 
+    /// Every job starts here: a device lost since the last one fails now, before any call
+    /// that wgpu would answer with a panic.
     fn scene_buffers(&self, scenes: &[&Scene], jobs: &[layout::Job]) -> Result<SceneBuffers> {
+        self.ctx.check()?;
         let mut worlds = Vec::with_capacity(scenes.len());
         let mut obstacles = Vec::new();
         for s in scenes {
@@ -216,8 +220,7 @@ impl GpuBackend {
             pass.set_bind_group(0, &tile.group, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
-        ctx.queue.submit([enc.finish()]);
-        let bytes = ctx.read_back(&tile.live, 4)?;
+        let bytes = ctx.submit_and_read(enc, &tile.live, 4)?;
         Ok(u32::from_le_bytes(bytes.try_into().map_err(|_| Error::Gpu("live counter".into()))?) as usize)
     }
 
@@ -333,8 +336,7 @@ impl GpuBackend {
                 pass.set_bind_group(0, &group, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
-            ctx.queue.submit([enc.finish()]);
-            let bytes = ctx.read_back(&samples, (count * elem) as u64)?;
+            let bytes = ctx.submit_and_read(enc, &samples, (count * elem) as u64)?;
             let got: &[layout::FieldSample] = bytemuck::cast_slice(&bytes);
             out.extend(got.iter().map(|s| {
                 if s.free == 0 {
