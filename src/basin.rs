@@ -47,12 +47,12 @@ impl Grid {
         }
         for (lo, hi, pixels) in [(u0, u1, self.width), (v0, v1, self.height)] {
             let span = hi - lo;
-            let magnitude = lo.abs().max(hi.abs());
-            let ulp = magnitude.next_up() - magnitude;
-            let spacing = span / f64::from(pixels);
             if !span.is_finite() {
                 return Err(Error::Input(format!("the box {u0:?},{u1:?},{v0:?},{v1:?} is too wide for f64")));
             }
+            let magnitude = lo.abs().max(hi.abs());
+            let ulp = magnitude.next_up() - magnitude;
+            let spacing = span / f64::from(pixels);
             if spacing < MIN_PIXEL_SPACING_ULPS * ulp {
                 return Err(Error::Input(format!(
                     "the box {u0:?},{u1:?},{v0:?},{v1:?} is too narrow for {}x{} pixels: a pixel spacing of \

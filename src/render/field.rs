@@ -29,7 +29,7 @@ fn lic(canvas: &Canvas, samples: &[FieldSample]) -> Vec<f64> {
         .map(|s| {
             let (u, v) = (s.direction[a], -s.direction[b]);
             let n = (u * u + v * v).sqrt();
-            if s.free && n > 0.0 { (u / n, v / n) } else { (0.0, 0.0) }
+            if s.free && n.is_finite() && n > 0.0 { (u / n, v / n) } else { (0.0, 0.0) }
         })
         .collect();
     let length = (w.max(h) / 40).max(10) as i32;
@@ -48,7 +48,8 @@ fn lic(canvas: &Canvas, samples: &[FieldSample]) -> Vec<f64> {
                     let (dx, dy) = dir[j];
                     x += sign * 0.5 * dx;
                     y += sign * 0.5 * dy;
-                    if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+                    // Written so that a NaN position stops the streak too.
+                    if !(x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64) {
                         break;
                     }
                     let k = (y as usize) * w + x as usize;

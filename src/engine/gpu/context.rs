@@ -2,6 +2,7 @@
 //! `WGPU_ADAPTER_NAME`, the device with the adapter's own limits, and error capture so that
 //! a GPU failure becomes an `Error`, never a panic.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -24,6 +25,19 @@ pub struct GpuContext {
     pub timeout: Duration,
     errors: Arc<Mutex<Vec<String>>>,
     lost: Arc<Mutex<Option<String>>>,
+    /// Set when a wait timed out: the GPU may never finish that work.
+    hung: AtomicBool,
+}
+
+impl Drop for GpuContext {
+    fn drop(&mut self) {
+        // The last handle to a queue waits, with no limit, for the GPU to go idle: after a
+        // wait that timed out that may be forever, so one handle is kept alive instead and
+        // the process can report the error and exit.
+        if self.hung.load(Ordering::Relaxed) {
+            std::mem::forget(self.queue.clone());
+        }
+    }
 }
 
 /// `NAVFIELD_GPU_TIMEOUT_MS`, or the default when it is unset.
@@ -96,7 +110,7 @@ impl GpuContext {
                 *v = Some(format!("the GPU device was lost ({reason:?}){detail}"));
             }
         });
-        Ok(GpuContext { device, queue, info, limits, timeout, errors, lost })
+        Ok(GpuContext { device, queue, info, limits, timeout, errors, lost, hung: AtomicBool::new(false) })
     }
 
     /// Fails if the device was lost.
@@ -115,10 +129,13 @@ impl GpuContext {
         let polled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.device.poll(poll_type)));
         match polled {
             Ok(Ok(_)) => self.lost(),
-            Ok(Err(wgpu::PollError::Timeout)) => Err(Error::Gpu(format!(
-                "the GPU did not finish within {} ms ({TIMEOUT_VAR} sets the limit)",
-                self.timeout.as_millis()
-            ))),
+            Ok(Err(wgpu::PollError::Timeout)) => {
+                self.hung.store(true, Ordering::Relaxed);
+                Err(Error::Gpu(format!(
+                    "the GPU did not finish within {} ms ({TIMEOUT_VAR} sets the limit)",
+                    self.timeout.as_millis()
+                )))
+            }
             Ok(Err(e)) => Err(Error::Gpu(format!("waiting for the GPU: {e}"))),
             Err(_) => {
                 self.lost()?;
