@@ -49,6 +49,9 @@ pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Backend>, Option
         BackendChoice::Gpu => Ok((gpu_backend(false)?, None)),
         BackendChoice::Auto => match gpu_backend(true) {
             Ok(b) => Ok((b, None)),
+            // A bad setting (e.g. NAVFIELD_GPU_TIMEOUT_MS) is the user's to fix, not a reason
+            // to fall back quietly.
+            Err(Error::Input(e)) => Err(Error::Input(e)),
             Err(e) => Ok((Box::new(CpuBackend::default()), Some(format!("running on the CPU: {e}")))),
         },
     }

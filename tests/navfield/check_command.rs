@@ -1,5 +1,5 @@
-//! `navfield check`: the `[run]` table is validated and printed, and a closed pipe is an
-//! error, not a panic.
+//! `navfield check`: the `[run]` table is validated and printed, and a closed pipe ends it
+//! quietly, not with a panic.
 
 use std::io::Read;
 use std::process::{Command, Output, Stdio};
@@ -58,7 +58,7 @@ fn a_run_start_outside_free_space_is_refused() {
 }
 
 #[test]
-fn a_closed_pipe_is_an_error_not_a_panic() {
+fn a_closed_pipe_ends_quietly() {
     // A world with many obstacles writes more than a pipe holds; the reader goes away first.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("many.toml");
@@ -83,9 +83,10 @@ fn a_closed_pipe_is_an_error_not_a_panic() {
     let mut err = String::new();
     child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     let status = child.wait().unwrap();
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(status.code(), Some(2), "{err}");
-    assert!(err.starts_with("error: standard output"), "{err}");
+    // As for other Unix tools: SIGPIPE ends it, with nothing on stderr.
+    use std::os::unix::process::ExitStatusExt;
+    assert!(err.is_empty(), "{err}");
+    assert_eq!(status.signal(), Some(libc::SIGPIPE), "{status:?}");
 }
 
 #[test]

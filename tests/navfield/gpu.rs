@@ -437,3 +437,26 @@ fn a_lost_device_is_a_gpu_error_not_a_panic() {
         assert!(matches!(e, navfield::Error::Gpu(_)) && e.to_string().contains("lost"), "{e:?}");
     }
 }
+
+#[test]
+fn worlds_beyond_f32_are_refused_on_the_gpu_not_run_to_nan() {
+    let Some(gpu) = gpu() else { return };
+    // Valid in f64, each beyond f32 in another way: A's entries, the barriers' values over
+    // the workspace, and r^2 below f32's normal range.
+    for obstacle in [
+        "A = [[1e200, 0.0], [0.0, 1e200]]\nr = 2e100",
+        "A = [[1e36, 0.0], [0.0, 1e36]]\nr = 2e18",
+        "A = [[1e-60, 0.0], [0.0, 1e-60]]\nr = 2e-30",
+    ] {
+        let text = format!(
+            "[workspace]\ncenter = [0.0, 0.0]\nradius = 20.0\n\n[potential]\ntarget = [5.0, 5.0]\n\n[[obstacles]]\ncenter = [-5.0, 0.0]\n{obstacle}\n"
+        );
+        let world = World::from_toml(&text).unwrap();
+        let field = Field::new(FieldKind::Corrected, None, 10.0);
+        let batch = grid_batch(&world, field, 4, FlowParams { max_steps: 100, ..FlowParams::default() });
+        let e = gpu.run(&batch).unwrap_err();
+        assert!(matches!(e, navfield::Error::Input(_)) && e.to_string().contains("--backend cpu"), "{e}");
+        // The CPU path runs it.
+        assert!(CpuBackend::default().run(&batch).is_ok());
+    }
+}

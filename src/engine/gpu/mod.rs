@@ -102,6 +102,42 @@ fn uniform(ctx: &GpuContext, bytes: &[u8]) -> wgpu::Buffer {
     ctx.buffer_with("params", bytes, wgpu::BufferUsages::UNIFORM)
 }
 
+/// Why a scene's numbers, or the largest barrier and potential values over its workspace,
+/// do not fit f32 (a valid f64 world may not: `A = 1e200 I`); `None` when they do.
+fn beyond_f32(s: &Scene) -> Option<String> {
+    // Coordinates and entries need only stay finite (a tiny one flushes harmlessly to 0);
+    // the squared radii must stay normal, or the barriers vanish.
+    let finite = |v: f64| v.is_finite() && v.abs() <= f64::from(f32::MAX);
+    let normal = |v: f64| finite(v) && v.abs() >= f64::from(f32::MIN_POSITIVE);
+    let reach = s.radius0_sq.sqrt();
+    let largest = |m: &[[f64; 3]; 3]| m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+    let dist = |c: &[f64; 3]| c.iter().zip(&s.center0).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    let mut checks: Vec<(String, f64, bool)> = vec![
+        ("the workspace radius squared".into(), s.radius0_sq, true),
+        (
+            "the potential's largest value".into(),
+            3.0 * largest(&s.q) * (dist(&s.target) + reach).powi(2),
+            false,
+        ),
+    ];
+    checks.extend(s.center0.iter().chain(&s.target).map(|v| ("a coordinate".to_string(), *v, false)));
+    checks.extend(s.q.iter().flatten().map(|v| ("an entry of Q".to_string(), *v, false)));
+    for (i, o) in s.obstacles.iter().enumerate() {
+        checks.push((format!("obstacle {i}: r^2"), o.r2, true));
+        checks.extend(o.a.iter().flatten().map(|v| (format!("obstacle {i}: an entry of A"), *v, false)));
+        checks.extend(o.center.iter().map(|v| (format!("obstacle {i}: a coordinate"), *v, false)));
+        checks.push((
+            format!("obstacle {i}: its largest beta over the workspace"),
+            1.5 * largest(&o.a) * (dist(&o.center) + reach).powi(2),
+            false,
+        ));
+    }
+    checks
+        .into_iter()
+        .find(|(_, v, must_be_normal)| if *must_be_normal { !normal(*v) } else { !finite(*v) })
+        .map(|(what, v, _)| format!("{what} is {v:e}"))
+}
+
 fn pos_of(s: &layout::AgentState) -> [f64; 3] {
     s.pos.map(f64::from)
 }
@@ -171,7 +207,12 @@ impl GpuBackend {
         self.ctx.check()?;
         let mut worlds = Vec::with_capacity(scenes.len());
         let mut obstacles = Vec::new();
-        for s in scenes {
+        for (i, s) in scenes.iter().enumerate() {
+            if let Some(problem) = beyond_f32(s) {
+                return Err(Error::Input(format!(
+                    "world {i}: {problem}, beyond what the GPU's f32 arithmetic holds; run it with --backend cpu"
+                )));
+            }
             worlds.push(layout::World::new(s, obstacles.len() as u32));
             obstacles.extend(s.obstacles.iter().map(layout::Obstacle::new));
         }
