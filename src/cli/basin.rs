@@ -8,6 +8,7 @@ use navfield::basin::{BasinMap, npy_files};
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
+use navfield::render::formats::{Format, write_raster_figure};
 use navfield::{Error, World};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
@@ -87,6 +88,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let grid = args.view.grid(&world)?;
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
+    Format::of("--out", &args.out)?;
     outputs.declare("--out", &args.out)?;
     if let Some(path) = &args.json {
         outputs.declare("--json", path)?;
@@ -110,7 +112,8 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let source = args.world.display().to_string();
     let record =
         |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
-    outputs.write_png(
+    write_raster_figure(
+        &mut outputs,
         &args.out,
         &basin_picture(&world, &map, &title),
         &map.summary(record("basin picture")),

@@ -7,6 +7,7 @@ use clap::Args;
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
+use navfield::render::formats::{Format, write_raster_figure};
 use navfield::{Scene, World};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
@@ -44,6 +45,7 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let grid = args.view.grid(&world)?;
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
+    Format::of("--out", &args.out)?;
     outputs.declare("--out", &args.out)?;
     let selected = args.backend.select()?;
     selected.announce();
@@ -56,7 +58,7 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let record = run_record(output, Some(&command_line()), (&world, &source), &field, None, backend)
         .with("grid", grid.record(world.dim));
     let picture = field_picture(&world, &grid, &samples, args.potential, &[], &title);
-    outputs.write_png(&args.out, &picture, &record.value())?;
+    write_raster_figure(&mut outputs, &args.out, &picture, &record.value())?;
     outputs.commit()?;
     println!("wrote {} ({title}, {} x {} pixels)", args.out.display(), grid.width, grid.height);
     Ok(ExitCode::SUCCESS)

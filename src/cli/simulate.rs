@@ -13,6 +13,7 @@ use super::view::ViewArgs;
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
+use navfield::render::formats::{Format, write_raster_figure};
 
 /// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
 /// where it ends.
@@ -105,6 +106,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         outputs.declare_with_manifest("--trajectory", path)?;
     }
     if let Some(path) = &args.plot {
+        Format::of("--plot", path)?;
         outputs.declare("--plot", path)?;
     }
 
@@ -146,7 +148,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = format!("{}, k = {}", field.kind.name(), field.k);
         let picture = field_picture(&world, grid, &samples, false, &drawn, &title);
-        outputs.write_png(
+        write_raster_figure(
+            &mut outputs,
             path,
             &picture,
             &record("trajectory picture").with("grid", grid.record(dim)).value(),

@@ -570,3 +570,41 @@ fn input_errors_come_before_any_note() {
     args.drain(backend..backend + 2);
     assert_refused(&run(&args), &["--resume", "seed"]);
 }
+
+#[test]
+fn pictures_are_written_in_the_format_their_extension_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (name, signature) in [("b.png", &b"\x89PNG"[..]), ("b.svg", b"<svg"), ("b.pdf", b"%PDF-")] {
+        ok(&basin(&["--res", "12", "--out", &p(d, name)]));
+        let bytes = std::fs::read(d.join(name)).unwrap();
+        assert!(bytes.starts_with(signature), "{name}");
+        if name != "b.png" {
+            // The record travels in every format.
+            assert!(String::from_utf8_lossy(&bytes).contains("basin picture"), "{name}");
+        }
+    }
+    let field = |out: &str| {
+        run(&[
+            "field",
+            "worlds/flat.toml",
+            "--field",
+            "corrected",
+            "--k",
+            "10",
+            "--res",
+            "12",
+            "--backend",
+            "cpu",
+            "--out",
+            out,
+        ])
+    };
+    ok(&field(&p(d, "f.pdf")));
+    assert!(std::fs::read(d.join("f.pdf")).unwrap().starts_with(b"%PDF-"));
+    for bad in ["f.jpg", "f", "f.png.txt"] {
+        assert_refused(&field(&p(d, bad)), &["--out", ".png, .svg or .pdf"]);
+        assert_refused(&basin(&["--res", "12", "--out", &p(d, bad)]), &["--out", ".png, .svg or .pdf"]);
+        assert!(!d.join(bad).exists());
+    }
+}
