@@ -356,6 +356,24 @@ impl BasinMap {
 }
 
 impl Grid {
+    /// The same grid with its box widened about its centre along one axis so that pixels
+    /// are square: a non-square resolution or box never stretches the world in a picture.
+    pub fn with_square_pixels(self) -> Grid {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let (du, dv) = ((self.u_range.1 - self.u_range.0) / w, (self.v_range.1 - self.v_range.0) / h);
+        let widen = |(lo, hi): (f64, f64), half: f64| {
+            let mid = 0.5 * (lo + hi);
+            (mid - half, mid + half)
+        };
+        let mut g = self;
+        if du < dv {
+            g.u_range = widen(g.u_range, 0.5 * dv * w);
+        } else if dv < du {
+            g.v_range = widen(g.v_range, 0.5 * du * h);
+        }
+        g
+    }
+
     /// The grid as outputs record it: box, resolution, axes, origin (`dim` numbers) and the
     /// pixel-centre rule.
     pub fn record(&self, dim: usize) -> serde_json::Value {

@@ -60,6 +60,17 @@ impl Field {
     pub fn new(kind: FieldKind, outer_barrier: Option<bool>, k: f64) -> Field {
         Field { kind, outer_barrier: outer_barrier.unwrap_or(kind.default_outer_barrier()), k }
     }
+
+    /// Why the field has no potential to draw, or `None`: only the navigation field is the
+    /// gradient flow of one (`log phi_k`); the corrected field is not a gradient field.
+    pub fn no_potential(&self) -> Option<String> {
+        match self.kind {
+            FieldKind::Navigation => None,
+            FieldKind::Corrected => Some(
+                "the corrected field is not the gradient of any potential, so it has no phi_k to draw; --potential draws the navigation function's (pass --field navigation)".into(),
+            ),
+        }
+    }
 }
 
 /// One obstacle, `beta_i(x) = 1/2 (x - c)^T A (x - c) - 1/2 r^2`, padded to 3-D.

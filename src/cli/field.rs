@@ -8,7 +8,7 @@ use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
 use navfield::render::formats::{Format, write_raster_figure};
-use navfield::{Scene, World};
+use navfield::{Error, Scene, World};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
 use super::view::ViewArgs;
@@ -42,6 +42,11 @@ pub struct FieldArgs {
 pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let world = World::load(&args.world)?;
     let (field, _) = args.flow.resolve(&world.run_defaults())?;
+    if args.potential
+        && let Some(why) = field.no_potential()
+    {
+        return Err(Error::Input(format!("--potential: {why}")).into());
+    }
     let grid = args.view.grid(&world)?;
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);

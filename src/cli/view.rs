@@ -11,7 +11,8 @@ pub struct ViewArgs {
     /// Resolution: N (N x N pixels) or WxH, up to 8192 per side
     #[arg(long, default_value = "512", value_parser = parse_res)]
     pub res: (u32, u32),
-    /// The box XMIN,XMAX,YMIN,YMAX in the picture's two axes [default: the workspace's bounding square]
+    /// The box XMIN,XMAX,YMIN,YMAX in the picture's two axes, widened about its centre to
+    /// square pixels [default: the workspace's bounding square]
     #[arg(long = "box", value_parser = parse_box, allow_hyphen_values = true)]
     pub bbox: Option<[f64; 4]>,
     /// 3-D worlds: the plane, as two axes and a point, e.g. xy@0,0,2 or xz@1,0,0 [default: xy through the target]
@@ -101,7 +102,8 @@ impl ViewArgs {
             v_range: (v0, v1),
             width: self.res.0,
             height: self.res.1,
-        };
+        }
+        .with_square_pixels();
         g.check()?;
         Ok(g)
     }

@@ -298,7 +298,8 @@ fn every_picture_command_draws_or_refuses_at_any_size() {
             assert_eq!(run(&args), Some(0), "{args:?}");
         }
     }
-    for b in ["100,100.00000000000003,5,6", "1e6,1000000.0000000005,0,1"] {
+    // Narrow in both directions (a box narrow in one only is widened to square pixels).
+    for b in ["100,100.00000000000003,5,5.00000000000001", "1e6,1000000.0000000005,0,1e-12"] {
         for c in &commands {
             let mut args = c.clone();
             args.extend(["--res", "64", "--box", b]);
@@ -309,4 +310,110 @@ fn every_picture_command_draws_or_refuses_at_any_size() {
     for (res, code) in [("1", 2), ("15", 2), ("16", 0), ("17", 0), ("32", 0)] {
         assert_eq!(run(&["demo", "--out", demo, "--res", res]), Some(code), "demo --res {res}");
     }
+}
+
+#[test]
+fn pixels_are_square_whatever_the_resolution_or_box() {
+    use navfield::basin::Grid;
+    for (box_, w, h) in [
+        ([-20.0, 20.0, -20.0, 20.0], 400, 150),
+        ([-20.0, 20.0, -20.0, 20.0], 30, 200),
+        ([0.0, 8.0, -8.0, -2.0], 64, 64),
+        ([1e6, 1e6 + 1.0, -3.0, 5.0], 7, 3),
+    ] {
+        let g = Grid {
+            origin: [0.0; 3],
+            axes: (0, 1),
+            u_range: (box_[0], box_[1]),
+            v_range: (box_[2], box_[3]),
+            width: w,
+            height: h,
+        }
+        .with_square_pixels();
+        let (du, dv) =
+            ((g.u_range.1 - g.u_range.0) / f64::from(w), (g.v_range.1 - g.v_range.0) / f64::from(h));
+        // Equal up to the rounding of the box's ends (at 1e6, about 1e-10).
+        assert!((du - dv).abs() <= 1e-9 * du.max(dv), "{box_:?} {w}x{h}: {du} {dv}");
+        // Widened about the centre, never cut.
+        assert!(
+            g.u_range.0 <= box_[0]
+                && g.u_range.1 >= box_[1]
+                && g.v_range.0 <= box_[2]
+                && g.v_range.1 >= box_[3]
+        );
+        let mid = |a: f64, b: f64| 0.5 * (a + b);
+        assert!(
+            (mid(g.u_range.0, g.u_range.1) - mid(box_[0], box_[1])).abs() <= 1e-9 * box_[1].abs().max(1.0)
+        );
+        assert!((mid(g.v_range.0, g.v_range.1) - mid(box_[2], box_[3])).abs() <= 1e-9);
+    }
+    // Through the command: the summary's box has square pixels, and the workspace is as wide
+    // as it is high in pixels.
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("b.json");
+    let prefix = dir.path().join("arr");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+        .args([
+            "basin",
+            "worlds/spheres.toml",
+            "--field",
+            "corrected",
+            "--k",
+            "10",
+            "--max-steps",
+            "200",
+            "--res",
+            "90x40",
+        ])
+        .args(["--backend", "cpu", "--quiet", "--out"])
+        .arg(dir.path().join("b.png"))
+        .arg("--json")
+        .arg(&json)
+        .arg("--npy")
+        .arg(&prefix)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let b: Vec<f64> = s["grid"]["box"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(((b[1] - b[0]) / 90.0 - (b[3] - b[2]) / 40.0).abs() < 1e-12, "{b:?}");
+    let f =
+        npyz::NpyFile::new(std::fs::File::open(format!("{}.labels.npy", prefix.display())).unwrap()).unwrap();
+    let labels: Vec<u8> = f.into_vec().unwrap();
+    // Free pixels (not invalid-start) span as many columns as rows: the disc stays round.
+    let free = |i: usize| labels[i] != 5;
+    let cols = (0..90).filter(|&c| (0..40).any(|r| free(r * 90 + c))).count() as i64;
+    let rows = (0..40).filter(|&r| (0..90).any(|c| free(r * 90 + c))).count() as i64;
+    assert!((cols - rows).abs() <= 1, "{cols} columns, {rows} rows");
+}
+
+#[test]
+fn the_corrected_field_has_no_potential_to_draw() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("phi.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+        .args([
+            "field",
+            "worlds/eight.toml",
+            "--field",
+            "corrected",
+            "--k",
+            "15",
+            "--potential",
+            "--res",
+            "16",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("error: --potential:")
+            && err.contains("not the gradient")
+            && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!out.exists());
 }
