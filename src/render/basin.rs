@@ -5,7 +5,7 @@
 
 use image::RgbImage;
 
-use super::canvas::Canvas;
+use super::canvas::{Canvas, label_size, legend_height, legend_width};
 use super::colormap::{EDGE, MINIMUM, attractor_colour, darken, failure_colour, lighten, quantile_range};
 use crate::basin::BasinMap;
 use crate::flow::Outcome;
@@ -17,44 +17,101 @@ fn pad3(v: &nalgebra::DVector<f64>) -> [f64; 3] {
     p
 }
 
-/// `t` in [0, 1] per pixel: its log step count within its attractor's range.
+/// `t` in [0, 1] per pixel of the target's basin: its log step count within the basin's
+/// range (1st to 99th percentile). Spurious basins are not shaded: a stalled agent's step
+/// count is where the stall detector's windows ended, which would draw bands, not a quantity.
 fn shading(map: &BasinMap) -> Vec<f64> {
-    let groups = map.attractors.len() + 1;
-    let mut ranges = Vec::with_capacity(groups);
-    for id in 0..groups as i32 {
-        let logs: Vec<f64> = map
-            .attractor
-            .iter()
-            .zip(&map.steps)
-            .filter(|(a, _)| **a == id)
-            .map(|(_, s)| f64::from((*s).max(1)).ln())
-            .collect();
-        ranges.push(quantile_range(&logs, 0.01, 0.99));
-    }
+    let logs: Vec<f64> = map
+        .attractor
+        .iter()
+        .zip(&map.steps)
+        .filter(|(a, _)| **a == 0)
+        .map(|(_, s)| f64::from((*s).max(1)).ln())
+        .collect();
+    let (lo, hi) = quantile_range(&logs, 0.01, 0.99);
     map.attractor
         .iter()
         .zip(&map.steps)
-        .map(|(&a, &s)| {
-            if a < 0 {
-                return 0.0;
-            }
-            let (lo, hi) = ranges[a as usize];
-            ((f64::from(s.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0)
-        })
+        .map(
+            |(&a, &s)| {
+                if a == 0 { ((f64::from(s.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 }
+            },
+        )
         .collect()
+}
+
+/// A share as a percentage, with "<0.1%" where rounding would show a present class as 0.
+fn percent(f: f64) -> String {
+    if f > 0.0 && f < 0.0005 { "<0.1%".into() } else { format!("{:.1}%", 100.0 * f) }
+}
+
+/// The legend: only the classes present, with their shares of the free pixels, then the
+/// markers.
+pub fn legend_entries(map: &BasinMap) -> Vec<(image::Rgb<u8>, String)> {
+    let fractions = map.fractions();
+    let share = |o: Outcome| fractions.iter().find(|(x, _)| *x == o).map_or(0.0, |(_, f)| *f);
+    let mut entries = Vec::new();
+    if share(Outcome::Converged) > 0.0 {
+        entries
+            .push((attractor_colour(0), format!("target's basin  {}", percent(share(Outcome::Converged)))));
+    }
+    const LISTED: usize = 8;
+    for a in map.attractors.iter().take(LISTED) {
+        let p = &a.position[..map.dim];
+        let at: Vec<String> = p.iter().map(|v| format!("{v:.2}")).collect();
+        entries.push((
+            attractor_colour(a.id),
+            format!("min {} ({})  {}", a.id, at.join(", "), percent(map.attractor_fraction(a))),
+        ));
+    }
+    if map.attractors.len() > LISTED {
+        let rest: usize = map.attractors[LISTED..].iter().map(|a| a.pixels).sum();
+        entries.push((
+            attractor_colour(LISTED as u32 + 1),
+            format!(
+                "{} more minima  {}",
+                map.attractors.len() - LISTED,
+                percent(rest as f64 / map.free_pixels().max(1) as f64)
+            ),
+        ));
+    }
+    for o in [Outcome::Obstacle, Outcome::Boundary, Outcome::StepLimit] {
+        if share(o) > 0.0 {
+            entries.push((failure_colour(o), format!("{}  {}", o.name(), percent(share(o)))));
+        }
+    }
+    let at_saddles = map
+        .attractor
+        .iter()
+        .zip(&map.labels)
+        .filter(|(a, l)| **a < 0 && u32::from(**l) == Outcome::Stalled.code())
+        .count();
+    if at_saddles > 0 {
+        let f = at_saddles as f64 / map.free_pixels().max(1) as f64;
+        entries.push((failure_colour(Outcome::Stalled), format!("stalled at a saddle  {}", percent(f))));
+    }
+    entries.push((image::Rgb([255, 255, 255]), "white disc: the target".into()));
+    if !map.attractors.is_empty() {
+        entries.push((MINIMUM, "red square: a spurious minimum".into()));
+    }
+    entries
 }
 
 /// Draws the map and its legend.
 pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
-    let legend_width = (map.grid.height as f32 * 0.42).max(180.0) as u32;
-    let mut canvas = Canvas::new(world, &map.grid, legend_width);
+    let entries = legend_entries(map);
+    let size = label_size(map.grid.height);
+    let width = legend_width(size, title, entries.iter().map(|(_, l)| l.as_str()));
+    let mut canvas = Canvas::new(world, &map.grid, width, legend_height(size, entries.len()));
     let shade = shading(map);
     canvas.paint(|i| {
         let a = map.attractor[i];
-        if a >= 0 {
-            let c = attractor_colour(a as u32);
+        if a == 0 {
             // Fast convergence light, slow dark.
+            let c = attractor_colour(0);
             darken(lighten(c, 0.6 * (1.0 - shade[i])), 0.25 * shade[i])
+        } else if a > 0 {
+            attractor_colour(a as u32)
         } else {
             let o = Outcome::from_code(u32::from(map.labels[i])).unwrap_or(Outcome::StepLimit);
             failure_colour(o)
@@ -66,43 +123,6 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     }
     canvas.disc(canvas.to_px(&pad3(&world.target)), 3.5 * u, image::Rgb([255, 255, 255]), EDGE);
 
-    let fractions = map.fractions();
-    let share = |o: Outcome| fractions.iter().find(|(x, _)| *x == o).map_or(0.0, |(_, f)| *f);
-    let mut entries =
-        vec![(attractor_colour(0), format!("target  {:.1}%", 100.0 * share(Outcome::Converged)))];
-    const LISTED: usize = 8;
-    for a in map.attractors.iter().take(LISTED) {
-        let p = &a.position[..map.dim];
-        let at: Vec<String> = p.iter().map(|v| format!("{v:.2}")).collect();
-        entries.push((
-            attractor_colour(a.id),
-            format!("min {} ({})  {:.1}%", a.id, at.join(", "), 100.0 * map.attractor_fraction(a)),
-        ));
-    }
-    if map.attractors.len() > LISTED {
-        let rest: usize = map.attractors[LISTED..].iter().map(|a| a.pixels).sum();
-        entries.push((
-            attractor_colour(LISTED as u32 + 1),
-            format!(
-                "{} more minima  {:.1}%",
-                map.attractors.len() - LISTED,
-                100.0 * rest as f64 / map.free_pixels().max(1) as f64
-            ),
-        ));
-    }
-    for o in [Outcome::Obstacle, Outcome::Boundary, Outcome::StepLimit] {
-        entries.push((failure_colour(o), format!("{}  {:.1}%", o.name(), 100.0 * share(o))));
-    }
-    let at_saddles = map
-        .attractor
-        .iter()
-        .zip(&map.labels)
-        .filter(|(a, l)| **a < 0 && u32::from(**l) == Outcome::Stalled.code())
-        .count();
-    if at_saddles > 0 {
-        let f = at_saddles as f64 / map.free_pixels().max(1) as f64;
-        entries.push((failure_colour(Outcome::Stalled), format!("stalled at a saddle  {:.2}%", 100.0 * f)));
-    }
     canvas.legend(title, &entries);
     canvas.img
 }

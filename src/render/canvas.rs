@@ -18,6 +18,25 @@ pub fn font() -> FontRef<'static> {
     FontRef::try_from_slice(dejavu::sans::regular()).expect("DejaVu Sans parses")
 }
 
+/// Font size for labels on a picture `height` pixels high.
+pub fn label_size(height: u32) -> f32 {
+    (height as f32 / 32.0).clamp(11.0, 48.0)
+}
+
+/// The width the legend space needs for `title` and a swatch and label per entry of `labels`,
+/// measured in the embedded font at `size`, so that no text is cut.
+pub fn legend_width<'a>(size: f32, title: &str, labels: impl IntoIterator<Item = &'a str>) -> u32 {
+    let font = font();
+    let width = |s: &str| imageproc::drawing::text_size(PxScale::from(size), &font, s).0 as f32;
+    let widest = labels.into_iter().map(|l| 1.4 * size + width(l)).fold(width(title), f32::max);
+    (widest + 1.8 * size).ceil() as u32
+}
+
+/// The height a legend of a title and `entries` rows takes at font `size` (as `legend` lays it out).
+pub fn legend_height(size: f32, entries: usize) -> u32 {
+    (size * 0.8 + size * 1.6 + entries as f32 * size * 1.45 + size * 0.5).ceil() as u32
+}
+
 /// What lies under each pixel centre.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Region {
@@ -58,7 +77,8 @@ pub struct Canvas {
 
 impl Canvas {
     /// A `grid.width x grid.height` map with `extra_width` pixels of legend space on the right.
-    pub fn new(world: &World, grid: &Grid, extra_width: u32) -> Canvas {
+    /// The image is at least `min_height` high, so a legend taller than the map fits.
+    pub fn new(world: &World, grid: &Grid, extra_width: u32, min_height: u32) -> Canvas {
         let regions = (0..grid.len())
             .map(|i| {
                 let p = grid.pixel_centre(i);
@@ -72,7 +92,7 @@ impl Canvas {
                 }
             })
             .collect();
-        let img = RgbImage::from_pixel(grid.width + extra_width, grid.height, BACKGROUND);
+        let img = RgbImage::from_pixel(grid.width + extra_width, grid.height.max(min_height), BACKGROUND);
         Canvas { img, grid: *grid, regions, font: font() }
     }
 
@@ -219,7 +239,7 @@ impl Canvas {
 
     /// Font size for labels on this picture.
     pub fn font_size(&self) -> f32 {
-        (self.grid.height as f32 / 32.0).clamp(11.0, 48.0)
+        label_size(self.grid.height)
     }
 
     /// A legend in the space right of the map: a swatch and a label per entry.

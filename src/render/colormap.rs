@@ -1,4 +1,4 @@
-//! Colours that read in grey scale and for colour-blind readers: viridis for magnitudes,
+//! Colours chosen for colour-blind readers: viridis for magnitudes,
 //! the Okabe–Ito palette for basins, muted greys for failures.
 
 use image::Rgb;

@@ -4,7 +4,7 @@
 use image::Rgb;
 use rayon::prelude::*;
 
-use super::canvas::{Canvas, Region};
+use super::canvas::{Canvas, Region, label_size, legend_width};
 use super::colormap::{EDGE, MINIMUM, darken, quantile_range, viridis};
 use crate::field::FieldSample;
 use crate::flow::{AgentResult, Outcome};
@@ -160,8 +160,11 @@ pub fn field_picture(
     paths: &[(Vec<[f64; 3]>, AgentResult)],
     title: &str,
 ) -> image::RgbImage {
-    let legend_width = (grid.height as f32 * 0.42).max(180.0) as u32;
-    let mut canvas = Canvas::new(world, grid, legend_width);
+    let size = label_size(grid.height);
+    // The colour bar's labels stand right of a bar 1.2 sizes wide.
+    let width =
+        legend_width(size, title, ["log phi_k", "log |g|", "\u{2212}0000.00   "]).max((3.0 * size) as u32);
+    let mut canvas = Canvas::new(world, grid, width, 0);
     let range =
         if potential { paint_potential(&mut canvas, samples) } else { paint_field(&mut canvas, samples) };
     draw_trajectories(&mut canvas, paths);

@@ -21,12 +21,15 @@ pub enum Format {
 }
 
 impl Format {
-    /// The format `path`'s extension names; `flag` names the option in the refusal.
+    /// The format `path`'s extension names (PNG for a device or FIFO); `flag` names the
+    /// option in the refusal.
     pub fn of(flag: &str, path: &Path) -> Result<Format> {
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("png") => Ok(Format::Png),
             Some("svg") => Ok(Format::Svg),
             Some("pdf") => Ok(Format::Pdf),
+            // A device or FIFO (/dev/stdout, a pipe) has no extension to go by: PNG.
+            _ if crate::output::is_special(path) => Ok(Format::Png),
             _ => Err(Error::Input(format!(
                 "{flag} {}: pictures are written as .png, .svg or .pdf, by the file's extension",
                 path.display()

@@ -401,7 +401,8 @@ fn basin_writes_picture_arrays_and_summary() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("spurious minimum 1"), "{}", stdout(&o));
     let img = image::open(&png).unwrap();
-    assert_eq!(img.height(), 40);
+    // 60 x 40 pixels of map; the legend beside it is taller.
+    assert!(img.height() >= 40 && img.width() > 60);
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for key in [
         "grid",

@@ -147,8 +147,9 @@ fn draw_all(world: &World, grid: Grid) -> Vec<image::RgbImage> {
     for potential in [false, true] {
         out.push(field_picture(world, &grid, &samples, potential, &paths, "field"));
     }
+    // The map, with the legend beside it (and below it where the legend is the taller).
     for img in &out {
-        assert_eq!(img.height(), grid.height);
+        assert!(img.height() >= grid.height);
         assert!(img.width() >= grid.width);
     }
     out
@@ -416,4 +417,26 @@ fn the_corrected_field_has_no_potential_to_draw() {
         "{err}"
     );
     assert!(!out.exists());
+}
+
+#[test]
+fn legends_list_the_classes_present_and_explain_the_markers() {
+    use navfield::render::basin::legend_entries;
+    let world = load("worlds/eight.toml");
+    for (kind, spurious) in [(FieldKind::Navigation, true), (FieldKind::Corrected, false)] {
+        let m = map(&world, kind, 15.0, 48);
+        let labels: Vec<String> = legend_entries(&m).into_iter().map(|(_, l)| l).collect();
+        let present = |o: Outcome| m.labels.iter().any(|&l| u32::from(l) == o.code());
+        for (o, name) in [
+            (Outcome::Obstacle, "obstacle"),
+            (Outcome::Boundary, "boundary"),
+            (Outcome::StepLimit, "step-limit"),
+        ] {
+            assert_eq!(labels.iter().any(|l| l.starts_with(name)), present(o), "{kind:?} {name}: {labels:?}");
+        }
+        assert_eq!(labels.iter().filter(|l| l.starts_with("min ")).count(), m.attractors.len().min(8));
+        assert!(labels.iter().all(|l| !l.ends_with(" 0.0%")), "{labels:?}");
+        assert!(labels.iter().any(|l| l.contains("white disc: the target")));
+        assert_eq!(labels.iter().any(|l| l.contains("red square")), spurious, "{labels:?}");
+    }
 }

@@ -369,15 +369,16 @@ fn outputs_never_replace_inputs_or_each_other() {
     let (link, hard) = (p(d, "link.png"), p(d, "hard.png"));
     let prefix = p(d, "arr");
     let cases: Vec<(Output, Vec<&str>)> = vec![
-        (basin(&["--out", &w]), vec!["--out", "the world file"]),
+        (basin(&["--out", &b, "--json", &w]), vec!["--json", "the world file"]),
         (basin(&["--out", &link]), vec!["link.png", "the world file"]),
         (basin(&["--out", &hard]), vec!["hard.png", "the world file"]),
         (basin(&["--out", &b, "--json", &b]), vec!["--json", "same file"]),
-        (basin(&["--out", &lbl, "--npy", &prefix]), vec!["--npy", "same file"]),
+        (basin(&["--out", &b, "--json", &lbl, "--npy", &prefix]), vec!["--npy", "same file"]),
         (basin(&["--out", &b, "--json", &man, "--npy", &prefix]), vec!["same file"]),
         (sim(&["--starts", &s, "--out", &s]), vec!["the starts file"]),
         (sim(&["--starts", &s, "--out", &r, "--trajectory", &rj]), vec!["same file"]),
-        (sim(&["--starts", &s, "--out", &r, "--plot", &w]), vec!["--plot", "the world file"]),
+        (sim(&["--starts", &s, "--out", &w]), vec!["--out", "the world file"]),
+        (sim(&["--starts", &s, "--out", &r, "--trajectory", &w]), vec!["--trajectory", "the world file"]),
         (
             run(&sweep_args(&["--out", &p(d, "q.csv"), "--summary", &p(d, "q.csv.partial")])),
             vec!["same file"],
