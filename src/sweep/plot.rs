@@ -49,6 +49,45 @@ fn whole(x: &f64) -> String {
     if (x - x.round()).abs() < 1e-9 { format!("{}", x.round()) } else { String::new() }
 }
 
+/// The corner of a panel whose legend (`rows` entries) would cover the fewest points and
+/// interval ends.
+fn legend_corner(
+    cells: &[Cell],
+    field: SweepField,
+    xs: &dyn Fn(&Cell) -> f64,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    rows: usize,
+) -> SeriesLabelPosition {
+    // The legend's share of the panel: about 45% of the width, 6% of the height a row.
+    let (w, h) = (0.45, (0.06 * rows as f64 + 0.04).min(0.9));
+    let mut marks: Vec<(f64, f64)> = Vec::new();
+    for c in cells.iter().filter(|c| c.field == field) {
+        let (lo, hi) = c.interval();
+        let x = (xs(c) - x0) / (x1 - x0);
+        for y in [lo, c.ratio(), hi] {
+            marks.push((x, (y - y0) / (y1 - y0)));
+        }
+    }
+    let covered = |left: bool, low: bool| {
+        marks
+            .iter()
+            .filter(|(x, y)| {
+                (if left { *x < w } else { *x > 1.0 - w }) && (if low { *y < h } else { *y > 1.0 - h })
+            })
+            .count()
+    };
+    [
+        (SeriesLabelPosition::LowerLeft, true, true),
+        (SeriesLabelPosition::LowerRight, false, true),
+        (SeriesLabelPosition::UpperRight, false, false),
+        (SeriesLabelPosition::UpperLeft, true, false),
+    ]
+    .into_iter()
+    .min_by_key(|(_, left, low)| covered(*left, *low))
+    .map_or(SeriesLabelPosition::LowerLeft, |(p, _, _)| p)
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     cells: &[Cell],
@@ -161,7 +200,7 @@ where
             .legend(|(x, y)| PathElement::new(vec![(x + 10, y - 7), (x + 10, y + 7)], BLACK.stroke_width(1)));
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(legend_corner(cells, *field, &xs, (xmin - pad, xmax + pad), (ylo, yhi), keys.len() + 1))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 16))
