@@ -9,6 +9,7 @@ use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
 use navfield::render::formats::{Format, write_raster_figure};
+use navfield::render::picture_title;
 use navfield::{Error, World};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
@@ -107,7 +108,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let bar = progress(args.view.quiet, grid.len(), "basin");
     let map = BasinMap::compute(&world, field, flow, grid, backend, &|done| bar.set_position(done as u64))?;
     bar.finish_and_clear();
-    let title = format!("{} field, k = {}", field.kind.name(), field.k);
+    let title = picture_title("field", &field, Some(&flow), &world, &grid);
     let command = command_line();
     let source = args.world.display().to_string();
     let record =

@@ -11,7 +11,7 @@ use navfield::basin::{BasinMap, Grid};
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
-use navfield::render::{basin::basin_picture, compose, field::field_picture};
+use navfield::render::{basin::basin_picture, compose, field::field_picture, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
@@ -93,7 +93,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let mut summaries = Vec::new();
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
         let field = Field::new(kind, None, k);
-        let title = format!("{} field, k = {k}", kind.name());
+        let title = picture_title("field", &field, Some(&flow), &world, &grid);
         let bar = progress(args.quiet, grid.len(), kind.name());
         let map = BasinMap::compute(&world, field, flow, grid, backend, &|d| bar.set_position(d as u64))?;
         bar.finish_and_clear();

@@ -8,6 +8,7 @@ use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
 use navfield::render::formats::{Format, write_raster_figure};
+use navfield::render::picture_title;
 use navfield::{Error, Scene, World};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
@@ -57,7 +58,7 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let backend = selected.backend.as_ref();
     let samples = backend.raster(&Scene::from_world(&world), &field, &grid)?;
     let what = if args.potential { "log phi_k" } else { "field" };
-    let title = format!("{} {what}, k = {}", field.kind.name(), field.k);
+    let title = picture_title(what, &field, None, &world, &grid);
     let output = if args.potential { "potential picture" } else { "field picture" };
     let source = args.world.display().to_string();
     let record = run_record(output, Some(&command_line()), (&world, &source), &field, None, backend)

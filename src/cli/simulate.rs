@@ -14,6 +14,7 @@ use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
 use navfield::render::formats::{Format, write_raster_figure};
+use navfield::render::picture_title;
 
 /// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
 /// where it ends.
@@ -146,7 +147,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         let samples = backend.raster(&scene, &field, grid)?;
         let drawn: Vec<(Vec<[f64; 3]>, AgentResult)> =
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
-        let title = format!("{}, k = {}", field.kind.name(), field.k);
+        let title = picture_title("field", &field, Some(&flow), &world, grid);
         let picture = field_picture(&world, grid, &samples, false, &drawn, &title);
         write_raster_figure(
             &mut outputs,

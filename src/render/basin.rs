@@ -11,12 +11,6 @@ use crate::basin::BasinMap;
 use crate::flow::Outcome;
 use crate::world::World;
 
-fn pad3(v: &nalgebra::DVector<f64>) -> [f64; 3] {
-    let mut p = [0.0; 3];
-    p[..v.len()].copy_from_slice(v.as_slice());
-    p
-}
-
 /// `t` in [0, 1] per pixel of the target's basin: its log step count within the basin's
 /// range (1st to 99th percentile). Spurious basins are not shaded: a stalled agent's step
 /// count is where the stall detector's windows ended, which would draw bands, not a quantity.
@@ -47,7 +41,7 @@ fn percent(f: f64) -> String {
 
 /// The legend: only the classes present, with their shares of the free pixels, then the
 /// markers.
-pub fn legend_entries(map: &BasinMap) -> Vec<(image::Rgb<u8>, String)> {
+pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(image::Rgb<u8>, String)> {
     let fractions = map.fractions();
     let share = |o: Outcome| fractions.iter().find(|(x, _)| *x == o).map_or(0.0, |(_, f)| *f);
     let mut entries = Vec::new();
@@ -90,7 +84,7 @@ pub fn legend_entries(map: &BasinMap) -> Vec<(image::Rgb<u8>, String)> {
         let f = at_saddles as f64 / map.free_pixels().max(1) as f64;
         entries.push((failure_colour(Outcome::Stalled), format!("stalled at a saddle  {}", percent(f))));
     }
-    entries.push((image::Rgb([255, 255, 255]), "white disc: the target".into()));
+    entries.push((image::Rgb([255, 255, 255]), super::target_marker(world, &map.grid).1));
     if !map.attractors.is_empty() {
         entries.push((MINIMUM, "red square: a spurious minimum".into()));
     }
@@ -99,7 +93,7 @@ pub fn legend_entries(map: &BasinMap) -> Vec<(image::Rgb<u8>, String)> {
 
 /// Draws the map and its legend.
 pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
-    let entries = legend_entries(map);
+    let entries = legend_entries(world, map);
     let size = label_size(map.grid.height);
     let width = legend_width(size, title, entries.iter().map(|(_, l)| l.as_str()));
     let mut canvas = Canvas::new(world, &map.grid, width, legend_height(size, entries.len()));
@@ -121,7 +115,7 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     for a in &map.attractors {
         canvas.square(canvas.to_px(&a.position), 3.0 * u, MINIMUM, EDGE);
     }
-    canvas.disc(canvas.to_px(&pad3(&world.target)), 3.5 * u, image::Rgb([255, 255, 255]), EDGE);
+    super::draw_target(&mut canvas, world);
 
     canvas.legend(title, &entries);
     canvas.img

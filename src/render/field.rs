@@ -162,19 +162,21 @@ pub fn field_picture(
 ) -> image::RgbImage {
     let size = label_size(grid.height);
     // The colour bar's labels stand right of a bar 1.2 sizes wide.
-    let width =
-        legend_width(size, title, ["log phi_k", "log |g|", "\u{2212}0000.00   "]).max((3.0 * size) as u32);
+    let (in_plane, meaning) = super::target_marker(world, grid);
+    let width = legend_width(size, title, ["log phi_k", "log |g|", "\u{2212}0000.00   ", meaning.as_str()])
+        .max((3.0 * size) as u32);
     let mut canvas = Canvas::new(world, grid, width, 0);
     let range =
         if potential { paint_potential(&mut canvas, samples) } else { paint_field(&mut canvas, samples) };
     draw_trajectories(&mut canvas, paths);
-    let mut target = [0.0; 3];
-    target[..world.dim].copy_from_slice(world.target.as_slice());
-    let u = canvas.unit();
-    canvas.disc(canvas.to_px(&target), 3.5 * u, Rgb([255, 255, 255]), EDGE);
+    super::draw_target(&mut canvas, world);
     let size = canvas.font_size();
     colour_bar(&mut canvas, if potential { "log phi_k" } else { "log |g|" }, range);
     let y = (canvas.height() as f32 * 0.5 + size * 4.0) as i32;
-    canvas.text(canvas.width() as i32 + (size * 0.8) as i32, y, size, EDGE, title);
+    let x = canvas.width() as i32 + (size * 0.8) as i32;
+    canvas.text(x, y, size, EDGE, title);
+    if !in_plane {
+        canvas.text(x, y + (size * 1.5) as i32, size, EDGE, &meaning);
+    }
     canvas.img
 }

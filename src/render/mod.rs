@@ -9,6 +9,85 @@ pub mod formats;
 
 use image::RgbImage;
 
+use crate::basin::Grid;
+use crate::consts::{DEFAULT_EPS, DEFAULT_ETA};
+use crate::field::Field;
+use crate::flow::FlowParams;
+use crate::world::World;
+
+/// A picture's title: the field, k and the outer barrier always; eta and eps where they are
+/// not the paper's; for a 3-D world the plane and the coordinate held fixed.
+pub fn picture_title(
+    what: &str,
+    field: &Field,
+    flow: Option<&FlowParams>,
+    world: &World,
+    grid: &Grid,
+) -> String {
+    let mut t = format!(
+        "{} {what}, k = {}, outer barrier {}",
+        field.kind.name(),
+        field.k,
+        if field.outer_barrier { "on" } else { "off" }
+    );
+    if let Some(flow) = flow {
+        if flow.eta != DEFAULT_ETA {
+            t.push_str(&format!(", eta = {}", flow.eta));
+        }
+        if flow.eps != DEFAULT_EPS {
+            t.push_str(&format!(", eps = {}", flow.eps));
+        }
+    }
+    if let Some((plane, axis, at)) = slice_plane(world, grid) {
+        t.push_str(&format!(", plane {plane} at {axis} = {at}"));
+    }
+    t
+}
+
+/// For a 3-D world: the plane's two axes (e.g. `x-z`), the axis held fixed and its value.
+pub fn slice_plane(world: &World, grid: &Grid) -> Option<(String, char, f64)> {
+    if world.dim != 3 {
+        return None;
+    }
+    let name = |a: usize| ['x', 'y', 'z'][a];
+    let fixed = (0..3).find(|&a| a != grid.axes.0 && a != grid.axes.1)?;
+    Some((format!("{}-{}", name(grid.axes.0), name(grid.axes.1)), name(fixed), grid.origin[fixed]))
+}
+
+/// What the target's marker is: whether the target lies in the picture's plane (up to the
+/// rounding of the slice's coordinates), and what the marker means, for the legend.
+pub fn target_marker(world: &World, grid: &Grid) -> (bool, String) {
+    let off = target_offset(world, grid);
+    if off.abs() <= 1e-9 * (1.0 + world.target.amax()) {
+        (true, "white disc: the target".into())
+    } else {
+        (false, format!("white disc, black centre: the target's projection, {off:.3} off the plane"))
+    }
+}
+
+/// Draws the target: a white disc where it lies in the picture's plane, else its projection
+/// as a white disc with a black centre. Returns what the marker means.
+pub fn draw_target(canvas: &mut canvas::Canvas, world: &World) -> String {
+    let mut target = [0.0; 3];
+    target[..world.dim].copy_from_slice(world.target.as_slice());
+    let (in_plane, meaning) = target_marker(world, &canvas.grid);
+    let u = canvas.unit();
+    let at = canvas.to_px(&target);
+    canvas.disc(at, 3.5 * u, image::Rgb([255, 255, 255]), colormap::EDGE);
+    if !in_plane {
+        canvas.disc(at, 1.2 * u, colormap::EDGE, colormap::EDGE);
+    }
+    meaning
+}
+
+/// How far the target lies off the picture's plane (0 in 2-D).
+pub fn target_offset(world: &World, grid: &Grid) -> f64 {
+    match (0..3).find(|&a| a != grid.axes.0 && a != grid.axes.1) {
+        Some(fixed) if world.dim == 3 => world.target[fixed] - grid.origin[fixed],
+        _ => 0.0,
+    }
+}
+
 /// Panels side by side in a grid of `columns`, on white, with a gap between them.
 pub fn compose(panels: &[RgbImage], columns: usize) -> RgbImage {
     let gap = 8u32;

@@ -425,7 +425,7 @@ fn legends_list_the_classes_present_and_explain_the_markers() {
     let world = load("worlds/eight.toml");
     for (kind, spurious) in [(FieldKind::Navigation, true), (FieldKind::Corrected, false)] {
         let m = map(&world, kind, 15.0, 48);
-        let labels: Vec<String> = legend_entries(&m).into_iter().map(|(_, l)| l).collect();
+        let labels: Vec<String> = legend_entries(&world, &m).into_iter().map(|(_, l)| l).collect();
         let present = |o: Outcome| m.labels.iter().any(|&l| u32::from(l) == o.code());
         for (o, name) in [
             (Outcome::Obstacle, "obstacle"),
@@ -439,4 +439,50 @@ fn legends_list_the_classes_present_and_explain_the_markers() {
         assert!(labels.iter().any(|l| l.contains("white disc: the target")));
         assert_eq!(labels.iter().any(|l| l.contains("red square")), spurious, "{labels:?}");
     }
+}
+
+#[test]
+fn titles_name_the_barrier_the_step_and_the_plane_and_off_plane_targets_are_marked_apart() {
+    use navfield::render::{basin::legend_entries, picture_title, target_marker};
+    let world = load("worlds/ellipsoids3d.toml");
+    let field = Field::new(FieldKind::Navigation, None, 20.0);
+    let slice = |z: f64| Grid {
+        origin: [0.0, 0.0, z],
+        axes: (0, 1),
+        u_range: (-20.0, 20.0),
+        v_range: (-20.0, 20.0),
+        width: 16,
+        height: 16,
+    };
+    let paper = FlowParams::default();
+    let coarse = FlowParams { eta: 0.05, ..paper };
+    assert_eq!(
+        picture_title("field", &field, Some(&paper), &world, &slice(5.0)),
+        "navigation field, k = 20, outer barrier on, plane x-y at z = 5"
+    );
+    let t = picture_title(
+        "field",
+        &Field::new(FieldKind::Corrected, None, 3.0),
+        Some(&coarse),
+        &world,
+        &slice(0.0),
+    );
+    assert!(t.contains("outer barrier off") && t.contains("eta = 0.05") && !t.contains("eps"), "{t}");
+    let (in_plane, meaning) = target_marker(&world, &slice(0.0));
+    assert!(in_plane && meaning == "white disc: the target");
+    let (in_plane, meaning) = target_marker(&world, &slice(5.0));
+    assert!(
+        !in_plane && meaning.contains("projection") && meaning.contains("5.000 off the plane"),
+        "{meaning}"
+    );
+    let m = BasinMap::compute(
+        &world,
+        field,
+        FlowParams { max_steps: 500, ..paper },
+        slice(5.0),
+        &CpuBackend::default(),
+        &|_| {},
+    )
+    .unwrap();
+    assert!(legend_entries(&world, &m).iter().any(|(_, l)| l.contains("projection")));
 }
