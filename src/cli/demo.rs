@@ -11,7 +11,8 @@ use navfield::basin::{BasinMap, Grid};
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
-use navfield::render::{basin::basin_picture, compose, field::field_picture, picture_title};
+use navfield::render::field::{colour_range, field_picture_in};
+use navfield::render::{basin::basin_picture, compose, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
@@ -34,7 +35,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "navfield-demo")]
     pub out: PathBuf,
     /// Pixels per side of each panel
-    #[arg(long, default_value_t = 360, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(16..=4096))]
     pub res: u32,
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -88,7 +89,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let flow = FlowParams::default();
     let starts = starts(&scene);
     let command = command_line();
-    let mut fields = Vec::new();
+    let mut field_inputs = Vec::new();
     let mut basins = Vec::new();
     let mut summaries = Vec::new();
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
@@ -106,14 +107,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
             .collect();
         let trapped = paths.iter().filter(|(_, r)| r.outcome != navfield::Outcome::Converged).count();
+        let traced = paths.len();
         let record = |output: &str| {
             run_record(output, Some(&command), (&world, "embedded: eight"), &field, Some(&flow), backend)
                 .with("grid", grid.record(world.dim))
         };
-        fields.push((
-            field_picture(&world, &grid, &samples, false, &paths, &title),
-            record("demo field picture"),
-        ));
+        field_inputs.push((samples, paths, title.clone(), record("demo field picture")));
         let summary = |output: &str| {
             map.summary(
                 Provenance::new(output, Some(&command))
@@ -123,12 +122,21 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         basins.push((basin_picture(&world, &map, &title), summary("demo basin picture")));
         summaries.push(summary("demo basin summary"));
         print_summary(&title, &map);
-        println!(
-            "  trajectories: {} of {} from the ring of starts do not reach the target",
-            trapped,
-            paths.len()
-        );
+        println!("  trajectories: {} of {} from the ring of starts do not reach the target", trapped, traced);
     }
+    // The two field panels are compared, so they share one colour scale.
+    let ranges: Vec<(f64, f64)> = field_inputs.iter().map(|(s, ..)| colour_range(s, false)).collect();
+    let shared = (
+        ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
+        ranges.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
+    );
+    let fields: Vec<(RgbImage, Provenance)> = field_inputs
+        .into_iter()
+        .map(|(samples, paths, title, record)| {
+            let picture = field_picture_in(&world, &grid, &samples, false, &paths, &title, shared);
+            (picture, record.with("colour_range_log10", vec![shared.0, shared.1]))
+        })
+        .collect();
     if made_folder {
         std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     }

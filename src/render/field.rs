@@ -65,29 +65,42 @@ fn lic(canvas: &Canvas, samples: &[FieldSample]) -> Vec<f64> {
         .collect()
 }
 
-/// The normalized field as streaks, coloured by log |g|.
-pub fn paint_field(canvas: &mut Canvas, samples: &[FieldSample]) -> (f64, f64) {
+/// The quantity a field picture colours, per sample: log10 |g|, or ln phi_k with
+/// `potential`.
+pub fn coloured_values(samples: &[FieldSample], potential: bool) -> Vec<f64> {
+    samples.iter().map(|s| if potential { s.log_phi } else { s.log_norm / std::f64::consts::LN_10 }).collect()
+}
+
+/// The colour range of a field picture: the 2nd to 98th percentile of its free samples (1st
+/// to 99th for the potential), so that a few extreme values near the barriers do not wash
+/// out the rest. Pictures to be compared share the union of their ranges.
+pub fn colour_range(samples: &[FieldSample], potential: bool) -> (f64, f64) {
+    let q = if potential { 0.01 } else { 0.02 };
+    quantile_range(&coloured_values(samples, potential), q, 1.0 - q)
+}
+
+/// The normalized field as streaks, coloured by log10 |g| over `range`.
+pub fn paint_field(canvas: &mut Canvas, samples: &[FieldSample], range: (f64, f64)) {
     let streaks = lic(canvas, samples);
     let finite: Vec<f64> = streaks.iter().copied().filter(|v| v.is_finite()).collect();
     let mean = finite.iter().sum::<f64>() / finite.len().max(1) as f64;
     let sd = (finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / finite.len().max(1) as f64)
         .sqrt()
         .max(1e-9);
-    let logs: Vec<f64> = samples.iter().map(|s| s.log_norm).collect();
-    let (lo, hi) = quantile_range(&logs, 0.02, 0.98);
+    let values = coloured_values(samples, false);
+    let (lo, hi) = range;
     canvas.paint(|i| {
-        let c = viridis((samples[i].log_norm - lo) / (hi - lo));
+        let c = viridis((values[i] - lo) / (hi - lo));
         let t =
             if streaks[i].is_finite() { (0.5 + 0.2 * (streaks[i] - mean) / sd).clamp(0.0, 1.0) } else { 0.5 };
         darken(c, 0.55 * (1.0 - t))
     });
-    (lo, hi)
 }
 
-/// log phi_k with level sets.
-pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample]) -> (f64, f64) {
-    let values: Vec<f64> = samples.iter().map(|s| s.log_phi).collect();
-    let (lo, hi) = quantile_range(&values, 0.01, 0.99);
+/// ln phi_k over `range`, with 16 level sets.
+pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample], range: (f64, f64)) {
+    let values = coloured_values(samples, true);
+    let (lo, hi) = range;
     const LEVELS: f64 = 16.0;
     let level = |v: f64| ((v - lo) / (hi - lo) * LEVELS).floor() as i64;
     let w = canvas.width() as usize;
@@ -99,11 +112,38 @@ pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample]) -> (f64, f6
         let differs = |j: usize| j < n && samples[j].free && level(values[j]) != l;
         if (i % w + 1 < w && differs(i + 1)) || differs(i + w) { darken(c, 0.6) } else { c }
     });
-    (lo, hi)
 }
 
-/// A vertical colour bar with its range, in the legend space.
-pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64)) {
+/// Ticks at round values (1, 2 or 5 times a power of ten apart) within `range`, about five.
+pub fn round_ticks((lo, hi): (f64, f64)) -> Vec<f64> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) {
+        return vec![lo];
+    }
+    let raw = span / 5.0;
+    let power = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * power)
+        .find(|s| span / s <= 6.0)
+        .unwrap_or(10.0 * power);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// A tick's label: as many decimals as the step between ticks needs.
+fn tick_label(v: f64, step: f64) -> String {
+    let decimals = if step >= 1.0 { 0 } else { (-step.log10()).ceil() as usize };
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') { s.replacen('-', "\u{2212}", 1) } else { s }
+}
+
+const CLIPPED_NOTE: &str = "values beyond the ends shown at the ends";
+
+/// A vertical colour bar in the legend space: `title` above it, ticks at round values, and
+/// a note below it when values beyond the range were clipped to its ends.
+pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64), clipped: bool) {
     let size = canvas.font_size();
     let x0 = canvas.width() + (size * 0.8) as u32;
     let top = (size * 2.6) as u32;
@@ -114,9 +154,19 @@ pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64)) {
         let c = viridis(1.0 - f64::from(y) / f64::from(bar_h.max(1)));
         canvas.fill_rect(x0 as i32, (top + y) as i32, bar_w, 1, c);
     }
-    let label_x = (x0 + bar_w) as i32 + (size * 0.4) as i32;
-    canvas.text(label_x, top as i32 - (size * 0.4) as i32, size, EDGE, &format!("{:.2}", range.1));
-    canvas.text(label_x, (top + bar_h) as i32 - (size * 0.6) as i32, size, EDGE, &format!("{:.2}", range.0));
+    let ticks = round_ticks(range);
+    let step = if ticks.len() > 1 { ticks[1] - ticks[0] } else { 1.0 };
+    let label_x = (x0 + bar_w) as i32 + (size * 0.5) as i32;
+    for v in ticks {
+        let t = (v - range.0) / (range.1 - range.0);
+        let y = top as i32 + ((1.0 - t) * f64::from(bar_h)).round() as i32;
+        canvas.fill_rect((x0 + bar_w) as i32, y, (size * 0.3) as u32, 1, EDGE);
+        canvas.text(label_x, y - (size * 0.55) as i32, size, EDGE, &tick_label(v, step));
+    }
+    if clipped {
+        let y = (top + bar_h) as i32 + (size * 0.4) as i32;
+        canvas.text(x0 as i32, y, size * 0.85, EDGE, CLIPPED_NOTE);
+    }
 }
 
 /// Paths over the picture, each ending in a marker for its outcome: a white disc
@@ -150,8 +200,9 @@ pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResu
     }
 }
 
-/// The field picture of a world: streaks coloured by log |g| (or log phi_k with level sets
-/// when `potential`), trajectories over it, the target marked, and a colour bar.
+/// The field picture of a world: streaks coloured by log10 |g| (or ln phi_k with level sets
+/// when `potential`), trajectories over it, the target marked, and a colour bar over the
+/// picture's own range (`colour_range`).
 pub fn field_picture(
     world: &crate::world::World,
     grid: &crate::basin::Grid,
@@ -160,19 +211,37 @@ pub fn field_picture(
     paths: &[(Vec<[f64; 3]>, AgentResult)],
     title: &str,
 ) -> image::RgbImage {
+    field_picture_in(world, grid, samples, potential, paths, title, colour_range(samples, potential))
+}
+
+/// `field_picture` over a given colour range, for panels that are compared on one scale.
+pub fn field_picture_in(
+    world: &crate::world::World,
+    grid: &crate::basin::Grid,
+    samples: &[FieldSample],
+    potential: bool,
+    paths: &[(Vec<[f64; 3]>, AgentResult)],
+    title: &str,
+    range: (f64, f64),
+) -> image::RgbImage {
     let size = label_size(grid.height);
-    // The colour bar's labels stand right of a bar 1.2 sizes wide.
+    let quantity = if potential { "ln phi_k" } else { "log10 |g|" };
     let (in_plane, meaning) = super::target_marker(world, grid);
-    let width = legend_width(size, title, ["log phi_k", "log |g|", "\u{2212}0000.00   ", meaning.as_str()])
+    // The bar's labels stand right of a bar 1.2 sizes wide.
+    let width = legend_width(size, title, [quantity, "\u{2212}0000.00   ", meaning.as_str(), CLIPPED_NOTE])
         .max((3.0 * size) as u32);
     let mut canvas = Canvas::new(world, grid, width, 0);
-    let range =
-        if potential { paint_potential(&mut canvas, samples) } else { paint_field(&mut canvas, samples) };
+    if potential {
+        paint_potential(&mut canvas, samples, range)
+    } else {
+        paint_field(&mut canvas, samples, range)
+    };
+    let clipped =
+        coloured_values(samples, potential).iter().any(|v| v.is_finite() && (*v < range.0 || *v > range.1));
     draw_trajectories(&mut canvas, paths);
     super::draw_target(&mut canvas, world);
-    let size = canvas.font_size();
-    colour_bar(&mut canvas, if potential { "log phi_k" } else { "log |g|" }, range);
-    let y = (canvas.height() as f32 * 0.5 + size * 4.0) as i32;
+    colour_bar(&mut canvas, quantity, range, clipped);
+    let y = (canvas.height() as f32 * 0.5 + size * 4.5) as i32;
     let x = canvas.width() as i32 + (size * 0.8) as i32;
     canvas.text(x, y, size, EDGE, title);
     if !in_plane {

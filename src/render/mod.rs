@@ -88,26 +88,37 @@ pub fn target_offset(world: &World, grid: &Grid) -> f64 {
     }
 }
 
-/// Panels side by side in a grid of `columns`, on white, with a gap between them.
+/// Panels side by side in a grid of `columns`, on white, each lettered (a), (b), ... above
+/// its top-left corner, in reading order.
 pub fn compose(panels: &[RgbImage], columns: usize) -> RgbImage {
+    use imageproc::drawing::draw_text_mut;
     let gap = 8u32;
     let cell_w = panels.iter().map(|p| p.width()).max().unwrap_or(1);
     let cell_h = panels.iter().map(|p| p.height()).max().unwrap_or(1);
+    let letter = (cell_h as f32 / 24.0).clamp(14.0, 48.0);
+    let band = (letter * 1.4).ceil() as u32;
     let rows = panels.len().div_ceil(columns.max(1)) as u32;
     let cols = columns.min(panels.len()).max(1) as u32;
     let mut out = RgbImage::from_pixel(
         cols * cell_w + (cols + 1) * gap,
-        rows * cell_h + (rows + 1) * gap,
+        rows * (cell_h + band) + (rows + 1) * gap,
         image::Rgb([255, 255, 255]),
     );
+    let font = canvas::font();
     for (k, p) in panels.iter().enumerate() {
         let (c, r) = ((k % columns) as u32, (k / columns) as u32);
-        image::imageops::overlay(
+        let (x, y) = (gap + c * (cell_w + gap), gap + r * (cell_h + band + gap));
+        let name = format!("({})", char::from(b'a' + (k % 26) as u8));
+        draw_text_mut(
             &mut out,
-            p,
-            i64::from(gap + c * (cell_w + gap)),
-            i64::from(gap + r * (cell_h + gap)),
+            colormap::EDGE,
+            x as i32,
+            y as i32,
+            ab_glyph::PxScale::from(letter),
+            &font,
+            &name,
         );
+        image::imageops::overlay(&mut out, p, i64::from(x), i64::from(y + band));
     }
     out
 }

@@ -516,6 +516,10 @@ fn the_demo_shows_spurious_minima_for_navigation_and_none_for_corrected() {
     let cor = summary("basin-corrected.json");
     assert!(cor["attractors"].as_array().unwrap().is_empty(), "{cor}");
     assert!(stdout(&o).contains("spurious minima: none"));
+    // It names every file it wrote.
+    for f in ["figure3.png", "basin-navigation.png", "field-corrected.png", "basin-corrected.json"] {
+        assert!(stdout(&o).contains(&format!("wrote {}", out.join(f).display())), "{f}: {}", stdout(&o));
+    }
 }
 
 #[test]

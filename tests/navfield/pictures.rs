@@ -486,3 +486,21 @@ fn titles_name_the_barrier_the_step_and_the_plane_and_off_plane_targets_are_mark
     .unwrap();
     assert!(legend_entries(&world, &m).iter().any(|(_, l)| l.contains("projection")));
 }
+
+#[test]
+fn colour_bar_ticks_fall_on_round_values_inside_the_range() {
+    use navfield::render::field::round_ticks;
+    assert_eq!(round_ticks((54.33, 63.64)), vec![56.0, 58.0, 60.0, 62.0]);
+    let mut draws = crate::common::Draws::new(3);
+    for _ in 0..2000 {
+        let lo = draws.uniform(-1e3, 1e3);
+        let span = 10f64.powf(draws.uniform(-6.0, 6.0));
+        let ticks = round_ticks((lo, lo + span));
+        assert!((2..=6).contains(&ticks.len()), "{lo} {span}: {ticks:?}");
+        let step = ticks[1] - ticks[0];
+        // Up to the rounding of k * step.
+        let mantissa = step / 10f64.powf((step.log10() + 1e-6).floor());
+        assert!([1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6), "{step}");
+        assert!(ticks.iter().all(|t| *t >= lo - 1e-9 * span && *t <= lo + span * (1.0 + 1e-9)), "{ticks:?}");
+    }
+}
