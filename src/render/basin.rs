@@ -14,7 +14,7 @@ use crate::world::World;
 /// `t` in [0, 1] per pixel of the target's basin: its log step count within the basin's
 /// range (1st to 99th percentile). Spurious basins are not shaded: a stalled agent's step
 /// count is where the stall detector's windows ended, which would draw bands, not a quantity.
-fn shading(map: &BasinMap) -> Vec<f64> {
+fn shading(map: &BasinMap) -> (Vec<f64>, (f64, f64)) {
     let logs: Vec<f64> = map
         .attractor
         .iter()
@@ -23,7 +23,8 @@ fn shading(map: &BasinMap) -> Vec<f64> {
         .map(|(_, s)| f64::from((*s).max(1)).ln())
         .collect();
     let (lo, hi) = quantile_range(&logs, 0.01, 0.99);
-    map.attractor
+    let t = map
+        .attractor
         .iter()
         .zip(&map.steps)
         .map(
@@ -31,7 +32,34 @@ fn shading(map: &BasinMap) -> Vec<f64> {
                 if a == 0 { ((f64::from(s.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 }
             },
         )
-        .collect()
+        .collect();
+    (t, (lo, hi))
+}
+
+/// The target basin's colour at shade `t`: fast convergence light, slow dark.
+fn target_shade(t: f64) -> image::Rgb<u8> {
+    darken(lighten(attractor_colour(0), 0.6 * (1.0 - t)), 0.25 * t)
+}
+
+const STEPS_CAPTION: &str = "steps to the target (log scale, 1st-99th percentile)";
+
+/// A horizontal bar of the target basin's shades under the legend, labelled with the step
+/// counts at its ends.
+fn steps_bar(canvas: &mut Canvas, top: i32, (lo, hi): (f64, f64)) {
+    let size = canvas.font_size();
+    let x0 = canvas.width() as i32 + (size * 0.8) as i32;
+    canvas.text(x0, top, size, EDGE, STEPS_CAPTION);
+    let (bar_w, bar_h) = ((size * 10.0) as u32, (size * 0.9) as u32);
+    let y = top + (size * 1.4) as i32;
+    for k in 0..bar_w {
+        let t = f64::from(k) / f64::from(bar_w.max(2) - 1);
+        canvas.fill_rect(x0 + k as i32, y, 1, bar_h, target_shade(t));
+    }
+    let label_y = y + bar_h as i32 + (size * 0.2) as i32;
+    canvas.text(x0, label_y, size, EDGE, &format!("{:.0}", lo.exp()));
+    let right = format!("{:.0}", hi.exp());
+    let right_w = super::canvas::text_width(size, &right) as i32;
+    canvas.text(x0 + bar_w as i32 - right_w, label_y, size, EDGE, &right);
 }
 
 /// A share as a percentage, with "<0.1%" where rounding would show a present class as 0.
@@ -95,15 +123,17 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(image::Rgb<u8>, Str
 pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     let entries = legend_entries(world, map);
     let size = label_size(map.grid.height);
-    let width = legend_width(size, title, entries.iter().map(|(_, l)| l.as_str()));
-    let mut canvas = Canvas::new(world, &map.grid, width, legend_height(size, entries.len()));
-    let shade = shading(map);
+    let converged = map.attractor.contains(&0);
+    let labels = entries.iter().map(|(_, l)| l.as_str()).chain(converged.then_some(STEPS_CAPTION));
+    let width = legend_width(size, title, labels);
+    let legend = legend_height(size, entries.len());
+    let bar = if converged { (size * 4.2) as u32 } else { 0 };
+    let mut canvas = Canvas::new(world, &map.grid, width, legend + bar);
+    let (shade, steps) = shading(map);
     canvas.paint(|i| {
         let a = map.attractor[i];
         if a == 0 {
-            // Fast convergence light, slow dark.
-            let c = attractor_colour(0);
-            darken(lighten(c, 0.6 * (1.0 - shade[i])), 0.25 * shade[i])
+            target_shade(shade[i])
         } else if a > 0 {
             attractor_colour(a as u32)
         } else {
@@ -118,5 +148,8 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     super::draw_target(&mut canvas, world);
 
     canvas.legend(title, &entries);
+    if converged {
+        steps_bar(&mut canvas, legend as i32, steps);
+    }
     canvas.img
 }

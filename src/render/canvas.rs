@@ -26,10 +26,14 @@ pub fn label_size(height: u32) -> f32 {
 /// The width the legend space needs for `title` and a swatch and label per entry of `labels`,
 /// measured in the embedded font at `size`, so that no text is cut.
 pub fn legend_width<'a>(size: f32, title: &str, labels: impl IntoIterator<Item = &'a str>) -> u32 {
-    let font = font();
-    let width = |s: &str| imageproc::drawing::text_size(PxScale::from(size), &font, s).0 as f32;
-    let widest = labels.into_iter().map(|l| 1.4 * size + width(l)).fold(width(title), f32::max);
+    let widest =
+        labels.into_iter().map(|l| 1.4 * size + text_width(size, l)).fold(text_width(size, title), f32::max);
     (widest + 1.8 * size).ceil() as u32
+}
+
+/// The width of `s` in the embedded font at `size`, in pixels.
+pub fn text_width(size: f32, s: &str) -> f32 {
+    imageproc::drawing::text_size(PxScale::from(size), &font(), s).0 as f32
 }
 
 /// The height a legend of a title and `entries` rows takes at font `size` (as `legend` lays it out).

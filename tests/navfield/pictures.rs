@@ -69,8 +69,9 @@ fn known_pixels_have_their_class_colours() {
     let world = load("worlds/flat.toml");
     let m = map(&world, FieldKind::Navigation, 10.0, 120);
     let img = basin_picture(&world, &m, "test");
-    // The map keeps its resolution; the legend sits to its right.
-    assert_eq!(img.height(), 120);
+    // The map keeps its resolution at the top left; the legend sits to its right (the
+    // picture grows below the map where the legend is the taller).
+    assert!(img.height() >= 120);
     assert!(img.width() > 120);
     // Outside the workspace (a corner of the bounding square): the background.
     assert_eq!(*img.get_pixel(0, 0), BACKGROUND);
