@@ -151,5 +151,5 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     if converged {
         steps_bar(&mut canvas, legend as i32, steps);
     }
-    canvas.img
+    super::axes::with_axes(&canvas.img, &map.grid)
 }

@@ -4,6 +4,7 @@
 use image::Rgb;
 use rayon::prelude::*;
 
+use super::axes::{round_ticks, tick_label, with_axes};
 use super::canvas::{Canvas, Region, label_size, legend_width};
 use super::colormap::{EDGE, MINIMUM, darken, quantile_range, viridis};
 use crate::field::FieldSample;
@@ -114,31 +115,6 @@ pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample], range: (f64
     });
 }
 
-/// Ticks at round values (1, 2 or 5 times a power of ten apart) within `range`, about five.
-pub fn round_ticks((lo, hi): (f64, f64)) -> Vec<f64> {
-    let span = hi - lo;
-    if !(span.is_finite() && span > 0.0) {
-        return vec![lo];
-    }
-    let raw = span / 5.0;
-    let power = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .map(|m| m * power)
-        .find(|s| span / s <= 6.0)
-        .unwrap_or(10.0 * power);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
-}
-
-/// A tick's label: as many decimals as the step between ticks needs.
-fn tick_label(v: f64, step: f64) -> String {
-    let decimals = if step >= 1.0 { 0 } else { (-step.log10()).ceil() as usize };
-    let s = format!("{v:.decimals$}");
-    if s.starts_with('-') { s.replacen('-', "\u{2212}", 1) } else { s }
-}
-
 const CLIPPED_NOTE: &str = "values beyond the ends shown at the ends";
 
 /// A vertical colour bar in the legend space: `title` above it, ticks at round values, and
@@ -247,5 +223,5 @@ pub fn field_picture_in(
     if !in_plane {
         canvas.text(x, y + (size * 1.5) as i32, size, EDGE, &meaning);
     }
-    canvas.img
+    with_axes(&canvas.img, grid)
 }

@@ -1,6 +1,7 @@
 //! Pictures: colour maps, the canvas with its overlays, basin maps, field pictures and
 //! trajectories, and side-by-side figures.
 
+pub mod axes;
 pub mod basin;
 pub mod canvas;
 pub mod colormap;

@@ -472,7 +472,8 @@ fn field_pictures_and_plots_are_written() {
         args.extend(["--out", png.to_str().unwrap()]);
         let o = navfield(&args);
         assert!(o.status.success(), "{}", stderr(&o));
-        assert_eq!(image::open(&png).unwrap().height(), 64);
+        // 64 pixels of map, with the axes' frame around it.
+        assert!(image::open(&png).unwrap().height() > 64);
     }
     let plot = dir.path().join("traj.png");
     let o = navfield(&[
@@ -490,7 +491,7 @@ fn field_pictures_and_plots_are_written() {
         plot.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(image::open(&plot).unwrap().height(), 80);
+    assert!(image::open(&plot).unwrap().height() > 80);
 }
 
 #[test]

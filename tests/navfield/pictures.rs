@@ -31,12 +31,14 @@ fn map(world: &World, kind: FieldKind, k: f64, res: u32) -> BasinMap {
 }
 
 /// The pixel whose centre is nearest to (x, y).
+/// The picture's pixel showing world point (x, y): the map's pixel, offset by the axes' frame.
 fn pixel_at(grid: &Grid, x: f64, y: f64) -> (u32, u32) {
+    let f = navfield::render::axes::frame(grid);
     let col =
         ((x - grid.u_range.0) / (grid.u_range.1 - grid.u_range.0) * f64::from(grid.width)).floor() as u32;
     let row =
         ((grid.v_range.1 - y) / (grid.v_range.1 - grid.v_range.0) * f64::from(grid.height)).floor() as u32;
-    (col, row)
+    (col + f.left, row + f.top)
 }
 
 #[test]
@@ -73,8 +75,9 @@ fn known_pixels_have_their_class_colours() {
     // picture grows below the map where the legend is the taller).
     assert!(img.height() >= 120);
     assert!(img.width() > 120);
-    // Outside the workspace (a corner of the bounding square): the background.
-    assert_eq!(*img.get_pixel(0, 0), BACKGROUND);
+    // Outside the workspace (a corner of the bounding square, inside the frame): the background.
+    let f = navfield::render::axes::frame(&m.grid);
+    assert_eq!(*img.get_pixel(f.left + 2, f.top + 2), BACKGROUND);
     // Inside the obstacle: the obstacle colour.
     let (c, r) = pixel_at(&m.grid, 3.0, -6.0);
     assert_eq!(*img.get_pixel(c, r), OBSTACLE);
@@ -205,8 +208,11 @@ fn narrow_boxes_draw_only_what_lies_in_view() {
         let pictures = finishes(&format!("pictures of {grid:?}"), move || draw_all(&w, grid));
         // A view of the target shows its white disc; a view of nothing but free space, away
         // from the short trajectories, shows no white pixel.
+        let f = navfield::render::axes::frame(&grid);
         let white = |img: &image::RgbImage| {
-            (0..grid.height).any(|y| (0..grid.width).any(|x| *img.get_pixel(x, y) == Rgb([255, 255, 255])))
+            (0..grid.height).any(|y| {
+                (0..grid.width).any(|x| *img.get_pixel(x + f.left, y + f.top) == Rgb([255, 255, 255]))
+            })
         };
         let sees_target = u0 <= 0.0 && u1 >= 0.0 && v0 <= 0.0 && v1 >= 0.0;
         for img in &pictures {
@@ -490,7 +496,7 @@ fn titles_name_the_barrier_the_step_and_the_plane_and_off_plane_targets_are_mark
 
 #[test]
 fn colour_bar_ticks_fall_on_round_values_inside_the_range() {
-    use navfield::render::field::round_ticks;
+    use navfield::render::axes::round_ticks;
     assert_eq!(round_ticks((54.33, 63.64)), vec![56.0, 58.0, 60.0, 62.0]);
     let mut draws = crate::common::Draws::new(3);
     for _ in 0..2000 {
@@ -504,4 +510,27 @@ fn colour_bar_ticks_fall_on_round_values_inside_the_range() {
         assert!([1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6), "{step}");
         assert!(ticks.iter().all(|t| *t >= lo - 1e-9 * span && *t <= lo + span * (1.0 + 1e-9)), "{ticks:?}");
     }
+}
+
+#[test]
+fn maps_have_world_coordinate_axes_with_round_ticks() {
+    use navfield::render::axes::{frame, tick_label};
+    assert_eq!(tick_label(-20.0, 10.0), "\u{2212}20");
+    assert_eq!(tick_label(2.5, 0.5), "2.5");
+    assert_eq!(tick_label(-1e-17, 0.1), "0.0");
+    let world = load("worlds/flat.toml");
+    let m = map(&world, FieldKind::Navigation, 10.0, 80);
+    let img = basin_picture(&world, &m, "test");
+    let f = frame(&m.grid);
+    assert!(f.left > 0 && f.bottom > 0);
+    // The frame: black just outside the map on all four sides, the map inside.
+    let black = Rgb([0, 0, 0]);
+    for k in [0, 40, 79] {
+        assert_eq!(*img.get_pixel(f.left - 1, f.top + k), black);
+        assert_eq!(*img.get_pixel(f.left + 80, f.top + k), black);
+        assert_eq!(*img.get_pixel(f.left + k, f.top + 80), black);
+    }
+    // Tick marks hang below the bottom edge at round x: the map spans -20..20, so 0 is
+    // a tick, at the map's middle column.
+    assert_eq!(*img.get_pixel(f.left + 40, f.top + 82), black);
 }
