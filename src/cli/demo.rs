@@ -11,8 +11,9 @@ use navfield::basin::{BasinMap, Grid};
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
+use navfield::render::basin::{basin_picture_in, steps_range};
 use navfield::render::field::{colour_range, field_picture_in};
-use navfield::render::{basin::basin_picture, compose, picture_title};
+use navfield::render::{compose, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
@@ -90,7 +91,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let starts = starts(&scene);
     let command = command_line();
     let mut field_inputs = Vec::new();
-    let mut basins = Vec::new();
+    let mut basin_inputs = Vec::new();
     let mut summaries = Vec::new();
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
         let field = Field::new(kind, None, k);
@@ -119,12 +120,23 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                     .with("world", world_record(&world, "embedded: eight")),
             )
         };
-        basins.push((basin_picture(&world, &map, &title), summary("demo basin picture")));
         summaries.push(summary("demo basin summary"));
+        let record = summary("demo basin picture");
         print_summary(&title, &map);
         println!("  trajectories: {} of {} from the ring of starts do not reach the target", trapped, traced);
+        basin_inputs.push((map, title, record));
     }
-    // The two field panels are compared, so they share one colour scale.
+    // The two basin panels are compared, so their time shadings share one scale...
+    let steps: Vec<(f64, f64)> = basin_inputs.iter().map(|(m, ..)| steps_range(m)).collect();
+    let steps = (
+        steps.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
+        steps.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
+    );
+    let basins: Vec<(RgbImage, serde_json::Value)> = basin_inputs
+        .into_iter()
+        .map(|(map, title, record)| (basin_picture_in(&world, &map, &title, steps), record))
+        .collect();
+    // ...and so do the two field panels' colours.
     let ranges: Vec<(f64, f64)> = field_inputs.iter().map(|(s, ..)| colour_range(s, false)).collect();
     let shared = (
         ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),

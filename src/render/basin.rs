@@ -11,10 +11,9 @@ use crate::basin::BasinMap;
 use crate::flow::Outcome;
 use crate::world::World;
 
-/// `t` in [0, 1] per pixel of the target's basin: its log step count within the basin's
-/// range (1st to 99th percentile). Spurious basins are not shaded: a stalled agent's step
-/// count is where the stall detector's windows ended, which would draw bands, not a quantity.
-fn shading(map: &BasinMap) -> (Vec<f64>, (f64, f64)) {
+/// The range of the target basin's shading: ln steps, 1st to 99th percentile of its pixels.
+/// Panels to be compared share the union of their ranges.
+pub fn steps_range(map: &BasinMap) -> (f64, f64) {
     let logs: Vec<f64> = map
         .attractor
         .iter()
@@ -22,9 +21,14 @@ fn shading(map: &BasinMap) -> (Vec<f64>, (f64, f64)) {
         .filter(|(a, _)| **a == 0)
         .map(|(_, s)| f64::from((*s).max(1)).ln())
         .collect();
-    let (lo, hi) = quantile_range(&logs, 0.01, 0.99);
-    let t = map
-        .attractor
+    quantile_range(&logs, 0.01, 0.99)
+}
+
+/// `t` in [0, 1] per pixel of the target's basin: its log step count within `(lo, hi)`.
+/// Spurious basins are not shaded: a stalled agent's step count is where the stall
+/// detector's windows ended, which would draw bands, not a quantity.
+fn shading(map: &BasinMap, (lo, hi): (f64, f64)) -> Vec<f64> {
+    map.attractor
         .iter()
         .zip(&map.steps)
         .map(
@@ -32,8 +36,7 @@ fn shading(map: &BasinMap) -> (Vec<f64>, (f64, f64)) {
                 if a == 0 { ((f64::from(s.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 }
             },
         )
-        .collect();
-    (t, (lo, hi))
+        .collect()
 }
 
 /// The target basin's colour at shade `t`: fast convergence light, slow dark.
@@ -121,6 +124,12 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(image::Rgb<u8>, Str
 
 /// Draws the map and its legend.
 pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
+    basin_picture_in(world, map, title, steps_range(map))
+}
+
+/// `basin_picture` with the target basin shaded over a given range of ln steps, for panels
+/// compared on one scale.
+pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64, f64)) -> RgbImage {
     let entries = legend_entries(world, map);
     let size = label_size(map.grid.height);
     let converged = map.attractor.contains(&0);
@@ -129,7 +138,7 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
     let legend = legend_height(size, entries.len());
     let bar = if converged { (size * 4.2) as u32 } else { 0 };
     let mut canvas = Canvas::new(world, &map.grid, width, legend + bar);
-    let (shade, steps) = shading(map);
+    let shade = shading(map, steps);
     canvas.paint(|i| {
         let a = map.attractor[i];
         if a == 0 {
