@@ -57,7 +57,7 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     selected.announce();
     let backend = selected.backend.as_ref();
     let samples = backend.raster(&Scene::from_world(&world), &field, &grid)?;
-    let what = if args.potential { "log phi_k" } else { "field" };
+    let what = if args.potential { "ln phi_k" } else { "field" };
     let title = picture_title(what, &field, None, &world, &grid);
     let output = if args.potential { "potential picture" } else { "field picture" };
     let source = args.world.display().to_string();

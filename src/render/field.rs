@@ -98,28 +98,69 @@ pub fn paint_field(canvas: &mut Canvas, samples: &[FieldSample], range: (f64, f6
     });
 }
 
-/// ln phi_k over `range`, with 16 level sets.
-pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample], range: (f64, f64)) {
-    let values = coloured_values(samples, true);
-    let (lo, hi) = range;
+/// The sorted finite values of ln phi_k over the free samples: the potential is coloured by
+/// where a value ranks among them, since ln phi_k is near 0 over most of the free space and a
+/// linear scale shows almost one colour.
+fn potential_ranks(samples: &[FieldSample]) -> Vec<f64> {
+    let mut v: Vec<f64> =
+        samples.iter().filter(|s| s.free).map(|s| s.log_phi).filter(|v| v.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// The quantile (0 to 1) of `v` among `sorted`.
+fn quantile_of(sorted: &[f64], v: f64) -> f64 {
+    if sorted.len() < 2 {
+        return 0.5;
+    }
+    sorted.partition_point(|x| *x < v) as f64 / (sorted.len() - 1) as f64
+}
+
+/// ln phi_k coloured by its quantile over the free space, with level sets at 16 quantiles.
+pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample]) {
+    let sorted = potential_ranks(samples);
+    let q: Vec<f64> = samples.iter().map(|s| quantile_of(&sorted, s.log_phi).min(1.0)).collect();
     const LEVELS: f64 = 16.0;
-    let level = |v: f64| ((v - lo) / (hi - lo) * LEVELS).floor() as i64;
+    let level = |t: f64| (t * LEVELS).floor().min(LEVELS - 1.0) as i64;
     let w = canvas.width() as usize;
     let n = samples.len();
     canvas.paint(|i| {
-        let v = values[i];
-        let c = viridis((v - lo) / (hi - lo));
-        let l = level(v);
-        let differs = |j: usize| j < n && samples[j].free && level(values[j]) != l;
+        let c = viridis(q[i]);
+        let l = level(q[i]);
+        let differs = |j: usize| j < n && samples[j].free && level(q[j]) != l;
         if (i % w + 1 < w && differs(i + 1)) || differs(i + w) { darken(c, 0.6) } else { c }
     });
 }
 
+/// The potential's bar: positions are quantiles, labelled with ln phi_k there.
+fn potential_ticks(samples: &[FieldSample]) -> Vec<(f64, String)> {
+    let sorted = potential_ranks(samples);
+    if sorted.is_empty() {
+        return Vec::new();
+    }
+    [0.0, 0.25, 0.5, 0.75, 1.0]
+        .into_iter()
+        .map(|t| {
+            let v = sorted[((sorted.len() - 1) as f64 * t).round() as usize];
+            let label = format!("{v:.3e} ({:.0}%)", 100.0 * t).replacen('-', "\u{2212}", 1);
+            (t, label)
+        })
+        .collect()
+}
+
+/// Round ticks over `range`, as positions in [0, 1] and labels.
+fn range_ticks(range: (f64, f64)) -> Vec<(f64, String)> {
+    let ticks = round_ticks(range);
+    let step = if ticks.len() > 1 { ticks[1] - ticks[0] } else { 1.0 };
+    ticks.into_iter().map(|v| ((v - range.0) / (range.1 - range.0), tick_label(v, step))).collect()
+}
+
 const CLIPPED_NOTE: &str = "values beyond the ends shown at the ends";
 
-/// A vertical colour bar in the legend space: `title` above it, ticks at round values, and
-/// a note below it when values beyond the range were clipped to its ends.
-pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64), clipped: bool) {
+/// A vertical colour bar in the legend space: `title` above it, `ticks` (positions in [0, 1]
+/// from the bottom, with labels), and a note below it when values beyond the range were
+/// drawn at its ends.
+pub fn colour_bar(canvas: &mut Canvas, title: &str, ticks: &[(f64, String)], clipped: bool) {
     let size = canvas.font_size();
     let x0 = canvas.width() + (size * 0.8) as u32;
     let top = (size * 2.6) as u32;
@@ -130,14 +171,11 @@ pub fn colour_bar(canvas: &mut Canvas, title: &str, range: (f64, f64), clipped: 
         let c = viridis(1.0 - f64::from(y) / f64::from(bar_h.max(1)));
         canvas.fill_rect(x0 as i32, (top + y) as i32, bar_w, 1, c);
     }
-    let ticks = round_ticks(range);
-    let step = if ticks.len() > 1 { ticks[1] - ticks[0] } else { 1.0 };
     let label_x = (x0 + bar_w) as i32 + (size * 0.5) as i32;
-    for v in ticks {
-        let t = (v - range.0) / (range.1 - range.0);
+    for (t, label) in ticks {
         let y = top as i32 + ((1.0 - t) * f64::from(bar_h)).round() as i32;
         canvas.fill_rect((x0 + bar_w) as i32, y, (size * 0.3) as u32, 1, EDGE);
-        canvas.text(label_x, y - (size * 0.55) as i32, size, EDGE, &tick_label(v, step));
+        canvas.text(label_x, y - (size * 0.55) as i32, size, EDGE, label);
     }
     if clipped {
         let y = (top + bar_h) as i32 + (size * 0.4) as i32;
@@ -201,22 +239,27 @@ pub fn field_picture_in(
     range: (f64, f64),
 ) -> image::RgbImage {
     let size = label_size(grid.height);
-    let quantity = if potential { "ln phi_k" } else { "log10 |g|" };
+    let quantity = if potential { "ln phi_k, coloured by its quantile" } else { "log10 |g|" };
     let (in_plane, meaning) = super::target_marker(world, grid);
     // The bar's labels stand right of a bar 1.2 sizes wide.
-    let width = legend_width(size, title, [quantity, "\u{2212}0000.00   ", meaning.as_str(), CLIPPED_NOTE])
-        .max((3.0 * size) as u32);
+    let width = legend_width(
+        size,
+        title,
+        [quantity, "\u{2212}0.000e\u{2212}00 (100%)  ", meaning.as_str(), CLIPPED_NOTE],
+    )
+    .max((3.0 * size) as u32);
     let mut canvas = Canvas::new(world, grid, width, 0);
-    if potential {
-        paint_potential(&mut canvas, samples, range)
+    let (ticks, clipped) = if potential {
+        paint_potential(&mut canvas, samples);
+        (potential_ticks(samples), false)
     } else {
-        paint_field(&mut canvas, samples, range)
+        paint_field(&mut canvas, samples, range);
+        let values = coloured_values(samples, false);
+        (range_ticks(range), values.iter().any(|v| v.is_finite() && (*v < range.0 || *v > range.1)))
     };
-    let clipped =
-        coloured_values(samples, potential).iter().any(|v| v.is_finite() && (*v < range.0 || *v > range.1));
     draw_trajectories(&mut canvas, paths);
     super::draw_target(&mut canvas, world);
-    colour_bar(&mut canvas, quantity, range, clipped);
+    colour_bar(&mut canvas, quantity, &ticks, clipped);
     let y = (canvas.height() as f32 * 0.5 + size * 4.5) as i32;
     let x = canvas.width() as i32 + (size * 0.8) as i32;
     canvas.text(x, y, size, EDGE, title);

@@ -534,3 +534,29 @@ fn maps_have_world_coordinate_axes_with_round_ticks() {
     // a tick, at the map's middle column.
     assert_eq!(*img.get_pixel(f.left + 40, f.top + 82), black);
 }
+
+#[test]
+fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
+    use navfield::render::axes::frame;
+    let world = load("worlds/eight.toml");
+    let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, 96, 96).unwrap();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let samples = CpuBackend::default().raster(&Scene::from_world(&world), &field, &grid).unwrap();
+    let img = field_picture(&world, &grid, &samples, true, &[], "potential");
+    let f = frame(&grid);
+    // Viridis' luminance rises with its parameter: by quantile, the free pixels spread over
+    // the whole scale (a linear scale of ln phi_k, near 0 almost everywhere, drew most of
+    // them in one yellow).
+    let mut luma: Vec<f64> = samples
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.free)
+        .map(|(i, _)| {
+            let Rgb([r, g, b]) = *img.get_pixel(f.left + (i % 96) as u32, f.top + (i / 96) as u32);
+            0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b)
+        })
+        .collect();
+    luma.sort_by(f64::total_cmp);
+    let at = |q: f64| luma[((luma.len() - 1) as f64 * q) as usize];
+    assert!(at(0.5) - at(0.1) > 40.0 && at(0.9) - at(0.5) > 40.0, "{} {} {}", at(0.1), at(0.5), at(0.9));
+}
