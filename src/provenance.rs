@@ -76,11 +76,6 @@ impl Provenance {
         self
     }
 
-    /// The same record for another output of the same command.
-    pub fn for_output(&self, output: &str) -> Provenance {
-        self.clone().with("output", output)
-    }
-
     pub fn value(&self) -> Value {
         Value::Object(self.map.clone())
     }
