@@ -39,21 +39,21 @@ struct Temporary {
 }
 
 impl Temporary {
-    /// Creates a new, empty temporary file in `dir`. It is registered before it is created, so
-    /// a signal in between cannot miss it.
+    /// Creates a new, empty temporary file in `dir`. It is registered and created under the
+    /// list's lock, so a signal's cleanup (which takes the lock) either runs before the file
+    /// exists or sees it: it can never remove the name just before the file is made.
     fn create(dir: &Path) -> std::io::Result<(Temporary, std::fs::File)> {
+        let mut list = TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner());
         loop {
             let n = COUNTER.fetch_add(1, Ordering::Relaxed);
             let path = dir.join(format!(".navfield-{}-{n}.tmp", std::process::id()));
-            TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner()).insert(path.clone());
-            let tmp = Temporary { path };
-            match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp.path) {
-                Ok(f) => return Ok((tmp, f)),
-                // Dropping `tmp` unregisters the name; the file there is someone else's.
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner()).remove(&tmp.path);
-                    std::mem::forget(tmp);
+            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(f) => {
+                    list.insert(path.clone());
+                    return Ok((Temporary { path }, f));
                 }
+                // The file there is someone else's: try the next name.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(e),
             }
         }

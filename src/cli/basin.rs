@@ -8,7 +8,7 @@ use navfield::basin::{BasinMap, npy_files};
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
-use navfield::render::formats::{Format, write_raster_figure};
+use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 use navfield::{Error, World};
 
@@ -108,15 +108,15 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let bar = progress(args.view.quiet, grid.len(), "basin");
     let map = BasinMap::compute(&world, field, flow, grid, backend, &|done| bar.set_position(done as u64))?;
     bar.finish_and_clear();
-    let title = picture_title("field", &field, Some(&flow), &world, &grid);
+    let title = picture_title("basins", &field, Some(&flow), &world, &grid);
     let command = command_line();
     let source = args.world.display().to_string();
     let record =
         |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
-    write_raster_figure(
+    write_figure(
         &mut outputs,
         &args.out,
-        &basin_picture(&world, &map, &title),
+        &basin_picture(&world, &map, &title).svg(),
         &map.summary(record("basin picture")),
     )?;
     if let Some(prefix) = &args.npy {

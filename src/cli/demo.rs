@@ -6,13 +6,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Args;
-use image::RgbImage;
 use navfield::basin::{BasinMap, Grid};
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
 use navfield::render::basin::{basin_picture_in, steps_range};
 use navfield::render::field::{colour_range, field_picture_in};
+use navfield::render::formats::write_figure;
+use navfield::render::svg::Figure;
 use navfield::render::{compose, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
@@ -30,7 +31,8 @@ use super::view::progress;
   navfield demo --out figures --res 800
 
 Writes DIR/figure3.png (field pictures with trajectories over basin maps, navigation left,
-corrected right), the four panels alone, and DIR/basin-navigation.json, DIR/basin-corrected.json.")]
+corrected right), the four panels alone, and DIR/basin-navigation.json, DIR/basin-corrected.json.
+With --format svg or pdf the pictures are vector figures, the maps embedded at --res.")]
 pub struct DemoArgs {
     /// Folder for the pictures (created if missing)
     #[arg(long, default_value = "navfield-demo")]
@@ -38,6 +40,9 @@ pub struct DemoArgs {
     /// Pixels per side of each panel
     #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(16..=4096))]
     pub res: u32,
+    /// The pictures' format
+    #[arg(long, value_enum, default_value_t = PictureFormat::Png)]
+    pub format: PictureFormat,
     #[command(flatten)]
     pub backend: BackendArgs,
     /// No progress bar
@@ -57,17 +62,36 @@ fn starts(scene: &Scene) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The format of the demo's pictures.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PictureFormat {
+    Png,
+    Svg,
+    Pdf,
+}
+
+impl PictureFormat {
+    fn extension(self) -> &'static str {
+        match self {
+            PictureFormat::Png => "png",
+            PictureFormat::Svg => "svg",
+            PictureFormat::Pdf => "pdf",
+        }
+    }
+}
+
 pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let file = |name: &str| args.out.join(name);
+    let ext = args.format.extension();
     let names = [
-        "figure3.png",
-        "field-navigation.png",
-        "field-corrected.png",
-        "basin-navigation.png",
-        "basin-corrected.png",
-        "basin-navigation.json",
-        "basin-corrected.json",
+        format!("figure3.{ext}"),
+        format!("field-navigation.{ext}"),
+        format!("field-corrected.{ext}"),
+        format!("basin-navigation.{ext}"),
+        format!("basin-corrected.{ext}"),
+        "basin-navigation.json".to_string(),
+        "basin-corrected.json".to_string(),
     ];
     if args.out.exists() && !args.out.is_dir() {
         return Err(Error::Input(format!("--out {}: not a folder", args.out.display())).into());
@@ -96,6 +120,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
         let field = Field::new(kind, None, k);
         let title = picture_title("field", &field, Some(&flow), &world, &grid);
+        let basin_title = picture_title("basins", &field, Some(&flow), &world, &grid);
         let bar = progress(args.quiet, grid.len(), kind.name());
         let map = BasinMap::compute(&world, field, flow, grid, backend, &|d| bar.set_position(d as u64))?;
         bar.finish_and_clear();
@@ -124,7 +149,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let record = summary("demo basin picture");
         print_summary(&title, &map);
         println!("  trajectories: {} of {} from the ring of starts do not reach the target", trapped, traced);
-        basin_inputs.push((map, title, record));
+        basin_inputs.push((map, basin_title, record));
     }
     // The two basin panels are compared, so their time shadings share one scale...
     let steps: Vec<(f64, f64)> = basin_inputs.iter().map(|(m, ..)| steps_range(m)).collect();
@@ -132,7 +157,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         steps.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
         steps.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
     );
-    let basins: Vec<(RgbImage, serde_json::Value)> = basin_inputs
+    let basins: Vec<(Figure, serde_json::Value)> = basin_inputs
         .into_iter()
         .map(|(map, title, record)| (basin_picture_in(&world, &map, &title, steps), record))
         .collect();
@@ -142,7 +167,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
         ranges.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
     );
-    let fields: Vec<(RgbImage, Provenance)> = field_inputs
+    let fields: Vec<(Figure, Provenance)> = field_inputs
         .into_iter()
         .map(|(samples, paths, title, record)| {
             let picture = field_picture_in(&world, &grid, &samples, false, &paths, &title, shared);
@@ -153,10 +178,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     }
     let mut outputs = OutputSet::new();
-    for n in names {
+    for n in &names {
         outputs.declare("--out", &file(n))?;
     }
-    let panels: Vec<RgbImage> =
+    let panels: Vec<Figure> =
         [&fields[0].0, &fields[1].0, &basins[0].0, &basins[1].0].into_iter().cloned().collect();
     let figure = compose(&panels, 2);
     let demo = Provenance::new("demo figure 3", Some(&command))
@@ -166,13 +191,13 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             "panels",
             vec![fields[0].1.value(), fields[1].1.value(), basins[0].1.clone(), basins[1].1.clone()],
         );
-    outputs.write_png(&file(names[0]), &figure, &demo.value())?;
-    outputs.write_png(&file(names[1]), &fields[0].0, &fields[0].1.value())?;
-    outputs.write_png(&file(names[2]), &fields[1].0, &fields[1].1.value())?;
-    outputs.write_png(&file(names[3]), &basins[0].0, &basins[0].1)?;
-    outputs.write_png(&file(names[4]), &basins[1].0, &basins[1].1)?;
-    outputs.write_json(&file(names[5]), &summaries[0])?;
-    outputs.write_json(&file(names[6]), &summaries[1])?;
+    write_figure(&mut outputs, &file(&names[0]), &figure.svg(), &demo.value())?;
+    write_figure(&mut outputs, &file(&names[1]), &fields[0].0.svg(), &fields[0].1.value())?;
+    write_figure(&mut outputs, &file(&names[2]), &fields[1].0.svg(), &fields[1].1.value())?;
+    write_figure(&mut outputs, &file(&names[3]), &basins[0].0.svg(), &basins[0].1)?;
+    write_figure(&mut outputs, &file(&names[4]), &basins[1].0.svg(), &basins[1].1)?;
+    outputs.write_json(&file(&names[5]), &summaries[0])?;
+    outputs.write_json(&file(&names[6]), &summaries[1])?;
     let written = match outputs.commit() {
         Ok(w) => w,
         Err(e) => {

@@ -7,7 +7,7 @@ use clap::Args;
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
-use navfield::render::formats::{Format, write_raster_figure};
+use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 use navfield::{Error, Scene, World};
 
@@ -64,7 +64,7 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let record = run_record(output, Some(&command_line()), (&world, &source), &field, None, backend)
         .with("grid", grid.record(world.dim));
     let picture = field_picture(&world, &grid, &samples, args.potential, &[], &title);
-    write_raster_figure(&mut outputs, &args.out, &picture, &record.value())?;
+    write_figure(&mut outputs, &args.out, &picture.svg(), &record.value())?;
     outputs.commit()?;
     println!("wrote {} ({title}, {} x {} pixels)", args.out.display(), grid.width, grid.height);
     Ok(ExitCode::SUCCESS)

@@ -13,7 +13,7 @@ use super::view::ViewArgs;
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::field_picture;
-use navfield::render::formats::{Format, write_raster_figure};
+use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 
 /// Run the paper's discrete flow x <- x + eta g / (|g| + eps) from each start and report
@@ -149,10 +149,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = picture_title("field", &field, Some(&flow), &world, grid);
         let picture = field_picture(&world, grid, &samples, false, &drawn, &title);
-        write_raster_figure(
+        write_figure(
             &mut outputs,
             path,
-            &picture,
+            &picture.svg(),
             &record("trajectory picture").with("grid", grid.record(dim)).value(),
         )?;
     }

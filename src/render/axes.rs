@@ -1,10 +1,11 @@
-//! World-coordinate axes around a map: a frame, ticks at round values with their labels,
-//! and the axes' names, laid out from measured text so that nothing is cut at any size.
+//! A map's panel: its title above it, world-coordinate axes around it (a frame, ticks at
+//! round values with their labels, the axes' names) and its legend beside it, laid out from
+//! measured text so that nothing is cut at any size.
 
-use image::RgbImage;
-
-use super::canvas::{label_size, text_width};
-use super::colormap::{BACKGROUND, EDGE};
+use super::canvas::{Canvas, label_size, text_width};
+use super::colormap::EDGE;
+use super::legend::Legend;
+use super::svg::{Anchor, Figure, Svg};
 use crate::basin::Grid;
 
 /// Ticks at round values (1, 2 or 5 times a power of ten apart) within `range`, about five.
@@ -50,7 +51,10 @@ fn shown_ticks(range: (f64, f64), pixels: u32, room: impl Fn(&str) -> f32) -> (V
     while every < ticks.len() && (step * every as f64 * per_unit) < f64::from(widest) {
         every += 1;
     }
-    (ticks.into_iter().step_by(every).collect(), step)
+    // Every `every`-th multiple of the step, so that 0 stays among them where it is in range.
+    let kept =
+        ticks.into_iter().filter(|t| ((t / step).round() as i64).rem_euclid(every as i64) == 0).collect();
+    (kept, step)
 }
 
 fn axis_names(grid: &Grid) -> (char, char) {
@@ -58,72 +62,62 @@ fn axis_names(grid: &Grid) -> (char, char) {
     (name(grid.axes.0), name(grid.axes.1))
 }
 
-/// The margins `with_axes` puts around a map of `grid`.
+/// The margins `panel` puts around a map of `grid`: the map's top-left corner lies at
+/// `(left, top)`, whole pixels, so that its raster is drawn pixel for pixel.
 pub fn frame(grid: &Grid) -> Frame {
     let size = label_size(grid.height);
     let (_, v_name) = axis_names(grid);
     let (ticks, step) = shown_ticks(grid.v_range, grid.height, |_| 1.2 * size);
     let widest = ticks.iter().map(|t| text_width(size, &tick_label(*t, step))).fold(0.0f32, f32::max);
     let left = widest + text_width(size, &v_name.to_string()) + 1.6 * size;
-    Frame { left: left.ceil() as u32, top: (0.7 * size).ceil() as u32, bottom: (2.9 * size).ceil() as u32 }
+    Frame { left: left.ceil() as u32, top: (1.9 * size).ceil() as u32, bottom: (2.9 * size).ceil() as u32 }
 }
 
-/// `picture` (a map of `grid` at its top left, a legend beside it) inside a frame with
-/// world-coordinate axes: ticks outward on the left and bottom edges, labelled at round
-/// values, and the axes' names.
-pub fn with_axes(picture: &RgbImage, grid: &Grid) -> RgbImage {
-    use imageproc::drawing::{draw_filled_rect_mut, draw_text_mut};
-    use imageproc::rect::Rect;
+/// The figure of one map: `title` above it, the map (its raster and overlay) framed by
+/// world-coordinate axes, ticks outward on the left and bottom edges labelled at round
+/// values, the axes named, and `legend` beside it.
+pub fn panel(canvas: &Canvas, legend: &Legend, title: &str) -> Figure {
+    let grid = &canvas.grid;
     let f = frame(grid);
     let size = label_size(grid.height);
-    let font = super::canvas::font();
-    let scale = ab_glyph::PxScale::from(size);
-    let mut out = RgbImage::from_pixel(
-        picture.width() + f.left,
-        (picture.height().max(grid.height + f.bottom) + f.top).max(1),
-        BACKGROUND,
-    );
-    image::imageops::overlay(&mut out, picture, i64::from(f.left), i64::from(f.top));
-    let (w, h) = (grid.width as i32, grid.height as i32);
-    let (x0, y0) = (f.left as i32, f.top as i32);
-    let mut rect = |x: i32, y: i32, rw: u32, rh: u32| {
-        if rw > 0 && rh > 0 {
-            draw_filled_rect_mut(&mut out, Rect::at(x, y).of_size(rw, rh), EDGE);
-        }
-    };
-    // The frame.
-    rect(x0 - 1, y0 - 1, grid.width + 2, 1);
-    rect(x0 - 1, y0 + h, grid.width + 2, 1);
-    rect(x0 - 1, y0 - 1, 1, grid.height + 2);
-    rect(x0 + w, y0 - 1, 1, grid.height + 2);
-    let tick = (0.4 * size).round().max(2.0) as u32;
+    let s = f64::from(size);
+    let (w, h) = (f64::from(grid.width), f64::from(grid.height));
+    let (x0, y0) = (f64::from(f.left), f64::from(f.top));
+    let legend_x = (x0 + w + 0.9 * s).ceil();
+    let width = (legend_x + legend.width() + 0.6 * s).max(x0 + f64::from(text_width(size, title)) + 0.6 * s);
+    let height = y0 + (h + f64::from(f.bottom)).max(legend.height()) + 0.3 * s;
+    let mut svg = Svg::new();
+    svg.text(x0, 1.3 * s, s, Anchor::Start, EDGE, title);
+    let mut map = Svg::new();
+    map.image(0.0, 0.0, &canvas.img);
+    map.push_raw(canvas.overlay.body());
+    svg.viewport(x0, y0, w, h, &map);
+    // The frame and ticks as whole-pixel rectangles: crisp in every format.
+    let mut rect = |x: f64, y: f64, rw: f64, rh: f64| svg.rect(x, y, rw, rh, Some(EDGE), None);
+    rect(x0 - 1.0, y0 - 1.0, w + 2.0, 1.0);
+    rect(x0 - 1.0, y0 + h, w + 2.0, 1.0);
+    rect(x0 - 1.0, y0 - 1.0, 1.0, h + 2.0);
+    rect(x0 + w, y0 - 1.0, 1.0, h + 2.0);
+    let tick = (0.4 * s).round().max(2.0);
     let (u_name, v_name) = axis_names(grid);
     let (u_ticks, u_step) = shown_ticks(grid.u_range, grid.width, |s| text_width(size, s) + size);
     let (v_ticks, v_step) = shown_ticks(grid.v_range, grid.height, |_| 1.2 * size);
     let mut labels = Vec::new();
     for t in u_ticks {
-        let x = x0 + ((t - grid.u_range.0) / (grid.u_range.1 - grid.u_range.0) * f64::from(w)).round() as i32;
-        rect(x, y0 + h + 1, 1, tick);
-        let label = tick_label(t, u_step);
-        let lw = text_width(size, &label) as i32;
-        labels.push((x - lw / 2, y0 + h + 1 + tick as i32, label));
+        let x = x0 + ((t - grid.u_range.0) / (grid.u_range.1 - grid.u_range.0) * w).round();
+        rect(x, y0 + h + 1.0, 1.0, tick);
+        labels.push((x + 0.5, y0 + h + 1.0 + tick + 0.95 * s, Anchor::Middle, tick_label(t, u_step)));
     }
     for t in v_ticks {
-        let y = y0 + ((grid.v_range.1 - t) / (grid.v_range.1 - grid.v_range.0) * f64::from(h)).round() as i32;
-        rect(x0 - 1 - tick as i32, y, tick, 1);
-        let label = tick_label(t, v_step);
-        let lw = text_width(size, &label) as i32;
-        labels.push((x0 - 1 - tick as i32 - (0.3 * size) as i32 - lw, y - (0.6 * size) as i32, label));
+        let y = y0 + ((grid.v_range.1 - t) / (grid.v_range.1 - grid.v_range.0) * h).round();
+        rect(x0 - 1.0 - tick, y, tick, 1.0);
+        labels.push((x0 - 1.0 - tick - 0.3 * s, y + 0.5 + 0.36 * s, Anchor::End, tick_label(t, v_step)));
     }
-    let u_label = u_name.to_string();
-    labels.push((
-        x0 + w / 2 - text_width(size, &u_label) as i32 / 2,
-        y0 + h + tick as i32 + (1.3 * size) as i32,
-        u_label,
-    ));
-    labels.push(((0.3 * size) as i32, y0 + h / 2 - (0.6 * size) as i32, v_name.to_string()));
-    for (x, y, text) in labels {
-        draw_text_mut(&mut out, EDGE, x, y, scale, &font, &text);
+    labels.push((x0 + w / 2.0, y0 + h + tick + 2.25 * s, Anchor::Middle, u_name.to_string()));
+    labels.push((0.3 * s, y0 + h / 2.0 + 0.36 * s, Anchor::Start, v_name.to_string()));
+    for (x, y, anchor, text) in labels {
+        svg.text(x, y, s, anchor, EDGE, &text);
     }
-    out
+    svg.translated(legend_x, y0, &legend.drawing);
+    Figure { width: width.ceil() as u32, height: height.ceil() as u32, drawing: svg }
 }

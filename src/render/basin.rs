@@ -3,10 +3,10 @@
 //! exits and step limits in muted greys; obstacles filled; the target and the spurious
 //! minima marked; a legend with each class's fraction.
 
-use image::RgbImage;
-
-use super::canvas::{Canvas, label_size, legend_height, legend_width};
-use super::colormap::{EDGE, MINIMUM, attractor_colour, darken, failure_colour, lighten, quantile_range};
+use super::canvas::{Canvas, Marker};
+use super::colormap::{attractor_colour, darken, failure_colour, lighten, quantile_range};
+use super::legend::{Key, Legend};
+use super::svg::Figure;
 use crate::basin::BasinMap;
 use crate::flow::Outcome;
 use crate::world::World;
@@ -46,25 +46,6 @@ fn target_shade(t: f64) -> image::Rgb<u8> {
 
 const STEPS_CAPTION: &str = "steps to the target (log scale, 1st-99th percentile)";
 
-/// A horizontal bar of the target basin's shades under the legend, labelled with the step
-/// counts at its ends.
-fn steps_bar(canvas: &mut Canvas, top: i32, (lo, hi): (f64, f64)) {
-    let size = canvas.font_size();
-    let x0 = canvas.width() as i32 + (size * 0.8) as i32;
-    canvas.text(x0, top, size, EDGE, STEPS_CAPTION);
-    let (bar_w, bar_h) = ((size * 10.0) as u32, (size * 0.9) as u32);
-    let y = top + (size * 1.4) as i32;
-    for k in 0..bar_w {
-        let t = f64::from(k) / f64::from(bar_w.max(2) - 1);
-        canvas.fill_rect(x0 + k as i32, y, 1, bar_h, target_shade(t));
-    }
-    let label_y = y + bar_h as i32 + (size * 0.2) as i32;
-    canvas.text(x0, label_y, size, EDGE, &format!("{:.0}", lo.exp()));
-    let right = format!("{:.0}", hi.exp());
-    let right_w = super::canvas::text_width(size, &right) as i32;
-    canvas.text(x0 + bar_w as i32 - right_w, label_y, size, EDGE, &right);
-}
-
 /// A share as a percentage, with "<0.1%" where rounding would show a present class as 0.
 fn percent(f: f64) -> String {
     if f > 0.0 && f < 0.0005 { "<0.1%".into() } else { format!("{:.1}%", 100.0 * f) }
@@ -72,27 +53,29 @@ fn percent(f: f64) -> String {
 
 /// The legend: only the classes present, with their shares of the free pixels, then the
 /// markers.
-pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(image::Rgb<u8>, String)> {
+pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(Key, String)> {
     let fractions = map.fractions();
     let share = |o: Outcome| fractions.iter().find(|(x, _)| *x == o).map_or(0.0, |(_, f)| *f);
     let mut entries = Vec::new();
     if share(Outcome::Converged) > 0.0 {
-        entries
-            .push((attractor_colour(0), format!("target's basin  {}", percent(share(Outcome::Converged)))));
+        entries.push((
+            Key::Swatch(attractor_colour(0)),
+            format!("target's basin  {}", percent(share(Outcome::Converged))),
+        ));
     }
     const LISTED: usize = 8;
     for a in map.attractors.iter().take(LISTED) {
         let p = &a.position[..map.dim];
         let at: Vec<String> = p.iter().map(|v| format!("{v:.2}")).collect();
         entries.push((
-            attractor_colour(a.id),
+            Key::Swatch(attractor_colour(a.id)),
             format!("min {} ({})  {}", a.id, at.join(", "), percent(map.attractor_fraction(a))),
         ));
     }
     if map.attractors.len() > LISTED {
         let rest: usize = map.attractors[LISTED..].iter().map(|a| a.pixels).sum();
         entries.push((
-            attractor_colour(LISTED as u32 + 1),
+            Key::Swatch(attractor_colour(LISTED as u32 + 1)),
             format!(
                 "{} more minima  {}",
                 map.attractors.len() - LISTED,
@@ -102,7 +85,7 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(image::Rgb<u8>, Str
     }
     for o in [Outcome::Obstacle, Outcome::Boundary, Outcome::StepLimit] {
         if share(o) > 0.0 {
-            entries.push((failure_colour(o), format!("{}  {}", o.name(), percent(share(o)))));
+            entries.push((Key::Swatch(failure_colour(o)), format!("{}  {}", o.name(), percent(share(o)))));
         }
     }
     let at_saddles = map
@@ -113,31 +96,28 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(image::Rgb<u8>, Str
         .count();
     if at_saddles > 0 {
         let f = at_saddles as f64 / map.free_pixels().max(1) as f64;
-        entries.push((failure_colour(Outcome::Stalled), format!("stalled at a saddle  {}", percent(f))));
+        entries.push((
+            Key::Swatch(failure_colour(Outcome::Stalled)),
+            format!("stalled at a saddle  {}", percent(f)),
+        ));
     }
-    entries.push((image::Rgb([255, 255, 255]), super::target_marker(world, &map.grid).1));
+    let (in_plane, meaning) = super::target_marker(world, &map.grid);
+    entries.push((Key::Marker(if in_plane { Marker::Target } else { Marker::TargetProjection }), meaning));
     if !map.attractors.is_empty() {
-        entries.push((MINIMUM, "red square: a spurious minimum".into()));
+        entries.push((Key::Marker(Marker::Minimum), "red square: a spurious minimum".into()));
     }
     entries
 }
 
 /// Draws the map and its legend.
-pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> RgbImage {
+pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> Figure {
     basin_picture_in(world, map, title, steps_range(map))
 }
 
 /// `basin_picture` with the target basin shaded over a given range of ln steps, for panels
 /// compared on one scale.
-pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64, f64)) -> RgbImage {
-    let entries = legend_entries(world, map);
-    let size = label_size(map.grid.height);
-    let converged = map.attractor.contains(&0);
-    let labels = entries.iter().map(|(_, l)| l.as_str()).chain(converged.then_some(STEPS_CAPTION));
-    let width = legend_width(size, title, labels);
-    let legend = legend_height(size, entries.len());
-    let bar = if converged { (size * 4.2) as u32 } else { 0 };
-    let mut canvas = Canvas::new(world, &map.grid, width, legend + bar);
+pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64, f64)) -> Figure {
+    let mut canvas = Canvas::new(world, &map.grid);
     let shade = shading(map, steps);
     canvas.paint(|i| {
         let a = map.attractor[i];
@@ -150,15 +130,17 @@ pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64,
             failure_colour(o)
         }
     });
-    let u = canvas.unit();
     for a in &map.attractors {
-        canvas.square(canvas.to_px(&a.position), 3.0 * u, MINIMUM, EDGE);
+        canvas.marker(Marker::Minimum, canvas.to_px(&a.position));
     }
     super::draw_target(&mut canvas, world);
-
-    canvas.legend(title, &entries);
-    if converged {
-        steps_bar(&mut canvas, legend as i32, steps);
+    let mut legend = Legend::new(canvas.font_size(), canvas.unit());
+    legend.entries(&legend_entries(world, map));
+    if map.attractor.contains(&0) {
+        legend.space(0.6);
+        legend.line(STEPS_CAPTION);
+        let ends = (format!("{:.0}", steps.0.exp()), format!("{:.0}", steps.1.exp()));
+        legend.horizontal_bar(&target_shade, 10.0, (&ends.0, &ends.1));
     }
-    super::axes::with_axes(&canvas.img, &map.grid)
+    super::axes::panel(&canvas, &legend, title)
 }

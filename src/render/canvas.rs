@@ -1,16 +1,17 @@
-//! A picture of a world on a grid: pixel-centre masks of the workspace and obstacles, world
-//! to pixel coordinates, markers, lines and text in an embedded font (no system fonts).
+//! A map of a world on a grid: its raster (one pixel per grid point: pixel-centre masks of
+//! the workspace and obstacles, the free space coloured by the caller), and a vector overlay
+//! in the map's pixel coordinates: the obstacles' and workspace's outlines, exact where the
+//! plane cuts them, trajectories and markers. Text is measured in the embedded DejaVu Sans,
+//! the one font every figure uses.
 
-use ab_glyph::{FontRef, PxScale};
+use ab_glyph::{Font, FontRef, PxScale};
 use image::{Rgb, RgbImage};
-use imageproc::drawing::{
-    draw_filled_circle_mut, draw_filled_rect_mut, draw_line_segment_mut, draw_text_mut,
-};
-use imageproc::rect::Rect;
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
 use super::colormap::{BACKGROUND, EDGE, OBSTACLE};
+use super::svg::Svg;
 use crate::basin::Grid;
+use crate::geometry::Ellipsoid;
 use crate::world::World;
 
 /// DejaVu Sans, embedded in the binary.
@@ -18,27 +19,18 @@ pub fn font() -> FontRef<'static> {
     FontRef::try_from_slice(dejavu::sans::regular()).expect("DejaVu Sans parses")
 }
 
-/// Font size for labels on a picture `height` pixels high.
+/// Font size for labels on a picture whose map is `height` pixels high.
 pub fn label_size(height: u32) -> f32 {
     (height as f32 / 32.0).clamp(11.0, 48.0)
 }
 
-/// The width the legend space needs for `title` and a swatch and label per entry of `labels`,
-/// measured in the embedded font at `size`, so that no text is cut.
-pub fn legend_width<'a>(size: f32, title: &str, labels: impl IntoIterator<Item = &'a str>) -> u32 {
-    let widest =
-        labels.into_iter().map(|l| 1.4 * size + text_width(size, l)).fold(text_width(size, title), f32::max);
-    (widest + 1.8 * size).ceil() as u32
-}
-
-/// The width of `s` in the embedded font at `size`, in pixels.
+/// The width of `s` in the embedded font at font size `size` (the em, as SVG's `font-size`
+/// means it; ab_glyph's scale is the ascent-to-descent height), in pixels.
 pub fn text_width(size: f32, s: &str) -> f32 {
-    imageproc::drawing::text_size(PxScale::from(size), &font(), s).0 as f32
-}
-
-/// The height a legend of a title and `entries` rows takes at font `size` (as `legend` lays it out).
-pub fn legend_height(size: f32, entries: usize) -> u32 {
-    (size * 0.8 + size * 1.6 + entries as f32 * size * 1.45 + size * 0.5).ceil() as u32
+    let font = font();
+    let em = font.units_per_em().unwrap_or(2048.0);
+    let scale = PxScale::from(size * font.height_unscaled() / em);
+    imageproc::drawing::text_size(scale, &font, s).0 as f32
 }
 
 /// What lies under each pixel centre.
@@ -49,40 +41,49 @@ pub enum Region {
     Free,
 }
 
-/// The top-left `size` of an image as a drawing surface of that size: imageproc skips
-/// pixels outside it.
-struct MapView<'a> {
-    img: &'a mut RgbImage,
-    size: (u32, u32),
+/// Where the picture's plane cuts an ellipsoid: `(p - centre)^T shape (p - centre) = 1` in
+/// the plane's (u, v) coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneEllipse {
+    pub centre: Vector2<f64>,
+    pub shape: Matrix2<f64>,
 }
 
-impl imageproc::drawing::Canvas for MapView<'_> {
-    type Pixel = Rgb<u8>;
-
-    fn dimensions(&self) -> (u32, u32) {
-        self.size
+/// The cut of `e` by the plane of `grid`, or `None` when the plane misses it. In 2-D the
+/// plane is the world's, and the cut is the ellipse itself.
+pub fn plane_section(e: &Ellipsoid, grid: &Grid, dim: usize) -> Option<PlaneEllipse> {
+    let (a, b) = grid.axes;
+    let mut origin = DVector::zeros(dim);
+    for k in 0..dim {
+        origin[k] = grid.origin[k];
     }
-
-    fn get_pixel(&self, x: u32, y: u32) -> Rgb<u8> {
-        *self.img.get_pixel(x, y)
-    }
-
-    fn draw_pixel(&mut self, x: u32, y: u32, colour: Rgb<u8>) {
-        self.img.put_pixel(x, y, colour);
-    }
+    // x = origin + u e_a + v e_b, with origin's a and b coordinates 0: Q(p) = p^T N p + 2 p.m + c.
+    origin[a] = 0.0;
+    origin[b] = 0.0;
+    let d = &origin - &e.center;
+    let md: DVector<f64> = &e.shape * &d;
+    let n = Matrix2::new(e.shape[(a, a)], e.shape[(a, b)], e.shape[(b, a)], e.shape[(b, b)]);
+    let m = Vector2::new(md[a], md[b]);
+    let c = d.dot(&md);
+    let centre = -n.try_inverse()? * m;
+    let level = 1.0 - (c + centre.dot(&m));
+    (level > 0.0 && level.is_finite()).then(|| PlaneEllipse { centre, shape: n / level })
 }
 
 pub struct Canvas {
+    /// The map's raster, `grid.width x grid.height`.
     pub img: RgbImage,
     pub grid: Grid,
     pub regions: Vec<Region>,
-    font: FontRef<'static>,
+    /// What is drawn over the raster, in its pixel coordinates.
+    pub overlay: Svg,
+    /// The workspace's and obstacles' cuts by the plane.
+    sections: Vec<PlaneEllipse>,
 }
 
 impl Canvas {
-    /// A `grid.width x grid.height` map with `extra_width` pixels of legend space on the right.
-    /// The image is at least `min_height` high, so a legend taller than the map fits.
-    pub fn new(world: &World, grid: &Grid, extra_width: u32, min_height: u32) -> Canvas {
+    /// A `grid.width x grid.height` map of `world`, white until painted.
+    pub fn new(world: &World, grid: &Grid) -> Canvas {
         let regions = (0..grid.len())
             .map(|i| {
                 let p = grid.pixel_centre(i);
@@ -96,8 +97,16 @@ impl Canvas {
                 }
             })
             .collect();
-        let img = RgbImage::from_pixel(grid.width + extra_width, grid.height.max(min_height), BACKGROUND);
-        Canvas { img, grid: *grid, regions, font: font() }
+        let workspace = Ellipsoid::new(
+            world.center0.clone(),
+            DMatrix::identity(world.dim, world.dim) / (world.radius0 * world.radius0),
+        );
+        let sections = std::iter::once(workspace)
+            .chain(world.obstacles.iter().map(|o| o.ellipsoid()))
+            .filter_map(|e| plane_section(&e, grid, world.dim))
+            .collect();
+        let img = RgbImage::from_pixel(grid.width, grid.height, BACKGROUND);
+        Canvas { img, grid: *grid, regions, overlay: Svg::new(), sections }
     }
 
     pub fn width(&self) -> u32 {
@@ -117,14 +126,18 @@ impl Canvas {
     /// narrow box, points far from the view lie ~1e9 pixels or more away, and the clipping
     /// of a line toward them must still land on the right pixel.
     pub fn to_px(&self, x: &[f64; 3]) -> (f64, f64) {
-        let g = &self.grid;
-        let u = (x[g.axes.0] - g.u_range.0) / (g.u_range.1 - g.u_range.0) * f64::from(g.width);
-        let v = (g.v_range.1 - x[g.axes.1]) / (g.v_range.1 - g.v_range.0) * f64::from(g.height);
-        (u, v)
+        self.plane_to_px(x[self.grid.axes.0], x[self.grid.axes.1])
     }
 
-    /// Paints every free pixel with `colour(i)`, obstacles filled, outside white, and the
-    /// edges of both in black.
+    fn plane_to_px(&self, u: f64, v: f64) -> (f64, f64) {
+        let g = &self.grid;
+        let px = (u - g.u_range.0) / (g.u_range.1 - g.u_range.0) * f64::from(g.width);
+        let py = (g.v_range.1 - v) / (g.v_range.1 - g.v_range.0) * f64::from(g.height);
+        (px, py)
+    }
+
+    /// Paints every free pixel with `colour(i)`, obstacles filled, outside white, and outlines
+    /// the obstacles and the workspace.
     pub fn paint(&mut self, colour: impl Fn(usize) -> Rgb<u8>) {
         let w = self.grid.width as usize;
         for i in 0..self.grid.len() {
@@ -135,130 +148,183 @@ impl Canvas {
             };
             self.img.put_pixel((i % w) as u32, (i / w) as u32, c);
         }
-        self.draw_edges();
+        let width = f64::from(self.unit()).max(1.0);
+        let runs: Vec<Vec<(f64, f64)>> =
+            self.sections.clone().iter().flat_map(|s| self.section_outline(s, width)).collect();
+        self.overlay.polylines(&runs, width, EDGE);
     }
 
-    /// Black where the region changes between neighbouring pixels, a little thicker on
-    /// large pictures.
-    fn draw_edges(&mut self) {
-        let (w, h) = (self.grid.width as usize, self.grid.height as usize);
-        let reach = (self.unit() / 1.5).round().max(1.0) as usize;
-        let mut edge = vec![false; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                let r = self.regions[y * w + x];
-                if x + 1 < w && self.regions[y * w + x + 1] != r
-                    || y + 1 < h && self.regions[(y + 1) * w + x] != r
-                {
-                    for dy in 0..reach.min(h - y) {
-                        for dx in 0..reach.min(w - x) {
-                            edge[(y + dy) * w + x + dx] = true;
-                        }
+    /// The visible part of a plane section's outline as runs of points, each chord within
+    /// 0.05 px of the curve: the parameter interval is halved only where the arc may reach
+    /// the view, so a box of 1e-12 around a point of the outline costs a few dozen levels,
+    /// not 1e13 chords.
+    fn section_outline(&self, s: &PlaneEllipse, margin: f64) -> Vec<Vec<(f64, f64)>> {
+        let eig = s.shape.symmetric_eigen();
+        let (l0, l1) = (eig.eigenvalues[0], eig.eigenvalues[1]);
+        if !(l0 > 0.0 && l1 > 0.0) {
+            return Vec::new();
+        }
+        let (r0, r1) = (1.0 / l0.sqrt(), 1.0 / l1.sqrt());
+        let (e0, e1) = (eig.eigenvectors.column(0).into_owned(), eig.eigenvectors.column(1).into_owned());
+        let at = |t: f64| {
+            let p = s.centre + e0 * (r0 * t.cos()) + e1 * (r1 * t.sin());
+            self.plane_to_px(p[0], p[1])
+        };
+        let g = &self.grid;
+        let px_per_unit = (f64::from(g.width) / (g.u_range.1 - g.u_range.0))
+            .max(f64::from(g.height) / (g.v_range.1 - g.v_range.0));
+        let radius_px = r0.max(r1) * px_per_unit;
+        let (lo, hi) = ((-margin, -margin), (f64::from(g.width) + margin, f64::from(g.height) + margin));
+        let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+        let mut open = false;
+        // Depth-first over the intervals, in order of t, so that chords that meet join a run.
+        let pieces = 64;
+        let mut stack: Vec<(f64, f64, u32)> = (0..pieces)
+            .rev()
+            .map(|k| {
+                let step = std::f64::consts::TAU / f64::from(pieces);
+                (f64::from(k) * step, f64::from(k + 1) * step, 0)
+            })
+            .collect();
+        while let Some((t0, t1, depth)) = stack.pop() {
+            let (a, b) = (at(t0), at(t1));
+            // The arc lies within its sagitta bound of the chord.
+            let sag = radius_px * (t1 - t0).powi(2) / 8.0;
+            let near = a.0.min(b.0) - sag <= hi.0
+                && a.0.max(b.0) + sag >= lo.0
+                && a.1.min(b.1) - sag <= hi.1
+                && a.1.max(b.1) + sag >= lo.1;
+            if !near {
+                open = false;
+                continue;
+            }
+            if sag > 0.05 && depth < 80 {
+                let mid = 0.5 * (t0 + t1);
+                stack.push((mid, t1, depth + 1));
+                stack.push((t0, mid, depth + 1));
+                continue;
+            }
+            match clip_segment(a, b, lo, hi) {
+                Some((p, q)) => {
+                    if !(open && p == a) {
+                        runs.push(vec![p]);
                     }
+                    runs.last_mut().expect("a run was opened").push(q);
+                    open = q == b;
                 }
+                None => open = false,
             }
         }
-        for (i, _) in edge.iter().enumerate().filter(|(_, e)| **e) {
-            self.img.put_pixel((i % w) as u32, (i / w) as u32, EDGE);
-        }
-    }
-
-    /// The map part of the image, left of the legend: overlays in world coordinates are
-    /// drawn on it, so they are clipped to the map and never spill into the legend.
-    fn map_view(&mut self) -> MapView<'_> {
-        MapView { size: (self.grid.width, self.grid.height), img: &mut self.img }
+        runs
     }
 
     /// Whether a marker reaching `reach` pixels from its centre `at` touches the map. Markers
-    /// wholly off it are skipped, so the drawing code only ever sees coordinates within a
-    /// marker's size of the map.
+    /// wholly off it are skipped, so the drawing only ever sees coordinates within a marker's
+    /// size of the map.
     fn touches_map(&self, at: (f64, f64), reach: f64) -> bool {
         let (w, h) = (f64::from(self.grid.width), f64::from(self.grid.height));
         at.0 + reach >= 0.0 && at.0 - reach <= w && at.1 + reach >= 0.0 && at.1 - reach <= h
     }
 
-    pub fn disc(&mut self, at: (f64, f64), radius: f32, fill: Rgb<u8>, outline: Rgb<u8>) {
-        let outer = (radius + self.unit()).round() as i32;
-        if !self.touches_map(at, f64::from(outer) + 1.0) {
-            return;
+    /// `marker` at pixel coordinates `at`, sized to the picture.
+    pub fn marker(&mut self, marker: Marker, at: (f64, f64)) {
+        let u = f64::from(self.unit());
+        if self.touches_map(at, 6.0 * u) {
+            marker.draw(&mut self.overlay, at, u);
         }
-        let c = (at.0.round() as i32, at.1.round() as i32);
-        let mut map = self.map_view();
-        draw_filled_circle_mut(&mut map, c, outer, outline);
-        draw_filled_circle_mut(&mut map, c, radius.round() as i32, fill);
     }
 
-    pub fn square(&mut self, at: (f64, f64), half: f32, fill: Rgb<u8>, outline: Rgb<u8>) {
-        let o = half + self.unit();
-        if !self.touches_map(at, f64::from(o) + 1.0) {
-            return;
-        }
-        let rect = |h: f32| {
-            let h = f64::from(h);
-            Rect::at((at.0 - h).round() as i32, (at.1 - h).round() as i32)
-                .of_size((2.0 * h).round().max(1.0) as u32, (2.0 * h).round().max(1.0) as u32)
-        };
-        let mut map = self.map_view();
-        draw_filled_rect_mut(&mut map, rect(o), outline);
-        draw_filled_rect_mut(&mut map, rect(half), fill);
-    }
-
-    /// A line `width` pixels wide, clipped to the map first: a segment toward a point far
-    /// off the map is drawn as its visible part, not walked pixel by pixel.
-    pub fn line(&mut self, a: (f64, f64), b: (f64, f64), width: f32, colour: Rgb<u8>) {
-        // The parallel strokes lie within width / 2 of the segment: clip to the map grown by
-        // a full width so every visible stroke pixel is kept.
-        let margin = f64::from(width) + 1.0;
+    /// A path through pixel coordinates, `width` wide, clipped to the map first: a segment
+    /// toward a point far off the map is drawn as its visible part.
+    pub fn path(&mut self, points: &[(f64, f64)], width: f64, colour: Rgb<u8>) {
+        let margin = width + 1.0;
         let (w, h) = (f64::from(self.grid.width), f64::from(self.grid.height));
-        let Some((a, b)) = clip_segment(a, b, (-margin, -margin), (w + margin, h + margin)) else {
-            return;
-        };
-        let (a, b) = ((a.0 as f32, a.1 as f32), (b.0 as f32, b.1 as f32));
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let len = (dx * dx + dy * dy).sqrt().max(1e-6);
-        let (nx, ny) = (-dy / len, dx / len);
-        let n = width.round().max(1.0) as i32;
-        let mut map = self.map_view();
-        for k in 0..n {
-            let off = k as f32 - (n - 1) as f32 / 2.0;
-            draw_line_segment_mut(
-                &mut map,
-                (a.0 + nx * off, a.1 + ny * off),
-                (b.0 + nx * off, b.1 + ny * off),
-                colour,
-            );
+        let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+        let mut open = false;
+        for seg in points.windows(2) {
+            match clip_segment(seg[0], seg[1], (-margin, -margin), (w + margin, h + margin)) {
+                Some((p, q)) => {
+                    if !(open && p == seg[0]) {
+                        runs.push(vec![p]);
+                    }
+                    runs.last_mut().expect("a run was opened").push(q);
+                    open = q == seg[1];
+                }
+                None => open = false,
+            }
         }
-    }
-
-    /// A filled rectangle in image coordinates, clipped to the image.
-    pub fn fill_rect(&mut self, x: i32, y: i32, width: u32, height: u32, colour: Rgb<u8>) {
-        if width > 0 && height > 0 {
-            draw_filled_rect_mut(&mut self.img, Rect::at(x, y).of_size(width, height), colour);
-        }
-    }
-
-    pub fn text(&mut self, x: i32, y: i32, size: f32, colour: Rgb<u8>, s: &str) {
-        draw_text_mut(&mut self.img, colour, x, y, PxScale::from(size), &self.font, s);
+        self.overlay.polylines(&runs, width, colour);
     }
 
     /// Font size for labels on this picture.
     pub fn font_size(&self) -> f32 {
         label_size(self.grid.height)
     }
+}
 
-    /// A legend in the space right of the map: a swatch and a label per entry.
-    pub fn legend(&mut self, title: &str, entries: &[(Rgb<u8>, String)]) {
-        let size = self.font_size();
-        let x0 = self.grid.width as i32 + (size * 0.8) as i32;
-        let mut y = (size * 0.8) as i32;
-        self.text(x0, y, size, EDGE, title);
-        y += (size * 1.6) as i32;
-        for (colour, label) in entries {
-            let s = size.round() as u32;
-            self.fill_rect(x0, y, s, s, EDGE);
-            self.fill_rect(x0 + 1, y + 1, s.saturating_sub(2), s.saturating_sub(2), *colour);
-            self.text(x0 + (size * 1.4) as i32, y - (size * 0.1) as i32, size, EDGE, label);
-            y += (size * 1.45) as i32;
+/// The markers drawn on maps and explained in legends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    /// The target, in the picture's plane: a white disc.
+    Target,
+    /// The target's projection onto the plane: a white disc with a black centre.
+    TargetProjection,
+    /// A stable spurious equilibrium, or an agent stalled there: a red square, as in the paper.
+    Minimum,
+    /// A trajectory's start: a small black dot.
+    Start,
+    /// A trajectory's end at the target: a small white disc.
+    Reached,
+    /// A trajectory's end in a collision: a black cross.
+    Collision,
+    /// A trajectory's end on the workspace boundary or at the step limit: a grey square.
+    Stopped,
+    /// A saddle: a white triangle.
+    Saddle,
+    /// An unstable equilibrium (a source): a white diamond.
+    Source,
+}
+
+impl Marker {
+    /// Draws the marker centred at `at`, `u` pixels to the picture's unit length.
+    pub fn draw(self, svg: &mut Svg, at: (f64, f64), u: f64) {
+        let (x, y) = at;
+        let white = Rgb([255, 255, 255]);
+        let outline = Some((EDGE, u));
+        match self {
+            Marker::Target => svg.circle(at, 4.0 * u, white, outline),
+            Marker::TargetProjection => {
+                svg.circle(at, 4.0 * u, white, outline);
+                svg.circle(at, 1.4 * u, EDGE, None);
+            }
+            Marker::Minimum => {
+                svg.rect(x - 3.5 * u, y - 3.5 * u, 7.0 * u, 7.0 * u, Some(super::colormap::MINIMUM), outline)
+            }
+            Marker::Start => svg.circle(at, 2.0 * u, EDGE, None),
+            Marker::Reached => svg.circle(at, 2.8 * u, white, outline),
+            Marker::Collision => {
+                let d = 3.5 * u;
+                svg.polylines(
+                    &[vec![(x - d, y - d), (x + d, y + d)], vec![(x - d, y + d), (x + d, y - d)]],
+                    1.8 * u,
+                    EDGE,
+                )
+            }
+            Marker::Stopped => {
+                svg.rect(x - 3.0 * u, y - 3.0 * u, 6.0 * u, 6.0 * u, Some(Rgb([150, 150, 150])), outline)
+            }
+            Marker::Saddle => {
+                let r = 4.5 * u;
+                svg.polygon(
+                    &[(x, y - r), (x + 0.87 * r, y + 0.5 * r), (x - 0.87 * r, y + 0.5 * r)],
+                    white,
+                    outline,
+                )
+            }
+            Marker::Source => {
+                let r = 4.5 * u;
+                svg.polygon(&[(x, y - r), (x + r, y), (x, y + r), (x - r, y)], white, outline)
+            }
         }
     }
 }

@@ -4,9 +4,11 @@
 use image::Rgb;
 use rayon::prelude::*;
 
-use super::axes::{round_ticks, tick_label, with_axes};
-use super::canvas::{Canvas, Region, label_size, legend_width};
-use super::colormap::{EDGE, MINIMUM, darken, quantile_range, viridis};
+use super::axes::{panel, round_ticks, tick_label};
+use super::canvas::{Canvas, Marker, Region};
+use super::colormap::{EDGE, darken, quantile_range, viridis};
+use super::legend::{Key, Legend};
+use super::svg::Figure;
 use crate::field::FieldSample;
 use crate::flow::{AgentResult, Outcome};
 
@@ -148,6 +150,8 @@ fn potential_ticks(samples: &[FieldSample]) -> Vec<(f64, String)> {
         .collect()
 }
 
+const CLIPPED_NOTE: &str = "triangles: values beyond the ends";
+
 /// Round ticks over `range`, as positions in [0, 1] and labels.
 fn range_ticks(range: (f64, f64)) -> Vec<(f64, String)> {
     let ticks = round_ticks(range);
@@ -155,63 +159,51 @@ fn range_ticks(range: (f64, f64)) -> Vec<(f64, String)> {
     ticks.into_iter().map(|v| ((v - range.0) / (range.1 - range.0), tick_label(v, step))).collect()
 }
 
-const CLIPPED_NOTE: &str = "values beyond the ends shown at the ends";
-
-/// A vertical colour bar in the legend space: `title` above it, `ticks` (positions in [0, 1]
-/// from the bottom, with labels), and a note below it when values beyond the range were
-/// drawn at its ends.
-pub fn colour_bar(canvas: &mut Canvas, title: &str, ticks: &[(f64, String)], clipped: bool) {
-    let size = canvas.font_size();
-    let x0 = canvas.width() + (size * 0.8) as u32;
-    let top = (size * 2.6) as u32;
-    let bar_h = (canvas.height() as f32 * 0.5) as u32;
-    let bar_w = (size * 1.2) as u32;
-    canvas.text(x0 as i32, (size * 0.8) as i32, size, EDGE, title);
-    for y in 0..bar_h {
-        let c = viridis(1.0 - f64::from(y) / f64::from(bar_h.max(1)));
-        canvas.fill_rect(x0 as i32, (top + y) as i32, bar_w, 1, c);
-    }
-    let label_x = (x0 + bar_w) as i32 + (size * 0.5) as i32;
-    for (t, label) in ticks {
-        let y = top as i32 + ((1.0 - t) * f64::from(bar_h)).round() as i32;
-        canvas.fill_rect((x0 + bar_w) as i32, y, (size * 0.3) as u32, 1, EDGE);
-        canvas.text(label_x, y - (size * 0.55) as i32, size, EDGE, label);
-    }
-    if clipped {
-        let y = (top + bar_h) as i32 + (size * 0.4) as i32;
-        canvas.text(x0 as i32, y, size * 0.85, EDGE, CLIPPED_NOTE);
-    }
+/// The colour bar's height: half the map's, and room for a few labels on tiny maps.
+fn bar_height(canvas: &Canvas) -> f64 {
+    (0.5 * f64::from(canvas.height())).max(4.0 * f64::from(canvas.font_size()))
 }
 
-/// Paths over the picture, each ending in a marker for its outcome: a white disc
-/// (converged), a red square (stalled, as in the paper), a black cross (obstacle), a grey
-/// diamond-ish square (boundary, step limit).
-pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResult)]) {
-    let u = canvas.unit();
+/// Paths over the picture, each ending in a marker for its outcome; returns the legend's
+/// entries for the markers drawn.
+pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResult)]) -> Vec<(Key, String)> {
+    let u = f64::from(canvas.unit());
     for (path, _) in paths {
         let px: Vec<(f64, f64)> = path.iter().map(|p| canvas.to_px(p)).collect();
-        for seg in px.windows(2) {
-            canvas.line(seg[0], seg[1], 3.0 * u, EDGE);
-        }
-        for seg in px.windows(2) {
-            canvas.line(seg[0], seg[1], 1.2 * u, Rgb([255, 255, 255]));
-        }
+        // A white line edged in black reads over any colour of the map.
+        canvas.path(&px, 3.0 * u, EDGE);
+        canvas.path(&px, 1.2 * u, Rgb([255, 255, 255]));
     }
+    let mut ends = Vec::new();
     for (path, r) in paths {
         let Some(start) = path.first() else { continue };
-        canvas.disc(canvas.to_px(start), 1.8 * u, EDGE, EDGE);
-        let end = canvas.to_px(&r.position);
-        match r.outcome {
-            Outcome::Converged => canvas.disc(end, 2.5 * u, Rgb([255, 255, 255]), EDGE),
-            Outcome::Stalled => canvas.square(end, 3.0 * u, MINIMUM, EDGE),
-            Outcome::Obstacle => {
-                let d = f64::from(3.0 * u);
-                canvas.line((end.0 - d, end.1 - d), (end.0 + d, end.1 + d), 1.5 * u, EDGE);
-                canvas.line((end.0 - d, end.1 + d), (end.0 + d, end.1 - d), 1.5 * u, EDGE);
-            }
-            _ => canvas.square(end, 2.5 * u, Rgb([150, 150, 150]), EDGE),
+        canvas.marker(Marker::Start, canvas.to_px(start));
+        let end = match r.outcome {
+            Outcome::Converged => Marker::Reached,
+            Outcome::Stalled => Marker::Minimum,
+            Outcome::Obstacle => Marker::Collision,
+            _ => Marker::Stopped,
+        };
+        canvas.marker(end, canvas.to_px(&r.position));
+        if !ends.contains(&end) {
+            ends.push(end);
         }
     }
+    if paths.is_empty() {
+        return Vec::new();
+    }
+    let mut entries = vec![(Key::Marker(Marker::Start), "black dot: a trajectory's start".to_string())];
+    for (m, meaning) in [
+        (Marker::Reached, "small white disc: reached the target"),
+        (Marker::Minimum, "red square: stalled"),
+        (Marker::Collision, "black cross: collided with an obstacle"),
+        (Marker::Stopped, "grey square: left the workspace or ran out of steps"),
+    ] {
+        if ends.contains(&m) {
+            entries.push((Key::Marker(m), meaning.to_string()));
+        }
+    }
+    entries
 }
 
 /// The field picture of a world: streaks coloured by log10 |g| (or ln phi_k with level sets
@@ -224,7 +216,7 @@ pub fn field_picture(
     potential: bool,
     paths: &[(Vec<[f64; 3]>, AgentResult)],
     title: &str,
-) -> image::RgbImage {
+) -> Figure {
     field_picture_in(world, grid, samples, potential, paths, title, colour_range(samples, potential))
 }
 
@@ -237,34 +229,31 @@ pub fn field_picture_in(
     paths: &[(Vec<[f64; 3]>, AgentResult)],
     title: &str,
     range: (f64, f64),
-) -> image::RgbImage {
-    let size = label_size(grid.height);
-    let quantity = if potential { "ln phi_k, coloured by its quantile" } else { "log10 |g|" };
-    let (in_plane, meaning) = super::target_marker(world, grid);
-    // The bar's labels stand right of a bar 1.2 sizes wide.
-    let width = legend_width(
-        size,
-        title,
-        [quantity, "\u{2212}0.000e\u{2212}00 (100%)  ", meaning.as_str(), CLIPPED_NOTE],
-    )
-    .max((3.0 * size) as u32);
-    let mut canvas = Canvas::new(world, grid, width, 0);
-    let (ticks, clipped) = if potential {
+) -> Figure {
+    let mut canvas = Canvas::new(world, grid);
+    let mut legend = Legend::new(canvas.font_size(), canvas.unit());
+    let height = bar_height(&canvas);
+    if potential {
         paint_potential(&mut canvas, samples);
-        (potential_ticks(samples), false)
+        legend.line("ln phi_k, coloured by its quantile");
+        legend.line("over the free space; level sets");
+        legend.line("at every 1/16 of it");
+        legend.vertical_bar(&viridis, height, &potential_ticks(samples), (false, false));
     } else {
         paint_field(&mut canvas, samples, range);
         let values = coloured_values(samples, false);
-        (range_ticks(range), values.iter().any(|v| v.is_finite() && (*v < range.0 || *v > range.1)))
-    };
-    draw_trajectories(&mut canvas, paths);
-    super::draw_target(&mut canvas, world);
-    colour_bar(&mut canvas, quantity, &ticks, clipped);
-    let y = (canvas.height() as f32 * 0.5 + size * 4.5) as i32;
-    let x = canvas.width() as i32 + (size * 0.8) as i32;
-    canvas.text(x, y, size, EDGE, title);
-    if !in_plane {
-        canvas.text(x, y + (size * 1.5) as i32, size, EDGE, &meaning);
+        let below = values.iter().any(|v| v.is_finite() && *v < range.0);
+        let above = values.iter().any(|v| v.is_finite() && *v > range.1);
+        legend.line("log10 |g|");
+        legend.vertical_bar(&viridis, height, &range_ticks(range), (below, above));
+        if below || above {
+            legend.line(CLIPPED_NOTE);
+        }
     }
-    with_axes(&canvas.img, grid)
+    let ends = draw_trajectories(&mut canvas, paths);
+    let (marker, meaning) = super::draw_target(&mut canvas, world);
+    legend.space(0.4);
+    legend.entry(Key::Marker(marker), &meaning);
+    legend.entries(&ends);
+    panel(&canvas, &legend, title)
 }

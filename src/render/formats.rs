@@ -122,28 +122,3 @@ pub fn write_figure(
         }
     }
 }
-
-/// Stages a raster picture at `path` (declared before) in the format its extension names:
-/// PNG as it is; SVG and PDF embed that PNG at its own size (pixels kept sharp), so a map
-/// goes into a vector document as computed.
-pub fn write_raster_figure(
-    outputs: &mut OutputSet,
-    path: &Path,
-    img: &image::RgbImage,
-    record: &serde_json::Value,
-) -> Result<()> {
-    use base64::Engine;
-    let format = Format::of("the picture", path)?;
-    if format == Format::Png {
-        return outputs.write_png(path, img, record);
-    }
-    let mut png = Vec::new();
-    crate::output::encode_png(&mut png, img, record)
-        .map_err(|e| Error::Internal(format!("encoding the picture: {e}")))?;
-    let (w, h) = (img.width(), img.height());
-    let svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<image width=\"{w}\" height=\"{h}\" style=\"image-rendering:pixelated\" href=\"data:image/png;base64,{}\"/>\n</svg>\n",
-        base64::engine::general_purpose::STANDARD.encode(&png)
-    );
-    write_figure(outputs, path, &svg, record)
-}

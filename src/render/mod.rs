@@ -1,5 +1,6 @@
 //! Pictures: colour maps, the canvas with its overlays, basin maps, field pictures and
-//! trajectories, and side-by-side figures.
+//! trajectories, and side-by-side figures, all drawn through one layer (`svg`) and written
+//! as PNG, SVG or PDF (`formats`).
 
 pub mod axes;
 pub mod basin;
@@ -7,8 +8,8 @@ pub mod canvas;
 pub mod colormap;
 pub mod field;
 pub mod formats;
-
-use image::RgbImage;
+pub mod legend;
+pub mod svg;
 
 use crate::basin::Grid;
 use crate::consts::{DEFAULT_EPS, DEFAULT_ETA};
@@ -67,18 +68,14 @@ pub fn target_marker(world: &World, grid: &Grid) -> (bool, String) {
 }
 
 /// Draws the target: a white disc where it lies in the picture's plane, else its projection
-/// as a white disc with a black centre. Returns what the marker means.
-pub fn draw_target(canvas: &mut canvas::Canvas, world: &World) -> String {
+/// as a white disc with a black centre. Returns the marker and what it means.
+pub fn draw_target(canvas: &mut canvas::Canvas, world: &World) -> (canvas::Marker, String) {
     let mut target = [0.0; 3];
     target[..world.dim].copy_from_slice(world.target.as_slice());
     let (in_plane, meaning) = target_marker(world, &canvas.grid);
-    let u = canvas.unit();
-    let at = canvas.to_px(&target);
-    canvas.disc(at, 3.5 * u, image::Rgb([255, 255, 255]), colormap::EDGE);
-    if !in_plane {
-        canvas.disc(at, 1.2 * u, colormap::EDGE, colormap::EDGE);
-    }
-    meaning
+    let marker = if in_plane { canvas::Marker::Target } else { canvas::Marker::TargetProjection };
+    canvas.marker(marker, canvas.to_px(&target));
+    (marker, meaning)
 }
 
 /// How far the target lies off the picture's plane (0 in 2-D).
@@ -91,35 +88,27 @@ pub fn target_offset(world: &World, grid: &Grid) -> f64 {
 
 /// Panels side by side in a grid of `columns`, on white, each lettered (a), (b), ... above
 /// its top-left corner, in reading order.
-pub fn compose(panels: &[RgbImage], columns: usize) -> RgbImage {
-    use imageproc::drawing::draw_text_mut;
-    let gap = 8u32;
-    let cell_w = panels.iter().map(|p| p.width()).max().unwrap_or(1);
-    let cell_h = panels.iter().map(|p| p.height()).max().unwrap_or(1);
-    let letter = (cell_h as f32 / 24.0).clamp(14.0, 48.0);
-    let band = (letter * 1.4).ceil() as u32;
-    let rows = panels.len().div_ceil(columns.max(1)) as u32;
-    let cols = columns.min(panels.len()).max(1) as u32;
-    let mut out = RgbImage::from_pixel(
-        cols * cell_w + (cols + 1) * gap,
-        rows * (cell_h + band) + (rows + 1) * gap,
-        image::Rgb([255, 255, 255]),
-    );
-    let font = canvas::font();
+pub fn compose(panels: &[svg::Figure], columns: usize) -> svg::Figure {
+    let gap = 8.0;
+    let cell_w = panels.iter().map(|p| p.width).max().unwrap_or(1);
+    let cell_h = panels.iter().map(|p| p.height).max().unwrap_or(1);
+    let letter = (f64::from(cell_h) / 24.0).clamp(14.0, 48.0);
+    let band = (letter * 1.4).ceil();
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns) as f64;
+    let cols = columns.min(panels.len()).max(1) as f64;
+    let (cw, ch) = (f64::from(cell_w), f64::from(cell_h));
+    let mut drawing = svg::Svg::new();
     for (k, p) in panels.iter().enumerate() {
-        let (c, r) = ((k % columns) as u32, (k / columns) as u32);
-        let (x, y) = (gap + c * (cell_w + gap), gap + r * (cell_h + band + gap));
+        let (c, r) = ((k % columns) as f64, (k / columns) as f64);
+        let (x, y) = (gap + c * (cw + gap), gap + r * (ch + band + gap));
         let name = format!("({})", char::from(b'a' + (k % 26) as u8));
-        draw_text_mut(
-            &mut out,
-            colormap::EDGE,
-            x as i32,
-            y as i32,
-            ab_glyph::PxScale::from(letter),
-            &font,
-            &name,
-        );
-        image::imageops::overlay(&mut out, p, i64::from(x), i64::from(y + band));
+        drawing.text(x, y + letter, letter, svg::Anchor::Start, colormap::EDGE, &name);
+        drawing.translated(x, y + band, &p.drawing);
     }
-    out
+    svg::Figure {
+        width: (cols * cw + (cols + 1.0) * gap) as u32,
+        height: (rows * (ch + band) + (rows + 1.0) * gap) as u32,
+        drawing,
+    }
 }

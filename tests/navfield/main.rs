@@ -6,6 +6,7 @@ mod common;
 mod determinism;
 mod extremes;
 mod field;
+mod figures;
 mod flow;
 mod geometry;
 #[cfg(feature = "gpu")]

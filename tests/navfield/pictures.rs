@@ -70,7 +70,7 @@ fn a_flat_obstacle_gives_navigation_exactly_one_spurious_attractor_behind_it() {
 fn known_pixels_have_their_class_colours() {
     let world = load("worlds/flat.toml");
     let m = map(&world, FieldKind::Navigation, 10.0, 120);
-    let img = basin_picture(&world, &m, "test");
+    let img = basin_picture(&world, &m, "test").raster().unwrap();
     // The map keeps its resolution at the top left; the legend sits to its right (the
     // picture grows below the map where the legend is the taller).
     assert!(img.height() >= 120);
@@ -147,9 +147,9 @@ fn draw_all(world: &World, grid: Grid) -> Vec<image::RgbImage> {
         .into_iter()
         .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
         .collect();
-    let mut out = vec![basin_picture(world, &map, "basin")];
+    let mut out = vec![basin_picture(world, &map, "basin").raster().unwrap()];
     for potential in [false, true] {
-        out.push(field_picture(world, &grid, &samples, potential, &paths, "field"));
+        out.push(field_picture(world, &grid, &samples, potential, &paths, "field").raster().unwrap());
     }
     // The map, with the legend beside it (and below it where the legend is the taller).
     for img in &out {
@@ -520,7 +520,7 @@ fn maps_have_world_coordinate_axes_with_round_ticks() {
     assert_eq!(tick_label(-1e-17, 0.1), "0.0");
     let world = load("worlds/flat.toml");
     let m = map(&world, FieldKind::Navigation, 10.0, 80);
-    let img = basin_picture(&world, &m, "test");
+    let img = basin_picture(&world, &m, "test").raster().unwrap();
     let f = frame(&m.grid);
     assert!(f.left > 0 && f.bottom > 0);
     // The frame: black just outside the map on all four sides, the map inside.
@@ -538,21 +538,34 @@ fn maps_have_world_coordinate_axes_with_round_ticks() {
 #[test]
 fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
     use navfield::render::axes::frame;
+    const N: u32 = 160;
     let world = load("worlds/eight.toml");
-    let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, 96, 96).unwrap();
+    let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, N, N).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let samples = CpuBackend::default().raster(&Scene::from_world(&world), &field, &grid).unwrap();
-    let img = field_picture(&world, &grid, &samples, true, &[], "potential");
+    let img = field_picture(&world, &grid, &samples, true, &[], "potential").raster().unwrap();
     let f = frame(&grid);
     // Viridis' luminance rises with its parameter: by quantile, the free pixels spread over
     // the whole scale (a linear scale of ln phi_k, near 0 almost everywhere, drew most of
-    // them in one yellow).
+    // them in one yellow). Pixels next to an outline, drawn over the map, are left out.
+    let inner = |i: usize| {
+        let (c, r) = ((i % N as usize) as i64, (i / N as usize) as i64);
+        (-1..=1).all(|dr| {
+            (-1..=1).all(|dc| {
+                let (cc, rr) = (c + dc, r + dr);
+                (0..N as i64).contains(&cc)
+                    && (0..N as i64).contains(&rr)
+                    && samples[(rr * N as i64 + cc) as usize].free
+            })
+        })
+    };
     let mut luma: Vec<f64> = samples
         .iter()
         .enumerate()
-        .filter(|(_, s)| s.free)
+        .filter(|(i, _)| inner(*i))
         .map(|(i, _)| {
-            let Rgb([r, g, b]) = *img.get_pixel(f.left + (i % 96) as u32, f.top + (i / 96) as u32);
+            let Rgb([r, g, b]) =
+                *img.get_pixel(f.left + (i % N as usize) as u32, f.top + (i / N as usize) as u32);
             0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b)
         })
         .collect();
