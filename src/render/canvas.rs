@@ -4,7 +4,7 @@
 //! plane cuts them, trajectories and markers. Text is measured in the embedded DejaVu Sans,
 //! the one font every figure uses.
 
-use ab_glyph::{Font, FontRef, PxScale};
+use ab_glyph::{Font, FontRef, ScaleFont};
 use image::{Rgb, RgbImage};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
@@ -25,12 +25,21 @@ pub fn label_size(height: u32) -> f32 {
 }
 
 /// The width of `s` in the embedded font at font size `size` (the em, as SVG's `font-size`
-/// means it; ab_glyph's scale is the ascent-to-descent height), in pixels.
+/// means it), in pixels: the glyphs' advances with kerning, as a text layout places them.
 pub fn text_width(size: f32, s: &str) -> f32 {
     let font = font();
-    let em = font.units_per_em().unwrap_or(2048.0);
-    let scale = PxScale::from(size * font.height_unscaled() / em);
-    imageproc::drawing::text_size(scale, &font, s).0 as f32
+    let scaled = font.as_scaled(size * font.height_unscaled() / font.units_per_em().unwrap_or(2048.0));
+    let mut width = 0.0;
+    let mut previous = None;
+    for c in s.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = previous {
+            width += scaled.kern(p, id);
+        }
+        width += scaled.h_advance(id);
+        previous = Some(id);
+    }
+    width
 }
 
 /// What lies under each pixel centre.
