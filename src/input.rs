@@ -18,6 +18,19 @@ pub fn read_text(path: &Path) -> Result<String> {
 /// Reads the whole of `path` as UTF-8 text, refusing it once it passes `limit` bytes. The
 /// read itself stops there, so an endless input costs `limit` bytes, not all memory.
 pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
+    let bytes = read_bytes_limited(path, limit)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..offset].iter().filter(|&&b| b == b'\n').count() + 1;
+        Error::Input(format!(
+            "{}: not UTF-8 text (line {line}, byte offset {offset}); world and starts files are text",
+            path.display()
+        ))
+    })
+}
+
+/// Reads the whole of `path` as bytes, refusing it once it passes `limit` bytes.
+pub fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut bytes = Vec::new();
     file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| Error::io(path, e))?;
@@ -28,14 +41,7 @@ pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
             human_size(limit)
         )));
     }
-    String::from_utf8(bytes).map_err(|e| {
-        let offset = e.utf8_error().valid_up_to();
-        let line = e.as_bytes()[..offset].iter().filter(|&&b| b == b'\n').count() + 1;
-        Error::Input(format!(
-            "{}: not UTF-8 text (line {line}, byte offset {offset}); world and starts files are text",
-            path.display()
-        ))
-    })
+    Ok(bytes)
 }
 
 fn human_size(bytes: u64) -> String {

@@ -41,3 +41,48 @@ pub fn parse_starts(text: &str, source: &str, dim: usize) -> Result<Vec<Vec<f64>
     }
     Ok(starts)
 }
+
+/// Reads points of a `dim`-D world from `path`: a `.npy` file holding an N x `dim` array of
+/// f64 (C or Fortran order), or else CSV as `read_starts` reads it. Errors name the file.
+pub fn read_points(path: &Path, dim: usize) -> Result<Vec<Vec<f64>>> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy")) {
+        let bytes = crate::input::read_bytes_limited(path, crate::input::MAX_INPUT_BYTES)?;
+        parse_npy_points(&bytes, &path.display().to_string(), dim)
+    } else {
+        read_starts(path, dim)
+    }
+}
+
+/// Parses an N x `dim` f64 `.npy` array into points; `source` names it in errors.
+pub fn parse_npy_points(bytes: &[u8], source: &str, dim: usize) -> Result<Vec<Vec<f64>>> {
+    let bad = |msg: String| Error::Input(format!("{source}: {msg}"));
+    let npy = npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not a .npy file: {e}")))?;
+    let shape = npy.shape().to_vec();
+    let order = npy.order();
+    if shape.len() != 2 || shape[1] != dim as u64 || shape[0] == 0 {
+        return Err(bad(format!(
+            "expected an N x {dim} array (N >= 1) for a {dim}-D world, found shape {shape:?}"
+        )));
+    }
+    let dtype = npy.dtype().descr();
+    let data = npy
+        .data::<f64>()
+        .map_err(|_| bad(format!("expected float64 values, found dtype {dtype}")))?
+        .collect::<std::io::Result<Vec<f64>>>()
+        .map_err(|e| bad(format!("cannot read the values: {e}")))?;
+    let rows = shape[0] as usize;
+    let at = |i: usize, d: usize| match order {
+        npyz::Order::C => data[i * dim + d],
+        npyz::Order::Fortran => data[d * rows + i],
+    };
+    (0..rows)
+        .map(|i| {
+            let p: Vec<f64> = (0..dim).map(|d| at(i, d)).collect();
+            if p.iter().all(|v| v.is_finite()) {
+                Ok(p)
+            } else {
+                Err(bad(format!("row {i}: not {dim} finite numbers")))
+            }
+        })
+        .collect()
+}

@@ -7,6 +7,7 @@ mod bench;
 mod check;
 mod demo;
 mod devices;
+mod eval;
 mod field;
 mod peak;
 mod random;
@@ -36,6 +37,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Basin(basin::BasinArgs),
     Field(field::FieldArgs),
+    Eval(eval::EvalArgs),
     Demo(demo::DemoArgs),
     Random(random::RandomArgs),
     Sweep(sweep::SweepArgs),
@@ -115,6 +117,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Simulate(a) => simulate::run(a),
         Command::Basin(a) => basin::run(a),
         Command::Field(a) => field::run(a),
+        Command::Eval(a) => eval::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Random(a) => random::run(a),
         Command::Sweep(a) => sweep::run(a),
