@@ -12,6 +12,7 @@
 pub mod basin;
 pub mod consts;
 pub mod engine;
+pub mod equilibria;
 pub mod error;
 pub mod eval;
 pub mod field;

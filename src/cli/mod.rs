@@ -7,6 +7,7 @@ mod bench;
 mod check;
 mod demo;
 mod devices;
+mod equilibria;
 mod eval;
 mod field;
 mod peak;
@@ -38,6 +39,7 @@ enum Command {
     Basin(basin::BasinArgs),
     Field(field::FieldArgs),
     Eval(eval::EvalArgs),
+    Equilibria(equilibria::EquilibriaArgs),
     Demo(demo::DemoArgs),
     Random(random::RandomArgs),
     Sweep(sweep::SweepArgs),
@@ -118,6 +120,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Basin(a) => basin::run(a),
         Command::Field(a) => field::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Equilibria(a) => equilibria::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Random(a) => random::run(a),
         Command::Sweep(a) => sweep::run(a),

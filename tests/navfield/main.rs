@@ -4,6 +4,7 @@ mod check_command;
 mod cli;
 mod common;
 mod determinism;
+mod equilibria;
 mod eval;
 mod extremes;
 mod field;

@@ -1,0 +1,540 @@
+//! Every equilibrium of a field in free space, located by Newton's method and classified by
+//! the Jacobian's eigenvalues (`navfield equilibria`).
+//!
+//! In free space `P > 0`, so the zeros of `g = P h` are the zeros of `h`, which stays finite
+//! where `P` overflows; Newton's method runs on `h` with its analytic Jacobian (`jacobian`).
+//! At a zero, `grad g = P grad h`: the eigenvalues of `grad h` have the signs of those of
+//! `grad g`, and decide the type.
+//!
+//! Seeds come from a grid over the workspace, rings around every obstacle and inside the
+//! workspace boundary, the target, and any extra points (the stall clusters of a coarse basin
+//! map, `basin_seed_map`). Each seed is driven to a zero of `h` by Levenberg–Marquardt steps,
+//! which are Newton steps near a zero and gradient steps on `|h|^2` far from one, so rough seeds
+//! converge; a step is taken only when it stays in free space and lowers `|h|`.
+//!
+//! Completeness: where the field points into the free space on every boundary (both fields
+//! with the outer barrier), Poincaré–Hopf gives `sum (-1)^u = chi`, the Euler characteristic of
+//! the free space (`1 - m` in 2-D, `1 + m` in 3-D, `m` obstacles), `u` the number of
+//! eigenvalues with positive real part. A different sum means an equilibrium was missed.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use rayon::prelude::*;
+use serde_json::{Value, json};
+
+use crate::basin::{BasinMap, Grid};
+use crate::engine::Backend;
+use crate::error::{Error, Result};
+use crate::field::{Field, Scene};
+use crate::flow::{FlowParams, in_free_space};
+use crate::jacobian::field_jacobian;
+use crate::world::World;
+
+/// The type of an equilibrium of `x' = g(x)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Kind {
+    StableNode,
+    StableFocus,
+    /// Some eigenvalues with positive and some with negative real part; `u` says how many
+    /// unstable directions (in 3-D, 1 or 2).
+    Saddle,
+    UnstableNode,
+    UnstableFocus,
+    /// An eigenvalue with zero real part (to rounding): a bifurcation point, whose index the
+    /// eigenvalues do not decide.
+    Degenerate,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::StableNode => "stable node",
+            Kind::StableFocus => "stable focus",
+            Kind::Saddle => "saddle",
+            Kind::UnstableNode => "unstable node",
+            Kind::UnstableFocus => "unstable focus",
+            Kind::Degenerate => "degenerate",
+        }
+    }
+
+    pub fn is_stable(self) -> bool {
+        matches!(self, Kind::StableNode | Kind::StableFocus)
+    }
+}
+
+/// One equilibrium.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Equilibrium {
+    /// Padded to 3-D; accurate to about 1e-9 (the last Newton step was below `STEP_TOL`
+    /// times the workspace radius, and Newton's error after it is of the order of its square).
+    pub position: [f64; 3],
+    /// The target `x*`, the equilibrium every start should reach.
+    pub target: bool,
+    pub kind: Kind,
+    /// The number of eigenvalues with positive real part: unstable directions.
+    pub unstable: usize,
+    /// Eigenvalues of `grad h`, in decreasing order of real part.
+    pub eigenvalues_h: Vec<Complex<f64>>,
+    /// `ln P` there: the eigenvalues of `grad g` are `P` times those of `grad h`.
+    pub log_p: f64,
+    /// `|h|` there.
+    pub residual: f64,
+}
+
+impl Equilibrium {
+    /// Eigenvalues of `grad g = P grad h`, where `P` is a finite f64.
+    pub fn eigenvalues_g(&self) -> Option<Vec<Complex<f64>>> {
+        let p = self.log_p.exp();
+        (p.is_finite() && p > 0.0).then(|| self.eigenvalues_h.iter().map(|l| l * p).collect())
+    }
+}
+
+/// Where the seeds came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SeedCounts {
+    pub grid: usize,
+    pub rings: usize,
+    pub extra: usize,
+}
+
+impl SeedCounts {
+    pub fn total(&self) -> usize {
+        self.grid + self.rings + self.extra + 1
+    }
+}
+
+/// The Poincaré–Hopf check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Completeness {
+    /// `sum (-1)^u` over the equilibria found (degenerate ones excluded).
+    pub signed_count: i64,
+    /// The Euler characteristic of the free space, where the identity applies.
+    pub expected: Option<i64>,
+    /// Why the identity does not apply, or what weakens it.
+    pub note: Option<String>,
+}
+
+impl Completeness {
+    /// Whether the count equals its expected value; `None` where the identity need not hold.
+    pub fn holds(&self) -> Option<bool> {
+        self.expected.map(|e| e == self.signed_count)
+    }
+}
+
+/// Every equilibrium found, with what the search did.
+#[derive(Clone, Debug)]
+pub struct EquilibriumSet {
+    pub dim: usize,
+    pub field: Field,
+    pub obstacles: usize,
+    /// The target first, then stable spurious equilibria, saddles (by `u`), unstable and
+    /// degenerate ones; within a type, by distance to the target.
+    pub equilibria: Vec<Equilibrium>,
+    pub seeds: SeedCounts,
+    /// Seeds whose Newton iteration converged to a zero in free space.
+    pub converged: usize,
+    pub check: Completeness,
+    pub wall_seconds: f64,
+}
+
+/// How densely to seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchOptions {
+    /// Grid points per side over the workspace's bounding box.
+    pub grid: usize,
+    /// More seeds (padded to 3-D), e.g. stall clusters of a basin map.
+    pub extra_seeds: Vec<[f64; 3]>,
+}
+
+impl SearchOptions {
+    /// The grid `navfield equilibria` uses: 48 per side in 2-D, 16 in 3-D, besides the rings.
+    pub fn for_dim(dim: usize) -> SearchOptions {
+        SearchOptions { grid: if dim == 2 { 48 } else { 16 }, extra_seeds: Vec::new() }
+    }
+}
+
+/// A Newton step shorter than this times the workspace radius ends the iteration.
+const STEP_TOL: f64 = 1e-11;
+/// Zeros closer than this times the workspace radius are one equilibrium.
+const SAME_TOL: f64 = 1e-7;
+/// Levenberg–Marquardt iterations per seed, at most.
+const MAX_ITERATIONS: usize = 200;
+/// Damping beyond this means no step lowers `|h|`: a local minimum of `|h|` that is no zero.
+const MAX_DAMPING: f64 = 1e12;
+/// An eigenvalue whose real part is below this times the largest modulus counts as zero.
+const ZERO_EIGENVALUE: f64 = 1e-10;
+/// Rings around each obstacle, as multiples of its size, crowded near its surface: equilibria
+/// sit close to it for large k, and in the narrow gaps between nearly touching obstacles.
+const RING_SCALES: [f64; 8] = [1.0002, 1.001, 1.003, 1.01, 1.03, 1.1, 1.3, 1.7];
+/// Rings inside the workspace boundary, as fractions of its radius.
+const BOUNDARY_SCALES: [f64; 2] = [0.9, 0.98];
+/// Directions per ring: around a circle in 2-D, on a sphere in 3-D.
+const RING_DIRECTIONS_2D: usize = 64;
+const RING_DIRECTIONS_3D: usize = 96;
+/// The most grid seeds a search takes: about a second of Newton iterations per million.
+const MAX_GRID_SEEDS: u64 = 10_000_000;
+/// A basin-map stall cluster names the stable equilibrium within this many step sizes.
+pub const MATCH_ETAS: f64 = 5.0;
+
+fn is_free(x: &[f64], scene: &Scene) -> bool {
+    match *x {
+        [a, b] => in_free_space(&[a, b], scene),
+        [a, b, c] => in_free_space(&[a, b, c], scene),
+        _ => false,
+    }
+}
+
+/// `h`, `grad h` and `ln P` at a free point.
+fn h_and_jacobian(x: &[f64], scene: &Scene, field: &Field) -> (DVector<f64>, DMatrix<f64>, f64) {
+    fn pack<const N: usize>(fj: crate::jacobian::FactoredJacobian<N>) -> (DVector<f64>, DMatrix<f64>, f64) {
+        (DVector::from_column_slice(&fj.h), DMatrix::from_fn(N, N, |i, k| fj.jh[i][k]), fj.log_p)
+    }
+    match *x {
+        [a, b] => pack(field_jacobian(&[a, b], scene, field)),
+        [a, b, c] => pack(field_jacobian(&[a, b, c], scene, field)),
+        _ => unreachable!("scenes are 2-D or 3-D"),
+    }
+}
+
+/// Drives `x0` to a zero of `h` in free space, or `None` when the iteration leaves no way
+/// down (`|h|` has a local minimum that is no zero) or runs out of iterations.
+pub fn newton(x0: &[f64], scene: &Scene, field: &Field) -> Option<Vec<f64>> {
+    if !is_free(x0, scene) {
+        return None;
+    }
+    let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
+    let mut x = DVector::from_column_slice(x0);
+    let (mut h, mut j, _) = h_and_jacobian(x.as_slice(), scene, field);
+    let mut damping = 1e-3;
+    for _ in 0..MAX_ITERATIONS {
+        if let Some(inv) = j.clone().try_inverse() {
+            let step = -(inv * &h);
+            if step.norm() < tol {
+                let x1 = &x + step;
+                return is_free(x1.as_slice(), scene).then(|| x1.as_slice().to_vec());
+            }
+        }
+        let jtj = j.transpose() * &j;
+        let grad = j.transpose() * &h;
+        let floor = 1e-12 * jtj.diagonal().max();
+        let r = h.norm();
+        loop {
+            let mut a = jtj.clone();
+            for i in 0..a.nrows() {
+                a[(i, i)] += damping * jtj[(i, i)].max(floor);
+            }
+            let step = a.cholesky().map(|c| -c.solve(&grad));
+            if let Some(step) = step {
+                let x1 = &x + step;
+                if is_free(x1.as_slice(), scene) {
+                    let (h1, j1, _) = h_and_jacobian(x1.as_slice(), scene, field);
+                    if h1.norm() < r {
+                        (x, h, j) = (x1, h1, j1);
+                        damping = (damping * 0.1).max(1e-12);
+                        break;
+                    }
+                }
+            }
+            damping *= 10.0;
+            if damping > MAX_DAMPING {
+                return None;
+            }
+        }
+    }
+    None
+}
+
+/// Type and number of unstable directions from the eigenvalues of the Jacobian.
+pub fn classify(eigenvalues: &[Complex<f64>]) -> (Kind, usize) {
+    let scale = eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let zero = ZERO_EIGENVALUE * scale;
+    let unstable = eigenvalues.iter().filter(|l| l.re > zero).count();
+    if scale == 0.0 || eigenvalues.iter().any(|l| l.re.abs() <= zero) {
+        return (Kind::Degenerate, unstable);
+    }
+    let rotating = eigenvalues.iter().any(|l| l.im.abs() > zero);
+    let kind = match (unstable, rotating) {
+        (0, false) => Kind::StableNode,
+        (0, true) => Kind::StableFocus,
+        (u, false) if u == eigenvalues.len() => Kind::UnstableNode,
+        (u, true) if u == eigenvalues.len() => Kind::UnstableFocus,
+        _ => Kind::Saddle,
+    };
+    (kind, unstable)
+}
+
+/// The Euler characteristic of a ball with `m` disjoint ellipsoidal holes in `dim` dimensions.
+pub fn euler_characteristic(dim: usize, m: usize) -> i64 {
+    if dim == 2 { 1 - m as i64 } else { 1 + m as i64 }
+}
+
+/// Points of the unit circle (2-D) or a Fibonacci sphere (3-D).
+fn directions(dim: usize) -> Vec<[f64; 3]> {
+    if dim == 2 {
+        return (0..RING_DIRECTIONS_2D)
+            .map(|j| {
+                let a = std::f64::consts::TAU * (j as f64 + 0.25) / RING_DIRECTIONS_2D as f64;
+                [a.cos(), a.sin(), 0.0]
+            })
+            .collect();
+    }
+    let n = RING_DIRECTIONS_3D as f64;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..RING_DIRECTIONS_3D)
+        .map(|j| {
+            let z = 1.0 - (2.0 * j as f64 + 1.0) / n;
+            let rho = (1.0 - z * z).sqrt();
+            let a = golden * j as f64;
+            [rho * a.cos(), rho * a.sin(), z]
+        })
+        .collect()
+}
+
+/// The grid seeds and the ring seeds of a world, free points only.
+fn seeds(world: &World, scene: &Scene, options: &SearchOptions) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let dim = world.dim;
+    let (c0, r0) = (world.center0.as_slice(), world.radius0);
+    let g = options.grid;
+    let cells = g.pow(dim as u32);
+    let grid: Vec<Vec<f64>> = (0..cells)
+        .map(|n| {
+            (0..dim)
+                .map(|d| {
+                    let i = (n / g.pow(d as u32)) % g;
+                    c0[d] - r0 + 2.0 * r0 * (i as f64 + 0.5) / g as f64
+                })
+                .collect()
+        })
+        .filter(|x: &Vec<f64>| is_free(x, scene))
+        .collect();
+    let dirs = directions(dim);
+    let mut rings = Vec::new();
+    for ob in &world.obstacles {
+        // The surface is c + r A^(-1/2) u over unit vectors u.
+        let eig = nalgebra::SymmetricEigen::new(ob.a.clone());
+        let inv_sqrt = &eig.eigenvectors
+            * DMatrix::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l.sqrt()))
+            * eig.eigenvectors.transpose();
+        for u in &dirs {
+            let s = &inv_sqrt * DVector::from_column_slice(&u[..dim]) * ob.r;
+            for scale in RING_SCALES {
+                rings.push((0..dim).map(|d| ob.center[d] + scale * s[d]).collect());
+            }
+        }
+    }
+    for u in &dirs {
+        for scale in BOUNDARY_SCALES {
+            rings.push((0..dim).map(|d| c0[d] + scale * r0 * u[d]).collect());
+        }
+    }
+    rings.retain(|x: &Vec<f64>| is_free(x, scene));
+    (grid, rings)
+}
+
+/// Finds the equilibria of `field` in `world`'s free space.
+pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) -> Result<EquilibriumSet> {
+    let started = std::time::Instant::now();
+    let scene = Scene::from_world(world);
+    let dim = world.dim;
+    let cells = (options.grid as u64).saturating_pow(dim as u32);
+    if options.grid == 0 || cells > MAX_GRID_SEEDS {
+        return Err(Error::Input(format!(
+            "a seed grid of {} per side is {cells} points in {dim}-D; at most {MAX_GRID_SEEDS} are allowed",
+            options.grid
+        )));
+    }
+    let (grid, rings) = seeds(world, &scene, options);
+    let target: Vec<f64> = world.target.as_slice().to_vec();
+    let extra: Vec<Vec<f64>> = options
+        .extra_seeds
+        .iter()
+        .map(|p| p[..dim].to_vec())
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .collect();
+    let counts = SeedCounts { grid: grid.len(), rings: rings.len(), extra: extra.len() };
+    let all: Vec<Vec<f64>> = std::iter::once(target.clone()).chain(grid).chain(rings).chain(extra).collect();
+    let zeros: Vec<Vec<f64>> = all.par_iter().filter_map(|x| newton(x, &scene, field)).collect();
+    let converged = zeros.len();
+    let radius = world.radius0.max(1.0);
+    let same = SAME_TOL * radius;
+    let mut distinct: Vec<Vec<f64>> = Vec::new();
+    for z in zeros {
+        let near = |p: &Vec<f64>| p.iter().zip(&z).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
+        if !distinct.iter().any(near) {
+            distinct.push(z);
+        }
+    }
+    let mut equilibria: Vec<Equilibrium> = distinct
+        .into_iter()
+        .map(|z| {
+            let at_target = z.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
+            // h vanishes at the target exactly (f0 = 0 and grad f0 = 0 there).
+            let z = if at_target { target.clone() } else { z };
+            let (h, j, log_p) = h_and_jacobian(&z, &scene, field);
+            let mut eigenvalues_h: Vec<Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
+            eigenvalues_h.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+            let (kind, unstable) = classify(&eigenvalues_h);
+            let mut position = [0.0; 3];
+            position[..dim].copy_from_slice(&z);
+            Equilibrium {
+                position,
+                target: at_target,
+                kind,
+                unstable,
+                eigenvalues_h,
+                log_p,
+                residual: h.norm(),
+            }
+        })
+        .collect();
+    let distance = |e: &Equilibrium| (0..dim).map(|d| (e.position[d] - target[d]).powi(2)).sum::<f64>();
+    equilibria.sort_by(|a, b| {
+        (!a.target, a.kind != Kind::Degenerate && !a.kind.is_stable(), a.kind == Kind::Degenerate, a.unstable)
+            .cmp(&(
+                !b.target,
+                b.kind != Kind::Degenerate && !b.kind.is_stable(),
+                b.kind == Kind::Degenerate,
+                b.unstable,
+            ))
+            .then(distance(a).total_cmp(&distance(b)))
+    });
+    let signed_count: i64 = equilibria
+        .iter()
+        .filter(|e| e.kind != Kind::Degenerate)
+        .map(|e| if e.unstable % 2 == 0 { 1 } else { -1 })
+        .sum();
+    let degenerate = equilibria.iter().filter(|e| e.kind == Kind::Degenerate).count();
+    let check = if field.outer_barrier {
+        Completeness {
+            signed_count,
+            expected: Some(euler_characteristic(dim, world.obstacles.len())),
+            note: (degenerate > 0).then(|| {
+                format!("{degenerate} degenerate equilibria (an eigenvalue with zero real part) are left out of the count: k is at or near a bifurcation")
+            }),
+        }
+    } else {
+        Completeness {
+            signed_count,
+            expected: None,
+            note: Some(format!(
+                "without the outer barrier the {} field need not point into the free space on the workspace boundary, so the sum of (-1)^u need not equal the Euler characteristic {}",
+                field.kind.name(),
+                euler_characteristic(dim, world.obstacles.len())
+            )),
+        }
+    };
+    Ok(EquilibriumSet {
+        dim,
+        field: *field,
+        obstacles: world.obstacles.len(),
+        equilibria,
+        seeds: counts,
+        converged,
+        check,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// A coarse basin map whose stall clusters seed the search: `res x res` pixels over the
+/// workspace (in 3-D, the x-y plane through the target).
+pub fn basin_seed_map(
+    world: &World,
+    field: &Field,
+    flow: FlowParams,
+    res: u32,
+    backend: &dyn Backend,
+) -> Result<BasinMap> {
+    let mut origin = [0.0; 3];
+    if world.dim == 3 {
+        origin.copy_from_slice(world.target.as_slice());
+    }
+    let (c, r) = (world.center0.as_slice(), world.radius0);
+    let grid = Grid {
+        origin,
+        axes: (0, 1),
+        u_range: (c[0] - r, c[0] + r),
+        v_range: (c[1] - r, c[1] + r),
+        width: res,
+        height: res,
+    };
+    BasinMap::compute(world, *field, flow, grid, backend, &|_| {})
+}
+
+/// For each stall cluster of a basin map (`map.attractors`, in order), the index in
+/// `set.equilibria` of the nearest stable spurious equilibrium within `MATCH_ETAS` step
+/// sizes, or `None`.
+pub fn match_attractors(map: &BasinMap, set: &EquilibriumSet) -> Vec<Option<usize>> {
+    let radius = MATCH_ETAS * map.flow.eta;
+    map.attractors
+        .iter()
+        .map(|a| {
+            set.equilibria
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.kind.is_stable() && !e.target)
+                .map(|(i, e)| {
+                    (i, (0..3).map(|d| (e.position[d] - a.position[d]).powi(2)).sum::<f64>().sqrt())
+                })
+                .filter(|&(_, d)| d <= radius)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(i, _)| i)
+        })
+        .collect()
+}
+
+fn complex_list(v: &[Complex<f64>]) -> Value {
+    Value::Array(v.iter().map(|l| json!([l.re, l.im])).collect())
+}
+
+impl EquilibriumSet {
+    /// How many equilibria are stable (the target included), saddles, unstable, degenerate.
+    pub fn counts(&self) -> [(&'static str, usize); 5] {
+        let n = |f: &dyn Fn(&Equilibrium) -> bool| self.equilibria.iter().filter(|e| f(e)).count();
+        [
+            ("stable", n(&|e| e.kind.is_stable())),
+            ("spurious_stable", n(&|e| e.kind.is_stable() && !e.target)),
+            ("saddle", n(&|e| e.kind == Kind::Saddle)),
+            ("unstable", n(&|e| matches!(e.kind, Kind::UnstableNode | Kind::UnstableFocus))),
+            ("degenerate", n(&|e| e.kind == Kind::Degenerate)),
+        ]
+    }
+
+    /// The JSON record: the equilibria (position, target flag, type, u, eigenvalues of
+    /// `grad g` and of `grad h` as `[re, im]` pairs, `ln P`, `|h|`), the counts, the
+    /// Poincaré–Hopf check and what the search did.
+    pub fn to_json(&self) -> Value {
+        let dim = self.dim;
+        let list: Vec<Value> = self
+            .equilibria
+            .iter()
+            .map(|e| {
+                json!({
+                    "position": &e.position[..dim],
+                    "target": e.target,
+                    "type": e.kind.name(),
+                    "unstable": e.unstable,
+                    "eigenvalues": e.eigenvalues_g().map(|v| complex_list(&v)),
+                    "eigenvalues_h": complex_list(&e.eigenvalues_h),
+                    "log_p": e.log_p,
+                    "residual_h": e.residual,
+                })
+            })
+            .collect();
+        let counts: serde_json::Map<String, Value> =
+            self.counts().iter().map(|(k, v)| ((*k).to_string(), (*v).into())).collect();
+        json!({
+            "equilibria": list,
+            "counts": counts,
+            "poincare_hopf": {
+                "signed_count": self.check.signed_count,
+                "expected": self.check.expected,
+                "holds": self.check.holds(),
+                "note": self.check.note,
+            },
+            "search": {
+                "seeds": { "grid": self.seeds.grid, "rings": self.seeds.rings, "extra": self.seeds.extra, "total": self.seeds.total() },
+                "converged": self.converged,
+                "wall_seconds": self.wall_seconds,
+            },
+        })
+    }
+}
