@@ -12,11 +12,14 @@
 pub mod basin;
 pub mod consts;
 pub mod engine;
+pub mod equilibria;
 pub mod error;
+pub mod eval;
 pub mod field;
 pub mod flow;
 pub mod geometry;
 pub mod input;
+pub mod jacobian;
 pub mod output;
 pub mod provenance;
 pub mod render;
