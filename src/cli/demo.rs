@@ -11,7 +11,7 @@ use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
 use navfield::render::basin::{basin_picture_in, steps_range};
-use navfield::render::field::{colour_range, field_picture_in};
+use navfield::render::field::{Overlays, colour_range, field_picture_in};
 use navfield::render::formats::write_figure;
 use navfield::render::svg::Figure;
 use navfield::render::{compose, picture_title};
@@ -170,7 +170,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let fields: Vec<(Figure, Provenance)> = field_inputs
         .into_iter()
         .map(|(samples, paths, title, record)| {
-            let picture = field_picture_in(&world, &grid, &samples, false, &paths, &title, shared);
+            let picture = field_picture_in(
+                &world,
+                &grid,
+                &samples,
+                false,
+                Overlays { paths: &paths, equilibria: None },
+                &title,
+                shared,
+            );
             (picture, record.with("colour_range_log10", vec![shared.0, shared.1]))
         })
         .collect();

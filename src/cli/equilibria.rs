@@ -5,12 +5,17 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use navfield::Scene;
 use navfield::World;
 use navfield::equilibria::{SearchOptions, basin_seed_map, find_equilibria, match_attractors};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
+use navfield::render::field::{Overlays, field_picture};
+use navfield::render::formats::{Format, write_figure};
+use navfield::render::picture_title;
 
 use super::args::{BackendArgs, FlowArgs, command_line};
+use super::view::ViewArgs;
 
 /// Find every equilibrium of the field in free space by Newton's method from many seeds,
 /// classify each by the eigenvalues of its Jacobian, and check the count against the
@@ -56,6 +61,12 @@ pub struct EquilibriaArgs {
     /// Write the equilibria as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Draw the equilibria over the field picture (.png, .svg or .pdf): stable spurious ones as
+    /// red squares, saddles as triangles, unstable ones as diamonds, the target as a white disc
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: ViewArgs,
 }
 
 fn fmt_point(p: &[f64]) -> String {
@@ -70,6 +81,14 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.json {
         outputs.declare("--json", path)?;
     }
+    let plot_grid = match &args.plot {
+        Some(path) => {
+            Format::of("--plot", path)?;
+            outputs.declare("--plot", path)?;
+            Some(args.view.grid(&world)?)
+        }
+        None => None,
+    };
     let selected = args.backend.select()?;
     let backend = selected.backend.as_ref();
     let map = if args.basin_res > 0 {
@@ -104,6 +123,18 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
                 .extend(set.to_json())
                 .with("basin_clusters", clusters);
         outputs.write_json(path, &record.value())?;
+    }
+    if let (Some(path), Some(grid)) = (&args.plot, &plot_grid) {
+        let samples = backend.raster(&Scene::from_world(&world), &field, grid)?;
+        let title = picture_title("field and its equilibria", &field, None, &world, grid);
+        let overlays = Overlays { paths: &[], equilibria: Some(&set) };
+        let picture = field_picture(&world, grid, &samples, false, overlays, &title);
+        let source = args.world.display().to_string();
+        let record =
+            run_record("equilibria picture", Some(&command_line()), (&world, &source), &field, None, backend)
+                .with("grid", grid.record(dim))
+                .extend(set.to_json());
+        write_figure(&mut outputs, path, &picture.svg(), &record.value())?;
     }
     outputs.commit()?;
 

@@ -4,9 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
-use navfield::render::field::field_picture;
+use navfield::render::field::{Overlays, field_picture};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 use navfield::{Error, Scene, World};
@@ -32,9 +33,13 @@ pub struct FieldArgs {
     pub view: ViewArgs,
     #[command(flatten)]
     pub backend: BackendArgs,
-    /// Draw log phi_k = log f0 - log (f0^k + B) / k with level sets instead of the field
+    /// Draw log phi_k = log f0 - log (f0^k + B) / k with level sets instead of the field, its
+    /// critical points marked (minima, saddles, maxima: the navigation field's equilibria)
     #[arg(long)]
     pub potential: bool,
+    /// Mark the field's equilibria by type (as `navfield equilibria` finds them)
+    #[arg(long)]
+    pub equilibria: bool,
     /// The picture (PNG)
     #[arg(long)]
     pub out: PathBuf,
@@ -63,7 +68,14 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let source = args.world.display().to_string();
     let record = run_record(output, Some(&command_line()), (&world, &source), &field, None, backend)
         .with("grid", grid.record(world.dim));
-    let picture = field_picture(&world, &grid, &samples, args.potential, &[], &title);
+    // The potential's critical points are the navigation field's equilibria.
+    let set = if args.potential || args.equilibria {
+        Some(find_equilibria(&world, &field, &SearchOptions::for_dim(world.dim))?)
+    } else {
+        None
+    };
+    let overlays = Overlays { paths: &[], equilibria: set.as_ref() };
+    let picture = field_picture(&world, &grid, &samples, args.potential, overlays, &title);
     write_figure(&mut outputs, &args.out, &picture.svg(), &record.value())?;
     outputs.commit()?;
     println!("wrote {} ({title}, {} x {} pixels)", args.out.display(), grid.width, grid.height);

@@ -12,7 +12,7 @@ use super::args::{BackendArgs, FlowArgs, command_line, parse_point};
 use super::view::ViewArgs;
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
-use navfield::render::field::field_picture;
+use navfield::render::field::{Overlays, field_picture};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 
@@ -148,7 +148,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         let drawn: Vec<(Vec<[f64; 3]>, AgentResult)> =
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = picture_title("field", &field, Some(&flow), &world, grid);
-        let picture = field_picture(&world, grid, &samples, false, &drawn, &title);
+        let overlays = Overlays { paths: &drawn, equilibria: None };
+        let picture = field_picture(&world, grid, &samples, false, overlays, &title);
         write_figure(
             &mut outputs,
             path,

@@ -292,6 +292,8 @@ pub enum Marker {
     Saddle,
     /// An unstable equilibrium (a source): a white diamond.
     Source,
+    /// A degenerate equilibrium (an eigenvalue with zero real part): a grey diamond.
+    Degenerate,
 }
 
 impl Marker {
@@ -330,9 +332,10 @@ impl Marker {
                     outline,
                 )
             }
-            Marker::Source => {
+            Marker::Source | Marker::Degenerate => {
                 let r = 4.5 * u;
-                svg.polygon(&[(x, y - r), (x + r, y), (x, y + r), (x - r, y)], white, outline)
+                let fill = if self == Marker::Source { white } else { Rgb([150, 150, 150]) };
+                svg.polygon(&[(x, y - r), (x + r, y), (x, y + r), (x - r, y)], fill, outline)
             }
         }
     }

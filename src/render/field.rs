@@ -150,7 +150,7 @@ fn potential_ticks(samples: &[FieldSample]) -> Vec<(f64, String)> {
         .collect()
 }
 
-const CLIPPED_NOTE: &str = "triangles: values beyond the ends";
+const CLIPPED_NOTE: &str = "pointed ends: values beyond the range";
 
 /// Round ticks over `range`, as positions in [0, 1] and labels.
 fn range_ticks(range: (f64, f64)) -> Vec<(f64, String)> {
@@ -206,18 +206,27 @@ pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResu
     entries
 }
 
+/// What is drawn over a field picture.
+#[derive(Clone, Copy, Default)]
+pub struct Overlays<'a> {
+    /// Trajectories, each with its result.
+    pub paths: &'a [(Vec<[f64; 3]>, AgentResult)],
+    /// Equilibria, marked by type.
+    pub equilibria: Option<&'a crate::equilibria::EquilibriumSet>,
+}
+
 /// The field picture of a world: streaks coloured by log10 |g| (or ln phi_k with level sets
-/// when `potential`), trajectories over it, the target marked, and a colour bar over the
-/// picture's own range (`colour_range`).
+/// when `potential`), trajectories and equilibria over it, the target marked, and a colour
+/// bar over the picture's own range (`colour_range`).
 pub fn field_picture(
     world: &crate::world::World,
     grid: &crate::basin::Grid,
     samples: &[FieldSample],
     potential: bool,
-    paths: &[(Vec<[f64; 3]>, AgentResult)],
+    overlays: Overlays,
     title: &str,
 ) -> Figure {
-    field_picture_in(world, grid, samples, potential, paths, title, colour_range(samples, potential))
+    field_picture_in(world, grid, samples, potential, overlays, title, colour_range(samples, potential))
 }
 
 /// `field_picture` over a given colour range, for panels that are compared on one scale.
@@ -226,7 +235,7 @@ pub fn field_picture_in(
     grid: &crate::basin::Grid,
     samples: &[FieldSample],
     potential: bool,
-    paths: &[(Vec<[f64; 3]>, AgentResult)],
+    overlays: Overlays,
     title: &str,
     range: (f64, f64),
 ) -> Figure {
@@ -250,10 +259,15 @@ pub fn field_picture_in(
             legend.line(CLIPPED_NOTE);
         }
     }
-    let ends = draw_trajectories(&mut canvas, paths);
+    let ends = draw_trajectories(&mut canvas, overlays.paths);
+    let critical = overlays
+        .equilibria
+        .map(|set| super::equilibria::draw_equilibria(&mut canvas, set, world.radius0, potential))
+        .unwrap_or_default();
     let (marker, meaning) = super::draw_target(&mut canvas, world);
     legend.space(0.4);
     legend.entry(Key::Marker(marker), &meaning);
+    legend.entries(&critical);
     legend.entries(&ends);
     panel(&canvas, &legend, title)
 }

@@ -15,6 +15,8 @@ pub enum Key {
     Swatch(Rgb<u8>),
     /// The marker as drawn on the map.
     Marker(Marker),
+    /// Nothing: a note in the list.
+    Blank,
 }
 
 pub struct Legend {
@@ -69,6 +71,7 @@ impl Legend {
                 self.drawing.rect(0.0, self.y + 0.15 * s, 0.9 * s, 0.9 * s, Some(c), Some((EDGE, 1.0)))
             }
             Key::Marker(m) => m.draw(&mut self.drawing, centre, self.unit.min(s / 9.0)),
+            Key::Blank => {}
         }
         self.label(1.4 * s, self.y + 0.95 * s, label);
         self.y += 1.45 * s;

@@ -163,3 +163,61 @@ fn slices_name_their_plane_and_mark_an_off_plane_target_apart() {
         svg.texts
     );
 }
+
+#[test]
+fn equilibria_and_critical_points_are_marked_by_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("e.svg");
+    run(&[
+        "equilibria",
+        "worlds/flat.toml",
+        "--field",
+        "navigation",
+        "--k",
+        "10",
+        "--res",
+        "64",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    let svg = parse(&plot);
+    let has = |s: &str| svg.texts.iter().any(|t| t == s);
+    // Behind the flat obstacle: one spurious minimum between two saddles.
+    assert!(has("red square: a stable spurious equilibrium (1)"), "{:?}", svg.texts);
+    assert!(has("white triangle: a saddle (2)"), "{:?}", svg.texts);
+    assert!(has("navigation field and its equilibria, k = 10, outer barrier on"), "{:?}", svg.texts);
+    let potential = dir.path().join("p.svg");
+    run(&[
+        "field",
+        "worlds/flat.toml",
+        "--field",
+        "navigation",
+        "--k",
+        "10",
+        "--potential",
+        "--res",
+        "64",
+        "--out",
+        potential.to_str().unwrap(),
+    ]);
+    let svg = parse(&potential);
+    assert!(svg.texts.iter().any(|t| t == "red square: a spurious minimum (1)"), "{:?}", svg.texts);
+    // The corrected field has no spurious minimum there; its equilibria are marked on request.
+    let field = dir.path().join("f.svg");
+    run(&[
+        "field",
+        "worlds/flat.toml",
+        "--field",
+        "corrected",
+        "--k",
+        "10",
+        "--equilibria",
+        "--res",
+        "64",
+        "--out",
+        field.to_str().unwrap(),
+    ]);
+    let svg = parse(&field);
+    assert!(!svg.texts.iter().any(|t| t.starts_with("red square")), "{:?}", svg.texts);
+    assert!(svg.texts.iter().any(|t| t.starts_with("white triangle: a saddle")), "{:?}", svg.texts);
+}

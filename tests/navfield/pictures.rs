@@ -7,7 +7,7 @@ use image::Rgb;
 use navfield::basin::{BasinMap, Grid};
 use navfield::render::basin::basin_picture;
 use navfield::render::colormap::{BACKGROUND, OBSTACLE};
-use navfield::render::field::field_picture;
+use navfield::render::field::{Overlays, field_picture};
 use navfield::{
     Agent, AgentResult, Backend, Batch, CpuBackend, Field, FieldKind, FlowParams, Job, Outcome, Scene, World,
 };
@@ -149,7 +149,18 @@ fn draw_all(world: &World, grid: Grid) -> Vec<image::RgbImage> {
         .collect();
     let mut out = vec![basin_picture(world, &map, "basin").raster().unwrap()];
     for potential in [false, true] {
-        out.push(field_picture(world, &grid, &samples, potential, &paths, "field").raster().unwrap());
+        out.push(
+            field_picture(
+                world,
+                &grid,
+                &samples,
+                potential,
+                Overlays { paths: &paths, equilibria: None },
+                "field",
+            )
+            .raster()
+            .unwrap(),
+        );
     }
     // The map, with the legend beside it (and below it where the legend is the taller).
     for img in &out {
@@ -543,7 +554,8 @@ fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
     let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, N, N).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let samples = CpuBackend::default().raster(&Scene::from_world(&world), &field, &grid).unwrap();
-    let img = field_picture(&world, &grid, &samples, true, &[], "potential").raster().unwrap();
+    let img =
+        field_picture(&world, &grid, &samples, true, Overlays::default(), "potential").raster().unwrap();
     let f = frame(&grid);
     // Viridis' luminance rises with its parameter: by quantile, the free pixels spread over
     // the whole scale (a linear scale of ln phi_k, near 0 almost everywhere, drew most of
