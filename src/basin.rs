@@ -96,7 +96,7 @@ impl Grid {
 
 /// Pixels per call of the backend: large enough to fill a GPU, small enough for steady
 /// progress reports and bounded memory per call.
-const BLOCK: usize = 1 << 18;
+pub(crate) const BLOCK: usize = 1 << 18;
 
 /// End points of stalled agents closer than this many step sizes belong to one attractor:
 /// a trapped agent oscillates within a few steps of its minimum.
@@ -170,6 +170,8 @@ pub struct BasinMap {
     /// `Backend::identity`: what decides the results.
     pub backend_identity: String,
     pub wall_seconds: f64,
+    /// How the map was refined (`BasinMap::refine`); `None` when every pixel was computed.
+    pub refinement: Option<crate::refine::Refinement>,
 }
 
 impl BasinMap {
@@ -182,15 +184,45 @@ impl BasinMap {
         backend: &dyn Backend,
         progress: &dyn Fn(usize),
     ) -> Result<BasinMap> {
+        let started = std::time::Instant::now();
+        let scene = Scene::from_world(world);
+        let n = grid.len();
+        let mut map = BasinMap::empty(world, field, flow, grid, backend)?;
+        for first in (0..n).step_by(BLOCK) {
+            let count = BLOCK.min(n - first);
+            let agents = (first..first + count)
+                .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
+                .collect();
+            let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+            for r in backend.run(&batch)? {
+                map.labels.push(r.outcome.code() as u8);
+                map.steps.push(r.steps);
+                map.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
+                map.finals.extend(r.position[..map.dim].iter().map(|&v| v as f32));
+                map.attractor.push(if r.outcome == Outcome::Converged { 0 } else { -1 });
+            }
+            progress(first + count);
+        }
+        map.find_attractors(&scene, backend)?;
+        map.wall_seconds = started.elapsed().as_secs_f64();
+        Ok(map)
+    }
+
+    /// A map of `grid` with no pixels yet, once the grid is checked against the world.
+    pub(crate) fn empty(
+        world: &World,
+        field: Field,
+        flow: FlowParams,
+        grid: Grid,
+        backend: &dyn Backend,
+    ) -> Result<BasinMap> {
         grid.check()?;
         if world.dim == 2 && (grid.axes != (0, 1) || grid.origin[2] != 0.0) {
             return Err(Error::Input("a 2-D world's grid lies in the x-y plane".into()));
         }
-        let started = std::time::Instant::now();
-        let scene = Scene::from_world(world);
         let n = grid.len();
         let dim = world.dim;
-        let mut map = BasinMap {
+        Ok(BasinMap {
             grid,
             dim,
             field,
@@ -204,26 +236,15 @@ impl BasinMap {
             backend: backend.name(),
             backend_identity: backend.identity(),
             wall_seconds: 0.0,
-        };
-        for first in (0..n).step_by(BLOCK) {
-            let count = BLOCK.min(n - first);
-            let agents = (first..first + count)
-                .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
-                .collect();
-            let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
-            for r in backend.run(&batch)? {
-                map.labels.push(r.outcome.code() as u8);
-                map.steps.push(r.steps);
-                map.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
-                map.finals.extend(r.position[..dim].iter().map(|&v| v as f32));
-                map.attractor.push(if r.outcome == Outcome::Converged { 0 } else { -1 });
-            }
-            progress(first + count);
-        }
-        map.cluster_stalled();
-        map.keep_stable_attractors(&scene, backend)?;
-        map.wall_seconds = started.elapsed().as_secs_f64();
-        Ok(map)
+            refinement: None,
+        })
+    }
+
+    /// Numbers the spurious attractors from the stalled pixels' end points: `attractor` must
+    /// hold 0 for converged pixels and -1 for the others.
+    pub(crate) fn find_attractors(&mut self, scene: &Scene, backend: &dyn Backend) -> Result<()> {
+        self.cluster_stalled();
+        self.keep_stable_attractors(scene, backend)
     }
 
     /// Groups the end points of stalled agents into attractors, numbered by basin size.
@@ -388,16 +409,17 @@ impl Grid {
     }
 }
 
-/// The files `--npy PREFIX` writes: the four arrays and their manifest.
-pub fn npy_files(prefix: &str) -> [std::path::PathBuf; 5] {
-    ["labels.npy", "attractor.npy", "steps.npy", "final.npy", "manifest.json"]
+/// The files `--npy PREFIX` writes: the five arrays and their manifest.
+pub fn npy_files(prefix: &str) -> [std::path::PathBuf; 6] {
+    ["labels.npy", "attractor.npy", "steps.npy", "final.npy", "computed.npy", "manifest.json"]
         .map(|what| std::path::PathBuf::from(format!("{prefix}.{what}")))
 }
 
 impl BasinMap {
     /// Stages `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
-    /// `PREFIX.steps.npy` (u32), `PREFIX.final.npy` (f32, H x W x n), row 0 at the top, and
-    /// `PREFIX.manifest.json`: the summary (with `record`, what made the map) and each array's
+    /// `PREFIX.steps.npy` (u32), `PREFIX.final.npy` (f32, H x W x n), `PREFIX.computed.npy`
+    /// (u8: 1 where the pixel's own flow was run, 0 where a refined map inherited its label;
+    /// see `refine`), row 0 at the top, and `PREFIX.manifest.json`: the summary (with `record`, what made the map) and each array's
     /// file, dtype, shape and SHA-256. All must have been declared.
     pub fn stage_npy(&self, outputs: &mut OutputSet, prefix: &str, record: Provenance) -> Result<()> {
         let (h, w) = (u64::from(self.grid.height), u64::from(self.grid.width));
@@ -409,26 +431,34 @@ impl BasinMap {
             outputs.write_npy(&files[1], &self.attractor, &hw)?,
             outputs.write_npy(&files[2], &self.steps, &hw)?,
             outputs.write_npy(&files[3], &self.finals, &hwn)?,
+            outputs.write_npy(&files[4], &self.computed_mask(), &hw)?,
         ];
-        let dtypes = ["uint8", "int32", "uint32", "float32"];
-        let arrays: serde_json::Map<String, serde_json::Value> = ["labels", "attractor", "steps", "final"]
-            .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                let shape: &[u64] = if i == 3 { &hwn } else { &hw };
-                let file = files[i].file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-                (
-                    (*name).to_string(),
-                    serde_json::json!({ "file": file, "dtype": dtypes[i], "shape": shape, "sha256": hashes[i] }),
-                )
-            })
-            .collect();
+        let dtypes = ["uint8", "int32", "uint32", "float32", "uint8"];
+        let arrays: serde_json::Map<String, serde_json::Value> = [
+            "labels",
+            "attractor",
+            "steps",
+            "final",
+            "computed",
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let shape: &[u64] = if i == 3 { &hwn } else { &hw };
+            let file = files[i].file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+            (
+                (*name).to_string(),
+                serde_json::json!({ "file": file, "dtype": dtypes[i], "shape": shape, "sha256": hashes[i] }),
+            )
+        })
+        .collect();
         let manifest = self.summary(record.with("output", "basin arrays").with("arrays", arrays));
-        outputs.write_json(&files[4], &manifest)
+        outputs.write_json(&files[5], &manifest)
     }
 
     /// The JSON summary: `record` (version, command, world: see `provenance`), the field and
-    /// flow parameters, the backend, the grid, timing, fractions and attractors.
+    /// flow parameters, the backend, the grid, timing, fractions and attractors, and how the
+    /// map was refined (`null` when every pixel was computed).
     pub fn summary(&self, record: Provenance) -> serde_json::Value {
         let g = &self.grid;
         let fractions: serde_json::Map<String, serde_json::Value> =
@@ -458,6 +488,7 @@ impl BasinMap {
                 "free_pixels": self.free_pixels(),
                 "fractions": fractions,
                 "attractors": attractors,
+                "refinement": self.refinement.as_ref().map(|r| r.record()),
             }))
             .value()
     }

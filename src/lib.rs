@@ -19,6 +19,7 @@ pub mod geometry;
 pub mod input;
 pub mod output;
 pub mod provenance;
+pub mod refine;
 pub mod render;
 pub mod shaders;
 pub mod starts;

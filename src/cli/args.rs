@@ -2,8 +2,10 @@
 //! world's `[run]` table: a flag wins over the table, the table over the built-in default.
 
 use clap::{Args, ValueEnum};
+use navfield::basin::{BasinMap, Grid};
+use navfield::refine::RefineParams;
 use navfield::world::RunSpec;
-use navfield::{Backend, BackendChoice, Error, Field, FieldKind, FlowParams, Result, select_backend};
+use navfield::{Backend, BackendChoice, Error, Field, FieldKind, FlowParams, Result, World, select_backend};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum FieldArg {
@@ -79,6 +81,54 @@ impl FlowArgs {
             return Err(Error::Input(problem));
         }
         Ok((Field::new(kind, outer, k), flow))
+    }
+}
+
+/// Coarse-to-fine basin maps (`navfield::refine`).
+#[derive(Args, Debug, Clone)]
+pub struct RefineArgs {
+    /// Coarse to fine: run a coarse grid of pixels, then only the blocks near a change of label
+    /// or an edge of the free space; the other pixels inherit their block's label, and an audit
+    /// runs 1% of them exactly (see below)
+    #[arg(long)]
+    pub refine: bool,
+    /// With --refine: pixels between the coarsest samples, a power of two from 2 to 256
+    #[arg(long, requires = "refine", default_value_t = RefineParams::default().spacing)]
+    pub refine_spacing: u32,
+    /// With --refine: a block is refined when one within this many blocks (1 to 8) has
+    /// another label or an edge
+    #[arg(long, requires = "refine", default_value_t = RefineParams::default().margin)]
+    pub refine_margin: u32,
+}
+
+impl RefineArgs {
+    /// The refinement asked for, checked before any work; `None` for an exact map.
+    pub fn params(&self) -> Result<Option<RefineParams>> {
+        if !self.refine {
+            return Ok(None);
+        }
+        let p = RefineParams {
+            spacing: self.refine_spacing,
+            margin: self.refine_margin,
+            ..RefineParams::default()
+        };
+        p.check().map_err(|e| Error::Input(format!("--refine: {e}")))?;
+        Ok(Some(p))
+    }
+}
+
+/// An exact basin map, or a refined one.
+pub fn basin_map(
+    world: &World,
+    (field, flow): (Field, FlowParams),
+    grid: Grid,
+    refine: Option<&RefineParams>,
+    backend: &dyn Backend,
+    progress: &dyn Fn(usize),
+) -> Result<BasinMap> {
+    match refine {
+        None => BasinMap::compute(world, field, flow, grid, backend, progress),
+        Some(p) => BasinMap::refine(world, field, flow, grid, p, backend, progress),
     }
 }
 

@@ -12,7 +12,7 @@ use navfield::render::formats::{Format, write_raster_figure};
 use navfield::render::picture_title;
 use navfield::{Error, World};
 
-use super::args::{BackendArgs, FlowArgs, command_line};
+use super::args::{BackendArgs, FlowArgs, RefineArgs, basin_map, command_line};
 use super::view::{ViewArgs, progress};
 
 /// Compute a basin-of-attraction map: the flow from every pixel centre of a grid, each pixel
@@ -27,10 +27,22 @@ use super::view::{ViewArgs, progress};
 
 Arrays (--npy PREFIX): PREFIX.labels.npy (u8 outcome codes, H x W, row 0 at the top),
 PREFIX.attractor.npy (i32: 0 the target, 1.. spurious attractors, -1 none), PREFIX.steps.npy
-(u32) and PREFIX.final.npy (f32, H x W x n), and PREFIX.manifest.json. Every output records
+(u32), PREFIX.final.npy (f32, H x W x n), PREFIX.computed.npy (u8: 1 where the pixel's flow
+was run) and PREFIX.manifest.json. Every output records
 what made it (navfield's version, the command, the world with its SHA-256, the parameters,
 the backend): the JSON files in their keys, the PNG in an iTXt chunk 'navfield-provenance'.
-All outputs are written, or none."
+All outputs are written, or none.
+
+Refined maps (--refine): the coarsest samples are pixels whose row and column are multiples of
+--refine-spacing; a block of pixels is split (its samples at half the spacing run) while the
+blocks within --refine-margin of it hold more than one label (outcome with its attractor or
+obstacle; invalid-start counts, so obstacle and workspace edges do) or an edge of the free
+space. Pixels of unsplit blocks inherit the label, attractor and obstacle of the block's
+sample: their steps are 0, their final positions NaN and computed 0; the picture shades an
+inherited pixel of the target's basin by its source's steps. The audit runs a seeded 1% of
+the inherited pixels exactly, and around each disagreement every pixel within one coarse
+spacing, until no new one turns up; the JSON's refinement.audit records the sample and its
+mismatches."
 )]
 pub struct BasinArgs {
     /// The world file (TOML)
@@ -41,11 +53,13 @@ pub struct BasinArgs {
     pub view: ViewArgs,
     #[command(flatten)]
     pub backend: BackendArgs,
+    #[command(flatten)]
+    pub refine: RefineArgs,
     /// The picture (PNG)
     #[arg(long)]
     pub out: PathBuf,
     /// Write the arrays as PREFIX.labels.npy, PREFIX.attractor.npy, PREFIX.steps.npy, PREFIX.final.npy,
-    /// with PREFIX.manifest.json (what made them, dtypes, shapes, SHA-256s)
+    /// PREFIX.computed.npy, with PREFIX.manifest.json (what made them, dtypes, shapes, SHA-256s)
     #[arg(long)]
     pub npy: Option<String>,
     /// Write a JSON summary (grid, parameters, fractions, attractors)
@@ -69,6 +83,17 @@ pub fn print_summary(title: &str, map: &BasinMap) {
         .map(|(o, f)| format!("{} {:.2}%", o.name(), 100.0 * f))
         .collect();
     println!("  fractions of free pixels: {}", fr.join(", "));
+    if let Some(r) = &map.refinement {
+        let computed = r.computed_pixels();
+        println!(
+            "  refined: {computed} pixels computed ({:.1}%), {} inherited; audit: {} inherited pixels run exactly, {} mismatches, {} more corrected around them",
+            100.0 * computed as f64 / map.labels.len().max(1) as f64,
+            map.labels.len() - computed,
+            r.audit.sample,
+            r.audit.mismatches,
+            r.audit.corrected,
+        );
+    }
     if map.attractors.is_empty() {
         println!("  spurious minima: none");
     }
@@ -87,6 +112,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let world = World::load(&args.world)?;
     let (field, flow) = args.flow.resolve(&world.run_defaults())?;
     let grid = args.view.grid(&world)?;
+    let refine = args.refine.params()?;
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
     Format::of("--out", &args.out)?;
@@ -106,7 +132,9 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     selected.announce();
     let backend = selected.backend.as_ref();
     let bar = progress(args.view.quiet, grid.len(), "basin");
-    let map = BasinMap::compute(&world, field, flow, grid, backend, &|done| bar.set_position(done as u64))?;
+    let map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
+        bar.set_position(done as u64)
+    })?;
     bar.finish_and_clear();
     let title = picture_title("field", &field, Some(&flow), &world, &grid);
     let command = command_line();

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use clap::Args;
 use image::RgbImage;
-use navfield::basin::{BasinMap, Grid};
+use navfield::basin::Grid;
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
@@ -17,7 +17,7 @@ use navfield::render::{compose, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
-use super::args::{BackendArgs, command_line};
+use super::args::{BackendArgs, RefineArgs, basin_map, command_line};
 use super::basin::print_summary;
 use super::view::progress;
 
@@ -28,6 +28,7 @@ use super::view::progress;
 #[command(after_help = "Examples:
   navfield demo
   navfield demo --out figures --res 800
+  navfield demo --res 2048 --refine
 
 Writes DIR/figure3.png (field pictures with trajectories over basin maps, navigation left,
 corrected right), the four panels alone, and DIR/basin-navigation.json, DIR/basin-corrected.json.")]
@@ -40,6 +41,8 @@ pub struct DemoArgs {
     pub res: u32,
     #[command(flatten)]
     pub backend: BackendArgs,
+    #[command(flatten)]
+    pub refine: RefineArgs,
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
@@ -84,6 +87,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let k = 15.0;
     let r = world.radius0;
     let grid = Grid::planar(-r, r, -r, r, args.res, args.res)?;
+    let refine = args.refine.params()?;
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
@@ -97,7 +101,9 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let field = Field::new(kind, None, k);
         let title = picture_title("field", &field, Some(&flow), &world, &grid);
         let bar = progress(args.quiet, grid.len(), kind.name());
-        let map = BasinMap::compute(&world, field, flow, grid, backend, &|d| bar.set_position(d as u64))?;
+        let map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|d| {
+            bar.set_position(d as u64)
+        })?;
         bar.finish_and_clear();
         let samples = backend.raster(&scene, &field, &grid)?;
         let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();

@@ -17,7 +17,7 @@ pub fn steps_range(map: &BasinMap) -> (f64, f64) {
     let logs: Vec<f64> = map
         .attractor
         .iter()
-        .zip(&map.steps)
+        .zip(map.picture_steps().iter())
         .filter(|(a, _)| **a == 0)
         .map(|(_, s)| f64::from((*s).max(1)).ln())
         .collect();
@@ -30,7 +30,7 @@ pub fn steps_range(map: &BasinMap) -> (f64, f64) {
 fn shading(map: &BasinMap, (lo, hi): (f64, f64)) -> Vec<f64> {
     map.attractor
         .iter()
-        .zip(&map.steps)
+        .zip(map.picture_steps().iter())
         .map(
             |(&a, &s)| {
                 if a == 0 { ((f64::from(s.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 }

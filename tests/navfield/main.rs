@@ -13,6 +13,7 @@ mod gpu;
 mod inputs;
 mod lanes;
 mod pictures;
+mod refine;
 mod robustness;
 mod shaders;
 mod sweep;

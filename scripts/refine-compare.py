@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""Refined basin maps beside exact ones, through the real binary: for each case, runs
+`navfield basin` without and with --refine (and any extra flags), then prints the share of
+pixels with equal labels (outcome and attractor), the largest difference of a fraction,
+the agent-steps ratio and both wall times. Standard library only.
+
+usage: scripts/refine-compare.py NAVFIELD OUTDIR RES CASE... [-- FLAGS FOR BOTH [++ FLAGS FOR --refine]]
+a CASE is WORLD.toml:FIELD (k = 15), e.g. worlds/eight.toml:navigation
+"""
+import ast
+import json
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+
+def npy(path):
+    data = Path(path).read_bytes()
+    assert data[:6] == b"\x93NUMPY", path
+    if data[6] == 1:
+        (hlen,) = struct.unpack("<H", data[8:10])
+        start = 10
+    else:
+        (hlen,) = struct.unpack("<I", data[8:12])
+        start = 12
+    header = ast.literal_eval(data[start:start + hlen].decode("latin1"))
+    body = data[start + hlen:]
+    code = {"|u1": "B", "<i4": "i", "<u4": "I"}[header["descr"]]
+    n = len(body) // struct.calcsize(code)
+    return struct.unpack(f"<{n}{code}", body)
+
+
+def run(navfield, world, field, res, prefix, extra):
+    cmd = [navfield, "basin", world, "--field", field, "--k", "15", "--res", str(res), "--quiet",
+           "--out", f"{prefix}.png", "--json", f"{prefix}.json", "--npy", prefix] + extra
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    summary = json.loads(Path(f"{prefix}.json").read_text())
+    return summary, npy(f"{prefix}.labels.npy"), npy(f"{prefix}.attractor.npy")
+
+
+def main():
+    args = sys.argv[1:]
+    both, extra = [], []
+    if "++" in args:
+        extra = args[args.index("++") + 1:]
+        args = args[:args.index("++")]
+    if "--" in args:
+        both = args[args.index("--") + 1:]
+        args = args[:args.index("--")]
+    navfield, out, res, cases = args[0], Path(args[1]), int(args[2]), args[3:]
+    out.mkdir(parents=True, exist_ok=True)
+    print("| world | field | res | equal labels | differing px | max fraction diff | agent-steps ratio "
+          "| audit sample / mismatches | exact s | refined s |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for case in cases:
+        world, field = case.rsplit(":", 1)
+        tag = f"{Path(world).stem}-{field}-{res}"
+        e, el, ea = run(navfield, world, field, res, str(out / f"{tag}-exact"), both)
+        r, rl, ra = run(navfield, world, field, res, str(out / f"{tag}-refined"), both + ["--refine"] + extra)
+        n = len(el)
+        diff = sum(1 for i in range(n) if el[i] != rl[i] or ea[i] != ra[i])
+        fdiff = max(abs(e["fractions"][k] - r["fractions"][k]) for k in e["fractions"])
+        for a, b in zip(e["attractors"], r["attractors"]):
+            fdiff = max(fdiff, abs(a["fraction"] - b["fraction"]))
+        if len(e["attractors"]) != len(r["attractors"]):
+            fdiff = float("nan")
+        audit = r["refinement"]["audit"]
+        print(f"| {Path(world).name} | {field} | {res} | {100 * (1 - diff / n):.4f}% | {diff} | {fdiff:.1e} "
+              f"| {r['agent_steps'] / e['agent_steps']:.4f} | {audit['sample']} / {audit['mismatches']} "
+              f"| {e['wall_seconds']:.2f} | {r['wall_seconds']:.2f} |", flush=True)
+
+
+main()

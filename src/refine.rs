@@ -1,0 +1,448 @@
+//! Coarse-to-fine basin maps: most pixels lie deep inside a basin, where their neighbours'
+//! outcome already tells theirs, so a refined map runs the flow only where labels change.
+//!
+//! The coarsest level runs the pixels whose row and column are multiples of `spacing`; each
+//! such sample is a pixel of the final grid, so its work is kept. At every level the grid of
+//! samples divides the picture into blocks of `s x s` pixels, each with its sample at the
+//! top-left corner. A block is refined (the four samples at spacing `s/2` inside it are run)
+//! when the blocks within `margin` of it hold more than one label, or any of them holds an
+//! edge of the free space (pixel centres inside and outside it: the exact test on every
+//! pixel is cheap). A label is the outcome with its attractor (provisional, from the end
+//! points computed so far) or its obstacle; `invalid-start` is a label like the others, so
+//! obstacle and workspace edges count as label changes. A block that is not refined passes
+//! its sample's label to the samples inside it: those pixels are *inherited*. Each level is
+//! one ordinary batch for the backend, so every backend applies unchanged.
+//!
+//! Islands smaller than the spacing can fall between samples. The audit, always on, runs a
+//! seeded random share of the inherited pixels exactly; around every disagreement it runs
+//! the pixels within one coarse spacing, and again around every newly found disagreement,
+//! until none is left. The summary records the sample and the mismatches: each refined map
+//! carries its own measured error rate.
+//!
+//! Inherited pixels have no trajectory: their `steps` are 0, their final positions NaN, and
+//! the `computed` mask is 0. Their attractor is their source's (the computed pixel whose
+//! label they inherited): the attractors are clustered once, at the end, over the computed
+//! end points, each counted once per pixel it labels.
+
+use std::borrow::Cow;
+
+use crate::basin::{BLOCK, BasinMap, Grid};
+use crate::engine::{Agent, Backend, Batch, Job};
+use crate::error::{Error, Result};
+use crate::field::{Field, Scene};
+use crate::flow::{FlowParams, Outcome, in_free_space};
+use crate::world::World;
+
+/// End points of stalled agents closer than this many step sizes share a provisional label,
+/// as `BasinMap`'s clustering groups them.
+const CLUSTER_RADIUS_ETAS: f64 = 25.0;
+
+/// How a map is refined.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefineParams {
+    /// Pixels between the coarsest level's samples: a power of two from 2 to 256.
+    pub spacing: u32,
+    /// A block is refined when a block within this many blocks of it (1 to 8) has another
+    /// label or holds an edge.
+    pub margin: u32,
+    /// The share of the inherited pixels the audit runs, in (0, 1].
+    pub audit_share: f64,
+    /// Seeds the audit's choice of pixels.
+    pub audit_seed: u64,
+}
+
+impl Default for RefineParams {
+    /// Spacing 8 and margin 1: on the shipped and generated worlds these reproduce the exact
+    /// map to within the audit's resolution for about a tenth of its work at 1024²
+    /// (BENCHMARKS.md); the audit's 1% costs about 1% of the inherited pixels' work.
+    fn default() -> Self {
+        RefineParams { spacing: 8, margin: 1, audit_share: 0.01, audit_seed: 0 }
+    }
+}
+
+impl RefineParams {
+    pub fn check(&self) -> Result<()> {
+        if !(2..=256).contains(&self.spacing) || !self.spacing.is_power_of_two() {
+            return Err(Error::Input(format!(
+                "the refinement's coarse spacing must be a power of two from 2 to 256, found {}",
+                self.spacing
+            )));
+        }
+        if !(1..=8).contains(&self.margin) {
+            return Err(Error::Input(format!(
+                "the refinement's margin must be 1 to 8 blocks, found {}",
+                self.margin
+            )));
+        }
+        if !(self.audit_share > 0.0 && self.audit_share <= 1.0) {
+            return Err(Error::Input(format!(
+                "the refinement's audit share must be in (0, 1], found {}",
+                self.audit_share
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// One level of a refinement: its sample spacing and how many pixels it ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Level {
+    pub spacing: u32,
+    pub computed: usize,
+}
+
+/// What the audit found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Audit {
+    /// Inherited pixels chosen at random and run exactly.
+    pub sample: usize,
+    /// Those whose label differed from the inherited one.
+    pub mismatches: usize,
+    /// Pixels run around the mismatches, and how many of them had been inherited wrongly.
+    pub around: usize,
+    pub corrected: usize,
+}
+
+/// How a refined map was made: parameters, levels, audit, and each pixel's source.
+#[derive(Clone, Debug)]
+pub struct Refinement {
+    pub params: RefineParams,
+    pub levels: Vec<Level>,
+    pub audit: Audit,
+    /// Per pixel, the computed pixel whose label it carries (itself where it was computed).
+    source: Vec<u32>,
+}
+
+impl Refinement {
+    pub fn computed_pixels(&self) -> usize {
+        self.source.iter().enumerate().filter(|&(i, &s)| s as usize == i).count()
+    }
+
+    /// The record summaries carry.
+    pub fn record(&self) -> serde_json::Value {
+        let levels: Vec<serde_json::Value> = self
+            .levels
+            .iter()
+            .map(|l| serde_json::json!({ "spacing": l.spacing, "computed": l.computed }))
+            .collect();
+        let computed = self.computed_pixels();
+        serde_json::json!({
+            "method": "coarse-to-fine: a block is refined when the blocks within the margin hold more than one label (outcome with attractor or obstacle; invalid-start counts) or an edge of the free space; unrefined blocks pass their top-left sample's label on",
+            "coarse_spacing": self.params.spacing,
+            "margin": self.params.margin,
+            "levels": levels,
+            "computed_pixels": computed,
+            "inherited_pixels": self.source.len() - computed,
+            "inherited_pixels_rule": "steps 0, final NaN, computed 0; label, attractor and obstacle those of the computed pixel they inherited from; the picture shades an inherited target-basin pixel by that pixel's steps",
+            "audit": {
+                "share": self.params.audit_share,
+                "seed": self.params.audit_seed,
+                "sample": self.audit.sample,
+                "mismatches": self.audit.mismatches,
+                "mismatch_rate": self.audit.mismatches as f64 / self.audit.sample.max(1) as f64,
+                "run_around_mismatches": self.audit.around,
+                "corrected_pixels": self.audit.corrected,
+            },
+        })
+    }
+}
+
+impl BasinMap {
+    /// 1 per pixel whose own flow was run, 0 per pixel a refined map inherited.
+    pub fn computed_mask(&self) -> Vec<u8> {
+        match &self.refinement {
+            None => vec![1; self.labels.len()],
+            Some(r) => r.source.iter().enumerate().map(|(i, &s)| u8::from(s as usize == i)).collect(),
+        }
+    }
+
+    /// The step count a picture shades each pixel by: its own where it was computed; an
+    /// inherited pixel (0 in `steps`) takes that of the computed pixel it inherited from.
+    pub fn picture_steps(&self) -> Cow<'_, [u32]> {
+        match &self.refinement {
+            None => Cow::Borrowed(&self.steps),
+            Some(r) => Cow::Owned(r.source.iter().map(|&s| self.steps[s as usize]).collect()),
+        }
+    }
+
+    /// A basin map of `grid` refined coarse to fine (see the module's notes);
+    /// `progress(done)` after each level with the pixels whose label is known.
+    #[allow(clippy::too_many_arguments)]
+    pub fn refine(
+        world: &World,
+        field: Field,
+        flow: FlowParams,
+        grid: Grid,
+        params: &RefineParams,
+        backend: &dyn Backend,
+        progress: &dyn Fn(usize),
+    ) -> Result<BasinMap> {
+        params.check()?;
+        let started = std::time::Instant::now();
+        let map = BasinMap::empty(world, field, flow, grid, backend)?;
+        let mut work = Work::new(map, Scene::from_world(world), backend);
+        let (w, h) = (grid.width as usize, grid.height as usize);
+        let known_at = |s: usize| h.div_ceil(s) * w.div_ceil(s);
+
+        let mut s = params.spacing as usize;
+        let coarse: Vec<usize> =
+            (0..h).step_by(s).flat_map(|r| (0..w).step_by(s).map(move |c| r * w + c)).collect();
+        work.run(&coarse)?;
+        let mut levels = vec![Level { spacing: s as u32, computed: coarse.len() }];
+        progress(known_at(s));
+        let edges = EdgeCounts::new(&work.scene, &grid, work.map.dim);
+        while s > 1 {
+            let todo = work.split(s, params.margin as usize, &edges);
+            work.run(&todo)?;
+            s /= 2;
+            levels.push(Level { spacing: s as u32, computed: todo.len() });
+            progress(known_at(s));
+        }
+        let audit = work.audit(params)?;
+        let mut map = work.finish(*params, levels, audit)?;
+        map.wall_seconds = started.elapsed().as_secs_f64();
+        Ok(map)
+    }
+}
+
+/// Not yet labelled, in `Work::source`.
+const UNKNOWN: u32 = u32::MAX;
+
+/// A refinement in progress: the map's arrays at full size, filled where computed.
+struct Work<'a> {
+    map: BasinMap,
+    scene: Scene,
+    backend: &'a dyn Backend,
+    /// Per pixel, the label compared across blocks (see `Work::key_of`).
+    key: Vec<u32>,
+    source: Vec<u32>,
+    /// Provisional attractors: the first end point of each group of stalled agents.
+    stalls: Vec<[f64; 3]>,
+}
+
+impl<'a> Work<'a> {
+    fn new(mut map: BasinMap, scene: Scene, backend: &'a dyn Backend) -> Work<'a> {
+        let n = map.grid.len();
+        map.labels = vec![0; n];
+        map.attractor = vec![-1; n];
+        map.steps = vec![0; n];
+        map.obstacle = vec![u32::MAX; n];
+        map.finals = vec![f32::NAN; n * map.dim];
+        Work { map, scene, backend, key: vec![0; n], source: vec![UNKNOWN; n], stalls: Vec::new() }
+    }
+
+    fn computed(&self, i: usize) -> bool {
+        self.source[i] as usize == i
+    }
+
+    /// The outcome code in the top 3 bits, and below it the attractor of a stalled end point
+    /// or the obstacle entered: two pixels with different keys end differently.
+    fn key_of(&mut self, outcome: Outcome, obstacle: Option<u32>, end: [f64; 3]) -> u32 {
+        let detail = match outcome {
+            Outcome::Obstacle => obstacle.unwrap_or(0),
+            Outcome::Stalled => {
+                let r2 = (CLUSTER_RADIUS_ETAS * self.map.flow.eta).powi(2);
+                let near = self
+                    .stalls
+                    .iter()
+                    .position(|p| (0..3).map(|d| (p[d] - end[d]).powi(2)).sum::<f64>() < r2);
+                near.unwrap_or_else(|| {
+                    self.stalls.push(end);
+                    self.stalls.len() - 1
+                }) as u32
+            }
+            _ => 0,
+        };
+        (outcome.code() << 29) | (detail & ((1 << 29) - 1))
+    }
+
+    /// Runs the flow from the given pixels, in blocks of the backend's usual size.
+    fn run(&mut self, pixels: &[usize]) -> Result<()> {
+        let dim = self.map.dim;
+        let job = Job { field: self.map.field, flow: self.map.flow };
+        for chunk in pixels.chunks(BLOCK) {
+            let agents = chunk
+                .iter()
+                .map(|&i| Agent { scene: 0, job: 0, start: self.map.grid.pixel_centre(i) })
+                .collect();
+            let batch = Batch::new(vec![self.scene.clone()], vec![job], agents)?;
+            for (&i, r) in chunk.iter().zip(self.backend.run(&batch)?) {
+                self.map.labels[i] = r.outcome.code() as u8;
+                self.map.steps[i] = r.steps;
+                self.map.obstacle[i] = r.obstacle.unwrap_or(u32::MAX);
+                for d in 0..dim {
+                    self.map.finals[i * dim + d] = r.position[d] as f32;
+                }
+                self.key[i] = self.key_of(r.outcome, r.obstacle, r.position);
+                self.source[i] = i as u32;
+            }
+        }
+        Ok(())
+    }
+
+    /// One level at spacing `s`: decides which blocks to refine, labels the samples at
+    /// spacing `s/2` of the others from their corner, and returns the pixels to run.
+    fn split(&mut self, s: usize, margin: usize, edges: &EdgeCounts) -> Vec<usize> {
+        let (w, h) = (self.map.grid.width as usize, self.map.grid.height as usize);
+        let (rows, cols) = (h.div_ceil(s), w.div_ceil(s));
+        let corner = |bi: usize, bj: usize| bi * s * w + bj * s;
+        let mixed: Vec<bool> = (0..rows * cols).map(|b| edges.mixed(b / cols * s, b % cols * s, s)).collect();
+        let refine: Vec<bool> = (0..rows * cols)
+            .map(|b| {
+                let (bi, bj) = (b / cols, b % cols);
+                let k = self.key[corner(bi, bj)];
+                let (i0, i1) = (bi.saturating_sub(margin), (bi + margin).min(rows - 1));
+                let (j0, j1) = (bj.saturating_sub(margin), (bj + margin).min(cols - 1));
+                (i0..=i1).any(|i| (j0..=j1).any(|j| mixed[i * cols + j] || self.key[corner(i, j)] != k))
+            })
+            .collect();
+        let half = s / 2;
+        let mut todo = Vec::new();
+        for b in 0..rows * cols {
+            let (r, c) = (b / cols * s, b % cols * s);
+            let from = r * w + c;
+            for (dr, dc) in [(0, 0), (0, half), (half, 0), (half, half)] {
+                let (rr, cc) = (r + dr, c + dc);
+                if rr >= h || cc >= w {
+                    continue;
+                }
+                let i = rr * w + cc;
+                if refine[b] {
+                    // An inherited corner is run too: its block now lies on a boundary.
+                    if !self.computed(i) {
+                        todo.push(i);
+                    }
+                } else if i != from {
+                    self.key[i] = self.key[from];
+                    self.source[i] = self.source[from];
+                }
+            }
+        }
+        todo
+    }
+
+    /// Runs a seeded random share of the inherited pixels; around each disagreement, every
+    /// pixel within one coarse spacing, and so on until no new disagreement turns up.
+    fn audit(&mut self, params: &RefineParams) -> Result<Audit> {
+        let n = self.source.len();
+        let sample: Vec<usize> = (0..n)
+            .filter(|&i| !self.computed(i) && chosen(params.audit_seed, i, params.audit_share))
+            .collect();
+        let mut wrong = self.run_checked(&sample)?;
+        let mismatches = wrong.len();
+        let (mut around, mut corrected) = (0, 0);
+        let (w, h) = (self.map.grid.width as usize, self.map.grid.height as usize);
+        let reach = params.spacing as usize;
+        while !wrong.is_empty() {
+            let mut todo = Vec::new();
+            let mut queued = vec![false; n];
+            for &i in &wrong {
+                let (r, c) = (i / w, i % w);
+                for rr in r.saturating_sub(reach)..=(r + reach).min(h - 1) {
+                    for cc in c.saturating_sub(reach)..=(c + reach).min(w - 1) {
+                        let j = rr * w + cc;
+                        if !self.computed(j) && !queued[j] {
+                            queued[j] = true;
+                            todo.push(j);
+                        }
+                    }
+                }
+            }
+            around += todo.len();
+            wrong = self.run_checked(&todo)?;
+            corrected += wrong.len();
+        }
+        Ok(Audit { sample: sample.len(), mismatches, around, corrected })
+    }
+
+    /// Runs inherited pixels; returns those whose label was not the one inherited.
+    fn run_checked(&mut self, pixels: &[usize]) -> Result<Vec<usize>> {
+        let before: Vec<u32> = pixels.iter().map(|&i| self.key[i]).collect();
+        self.run(pixels)?;
+        Ok(pixels.iter().zip(before).filter(|&(&i, k)| self.key[i] != k).map(|(&i, _)| i).collect())
+    }
+
+    /// Copies every inherited pixel's outcome from its source, clusters the attractors over
+    /// all pixels (an inherited pixel at its source's end point, so it joins its source's
+    /// attractor), then clears the inherited end points.
+    fn finish(self, params: RefineParams, levels: Vec<Level>, audit: Audit) -> Result<BasinMap> {
+        let Work { mut map, scene, backend, source, .. } = self;
+        let dim = map.dim;
+        if source.contains(&UNKNOWN) {
+            return Err(Error::Internal("a refined map left pixels unlabelled".into()));
+        }
+        for (i, &s) in source.iter().enumerate() {
+            let s = s as usize;
+            if s != i {
+                map.labels[i] = map.labels[s];
+                map.obstacle[i] = map.obstacle[s];
+                for d in 0..dim {
+                    map.finals[i * dim + d] = map.finals[s * dim + d];
+                }
+            }
+            map.attractor[i] = if u32::from(map.labels[i]) == Outcome::Converged.code() { 0 } else { -1 };
+        }
+        map.find_attractors(&scene, backend)?;
+        for (i, &s) in source.iter().enumerate() {
+            if s as usize != i {
+                map.finals[i * dim..(i + 1) * dim].fill(f32::NAN);
+            }
+        }
+        map.refinement = Some(Refinement { params, levels, audit, source });
+        Ok(map)
+    }
+}
+
+/// Whether the audit with this seed runs pixel `i`: a hash of both, below the share. The
+/// choice of one pixel does not depend on any other's.
+fn chosen(seed: u64, i: usize, share: f64) -> bool {
+    // splitmix64's finaliser.
+    let mut z = seed.wrapping_add((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    ((z >> 11) as f64 / (1u64 << 53) as f64) < share
+}
+
+/// Counts of pixel centres outside the free space over any rectangle of the grid (a
+/// summed-area table), to find the blocks an edge crosses.
+struct EdgeCounts {
+    w: usize,
+    h: usize,
+    /// `(h + 1) x (w + 1)`: entry (r, c) counts the blocked pixels above and left of it.
+    table: Vec<u32>,
+}
+
+impl EdgeCounts {
+    fn new(scene: &Scene, grid: &Grid, dim: usize) -> EdgeCounts {
+        use rayon::prelude::*;
+        let (w, h) = (grid.width as usize, grid.height as usize);
+        let blocked: Vec<u32> = (0..w * h)
+            .into_par_iter()
+            .map(|i| {
+                let p = grid.pixel_centre(i);
+                let free =
+                    if dim == 2 { in_free_space(&[p[0], p[1]], scene) } else { in_free_space(&p, scene) };
+                u32::from(!free)
+            })
+            .collect();
+        let mut table = vec![0u32; (w + 1) * (h + 1)];
+        for r in 0..h {
+            let mut row = 0;
+            for c in 0..w {
+                row += blocked[r * w + c];
+                table[(r + 1) * (w + 1) + c + 1] = table[r * (w + 1) + c + 1] + row;
+            }
+        }
+        EdgeCounts { w, h, table }
+    }
+
+    /// Whether the `s x s` block at (r, c), cut by the grid's edge, holds pixel centres both
+    /// inside and outside the free space.
+    fn mixed(&self, r: usize, c: usize, s: usize) -> bool {
+        let (r1, c1) = ((r + s).min(self.h), (c + s).min(self.w));
+        let t = |r: usize, c: usize| self.table[r * (self.w + 1) + c];
+        let blocked = t(r1, c1) + t(r, c) - t(r, c1) - t(r1, c);
+        blocked > 0 && (blocked as usize) < (r1 - r) * (c1 - c)
+    }
+}
