@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Refined basin maps beside exact ones, through the real binary: for each case, runs
-`navfield basin` without and with --refine (and any extra flags), then prints the share of
-pixels with equal labels (outcome and attractor), the largest difference of a fraction,
-the agent-steps ratio and both wall times. Standard library only.
+`navfield basin` without --refine, then with it once per variant, and prints for each
+variant the share of pixels with equal labels (outcome and attractor), the largest
+difference of a fraction, the agent-steps ratio and both wall times. Standard library only.
 
-usage: scripts/refine-compare.py NAVFIELD OUTDIR RES CASE... [-- FLAGS FOR BOTH [++ FLAGS FOR --refine]]
-a CASE is WORLD.toml:FIELD (k = 15), e.g. worlds/eight.toml:navigation
+usage: scripts/refine-compare.py NAVFIELD OUTDIR RES CASE... [-- FLAGS FOR ALL RUNS] [++ VARIANT FLAGS]...
+a CASE is WORLD.toml:FIELD (k = 15), e.g. worlds/eight.toml:navigation; each `++` starts a
+variant (flags added to --refine), e.g. `++ --refine-spacing 16 ++ --refine-margin 2`;
+without one, the defaults.
 """
 import ast
 import json
@@ -41,34 +43,42 @@ def run(navfield, world, field, res, prefix, extra):
 
 def main():
     args = sys.argv[1:]
-    both, extra = [], []
-    if "++" in args:
-        extra = args[args.index("++") + 1:]
-        args = args[:args.index("++")]
+    variants = []
+    while "++" in args:
+        at = len(args) - 1 - args[::-1].index("++")
+        variants.insert(0, args[at + 1:])
+        args = args[:at]
+    variants = variants or [[]]
+    both = []
     if "--" in args:
         both = args[args.index("--") + 1:]
         args = args[:args.index("--")]
     navfield, out, res, cases = args[0], Path(args[1]), int(args[2]), args[3:]
     out.mkdir(parents=True, exist_ok=True)
-    print("| world | field | res | equal labels | differing px | max fraction diff | agent-steps ratio "
+    print("| world | field | res | refine flags | equal labels | differing px | max fraction diff | agent-steps ratio "
           "| audit sample / mismatches | exact s | refined s |")
-    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("| --- | --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for case in cases:
         world, field = case.rsplit(":", 1)
         tag = f"{Path(world).stem}-{field}-{res}"
         e, el, ea = run(navfield, world, field, res, str(out / f"{tag}-exact"), both)
-        r, rl, ra = run(navfield, world, field, res, str(out / f"{tag}-refined"), both + ["--refine"] + extra)
-        n = len(el)
-        diff = sum(1 for i in range(n) if el[i] != rl[i] or ea[i] != ra[i])
-        fdiff = max(abs(e["fractions"][k] - r["fractions"][k]) for k in e["fractions"])
-        for a, b in zip(e["attractors"], r["attractors"]):
-            fdiff = max(fdiff, abs(a["fraction"] - b["fraction"]))
-        if len(e["attractors"]) != len(r["attractors"]):
-            fdiff = float("nan")
-        audit = r["refinement"]["audit"]
-        print(f"| {Path(world).name} | {field} | {res} | {100 * (1 - diff / n):.4f}% | {diff} | {fdiff:.1e} "
-              f"| {r['agent_steps'] / e['agent_steps']:.4f} | {audit['sample']} / {audit['mismatches']} "
-              f"| {e['wall_seconds']:.2f} | {r['wall_seconds']:.2f} |", flush=True)
+        for extra in variants:
+            flags = " ".join(extra) or "defaults"
+            name = tag + "-refined" + "".join(extra).replace("--refine-", "-")
+            r, rl, ra = run(navfield, world, field, res, str(out / name), both + ["--refine"] + extra)
+            n = len(el)
+            diff = sum(1 for i in range(n) if el[i] != rl[i] or ea[i] != ra[i])
+            fdiff = max(abs(e["fractions"][k] - r["fractions"][k]) for k in e["fractions"])
+            for a, b in zip(e["attractors"], r["attractors"]):
+                fdiff = max(fdiff, abs(a["fraction"] - b["fraction"]))
+            if len(e["attractors"]) != len(r["attractors"]):
+                fdiff = float("nan")
+            audit = r["refinement"]["audit"]
+            print(f"| {Path(world).name} | {field} | {res} | {flags} | {100 * (1 - diff / n):.4f}% | {diff} "
+                  f"| {fdiff:.1e} | {r['agent_steps'] / e['agent_steps']:.4f} "
+                  f"| {audit['sample']} / {audit['mismatches']} | {e['wall_seconds']:.2f} "
+                  f"| {r['wall_seconds']:.2f} |", flush=True)
 
 
-main()
+if __name__ == "__main__":
+    main()

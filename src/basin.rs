@@ -80,6 +80,12 @@ impl Grid {
     /// The centre of pixel `i` (row-major from the top-left).
     pub fn pixel_centre(&self, i: usize) -> [f64; 3] {
         let (col, row) = ((i % self.width as usize) as f64, (i / self.width as usize) as f64);
+        self.centre_at(col, row)
+    }
+
+    /// The centre of pixel `(col, row)`, by the same rule for a column or row just outside
+    /// the grid (-1, or `width` and `height`).
+    pub fn centre_at(&self, col: f64, row: f64) -> [f64; 3] {
         let mut x = self.origin;
         let (u0, u1) = self.u_range;
         let (v0, v1) = self.v_range;
@@ -419,8 +425,9 @@ impl BasinMap {
     /// Stages `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
     /// `PREFIX.steps.npy` (u32), `PREFIX.final.npy` (f32, H x W x n), `PREFIX.computed.npy`
     /// (u8: 1 where the pixel's own flow was run, 0 where a refined map inherited its label;
-    /// see `refine`), row 0 at the top, and `PREFIX.manifest.json`: the summary (with `record`, what made the map) and each array's
-    /// file, dtype, shape and SHA-256. All must have been declared.
+    /// see `refine`), row 0 at the top, and `PREFIX.manifest.json`: the summary (with
+    /// `record`, what made the map) and each array's file, dtype, shape and SHA-256. All must
+    /// have been declared.
     pub fn stage_npy(&self, outputs: &mut OutputSet, prefix: &str, record: Provenance) -> Result<()> {
         let (h, w) = (u64::from(self.grid.height), u64::from(self.grid.width));
         let files = npy_files(prefix);

@@ -167,7 +167,6 @@ impl BasinMap {
 
     /// A basin map of `grid` refined coarse to fine (see the module's notes);
     /// `progress(done)` after each level with the pixels whose label is known.
-    #[allow(clippy::too_many_arguments)]
     pub fn refine(
         world: &World,
         field: Field,
@@ -333,9 +332,9 @@ impl<'a> Work<'a> {
         let (mut around, mut corrected) = (0, 0);
         let (w, h) = (self.map.grid.width as usize, self.map.grid.height as usize);
         let reach = params.spacing as usize;
+        let mut queued = vec![false; n];
         while !wrong.is_empty() {
             let mut todo = Vec::new();
-            let mut queued = vec![false; n];
             for &i in &wrong {
                 let (r, c) = (i / w, i % w);
                 for rr in r.saturating_sub(reach)..=(r + reach).min(h - 1) {
@@ -404,12 +403,15 @@ fn chosen(seed: u64, i: usize, share: f64) -> bool {
     ((z >> 11) as f64 / (1u64 << 53) as f64) < share
 }
 
-/// Counts of pixel centres outside the free space over any rectangle of the grid (a
-/// summed-area table), to find the blocks an edge crosses.
+/// Counts of pixel centres outside the free space over any rectangle of the grid and the
+/// ring of pixels just outside it (a summed-area table), to find the blocks an edge crosses.
+/// The ring matters where the edge runs just beyond the grid: the workspace touching the
+/// default box, whose agents next to it leave the workspace.
 struct EdgeCounts {
     w: usize,
     h: usize,
-    /// `(h + 1) x (w + 1)`: entry (r, c) counts the blocked pixels above and left of it.
+    /// `(h + 3) x (w + 3)`: entry (r, c) counts the blocked pixels of the ringed grid above
+    /// and left of it; the grid's pixel (r, c) is the ringed grid's (r + 1, c + 1).
     table: Vec<u32>,
 }
 
@@ -417,32 +419,37 @@ impl EdgeCounts {
     fn new(scene: &Scene, grid: &Grid, dim: usize) -> EdgeCounts {
         use rayon::prelude::*;
         let (w, h) = (grid.width as usize, grid.height as usize);
-        let blocked: Vec<u32> = (0..w * h)
+        let (rw, rh) = (w + 2, h + 2);
+        let blocked: Vec<u32> = (0..rw * rh)
             .into_par_iter()
             .map(|i| {
-                let p = grid.pixel_centre(i);
+                let p = grid.centre_at((i % rw) as f64 - 1.0, (i / rw) as f64 - 1.0);
                 let free =
                     if dim == 2 { in_free_space(&[p[0], p[1]], scene) } else { in_free_space(&p, scene) };
                 u32::from(!free)
             })
             .collect();
-        let mut table = vec![0u32; (w + 1) * (h + 1)];
-        for r in 0..h {
+        let mut table = vec![0u32; (rw + 1) * (rh + 1)];
+        for r in 0..rh {
             let mut row = 0;
-            for c in 0..w {
-                row += blocked[r * w + c];
-                table[(r + 1) * (w + 1) + c + 1] = table[r * (w + 1) + c + 1] + row;
+            for c in 0..rw {
+                row += blocked[r * rw + c];
+                table[(r + 1) * (rw + 1) + c + 1] = table[r * (rw + 1) + c + 1] + row;
             }
         }
         EdgeCounts { w, h, table }
     }
 
-    /// Whether the `s x s` block at (r, c), cut by the grid's edge, holds pixel centres both
-    /// inside and outside the free space.
+    /// Whether the `s x s` block at (r, c), cut by the grid's edge and widened by the ring
+    /// where it touches that edge, holds pixel centres both inside and outside the free space.
     fn mixed(&self, r: usize, c: usize, s: usize) -> bool {
+        // In the ringed grid's indices: the block is rows r + 1 .. r1 + 1.
+        let (r0, c0) = (if r == 0 { 0 } else { r + 1 }, if c == 0 { 0 } else { c + 1 });
         let (r1, c1) = ((r + s).min(self.h), (c + s).min(self.w));
-        let t = |r: usize, c: usize| self.table[r * (self.w + 1) + c];
-        let blocked = t(r1, c1) + t(r, c) - t(r, c1) - t(r1, c);
-        blocked > 0 && (blocked as usize) < (r1 - r) * (c1 - c)
+        let (r1, c1) =
+            (if r1 == self.h { r1 + 2 } else { r1 + 1 }, if c1 == self.w { c1 + 2 } else { c1 + 1 });
+        let t = |r: usize, c: usize| self.table[r * (self.w + 3) + c];
+        let blocked = t(r1, c1) + t(r0, c0) - t(r0, c1) - t(r1, c0);
+        blocked > 0 && (blocked as usize) < (r1 - r0) * (c1 - c0)
     }
 }

@@ -67,6 +67,10 @@ fn refined_maps_match_exact_maps_on_shipped_and_generated_worlds() {
             format!("paper world m={m}, navigation"),
         ));
     }
+    // The workspace touches the box's right edge here, and agents just inside it leave the
+    // workspace: that edge is found from the ring of pixel centres outside the grid.
+    let w = paper_world(1, 4, 0).unwrap().world;
+    cases.push((w, Field::new(FieldKind::Corrected, None, 15.0), "paper world 1, m=4, corrected".into()));
     for (world, field, what) in cases {
         let e = exact(&world, field, 128);
         let r = refined(&world, field, 128, &RefineParams::default());
