@@ -52,9 +52,10 @@ pub struct RefineParams {
 }
 
 impl Default for RefineParams {
-    /// Spacing 8 and margin 1: on the shipped and generated worlds these reproduce the exact
-    /// map to within the audit's resolution for about a tenth of its work at 1024²
-    /// (BENCHMARKS.md); the audit's 1% costs about 1% of the inherited pixels' work.
+    /// Spacing 8 and margin 1: on the shipped and generated worlds these reproduced the exact
+    /// maps on every pixel for 5.5-8.6% of their agent-steps at 1024²; margin 2 cost half as
+    /// much again, spacing 16 saved under a tenth (BENCHMARKS.md). The audit's 1% costs
+    /// about 1% of the exact map's work.
     fn default() -> Self {
         RefineParams { spacing: 8, margin: 1, audit_share: 0.01, audit_seed: 0 }
     }
