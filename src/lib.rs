@@ -22,6 +22,7 @@ pub mod input;
 pub mod jacobian;
 pub mod output;
 pub mod provenance;
+pub mod refine;
 pub mod render;
 pub mod shaders;
 pub mod starts;
