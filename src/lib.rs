@@ -11,6 +11,7 @@
 
 pub mod basin;
 pub mod consts;
+pub mod continuation;
 pub mod engine;
 pub mod equilibria;
 pub mod error;

@@ -5,6 +5,7 @@ mod args;
 mod basin;
 mod bench;
 mod check;
+mod continuation;
 mod demo;
 mod devices;
 mod equilibria;
@@ -40,6 +41,7 @@ enum Command {
     Field(field::FieldArgs),
     Eval(eval::EvalArgs),
     Equilibria(equilibria::EquilibriaArgs),
+    Continue(continuation::ContinueArgs),
     Demo(demo::DemoArgs),
     Random(random::RandomArgs),
     Sweep(sweep::SweepArgs),
@@ -121,6 +123,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Field(a) => field::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Equilibria(a) => equilibria::run(a),
+        Command::Continue(a) => continuation::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Random(a) => random::run(a),
         Command::Sweep(a) => sweep::run(a),

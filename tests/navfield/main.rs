@@ -3,6 +3,7 @@
 mod check_command;
 mod cli;
 mod common;
+mod continuation;
 mod determinism;
 mod equilibria;
 mod eval;

@@ -1,0 +1,158 @@
+//! `navfield continue`: the equilibria followed over a range of k, births and deaths, the
+//! critical k.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use navfield::continuation::{continue_in_k, parse_k_range};
+use navfield::output::OutputSet;
+use navfield::provenance::run_record;
+use navfield::{Field, World};
+
+use super::args::{BackendArgs, FieldArg, FlowArgs, OnOff, command_line};
+use super::view::progress;
+
+/// Follow every equilibrium over a range of k: one id per branch over the whole range,
+/// births and deaths located by bisection in k, and the critical k above which the target is
+/// the only stable equilibrium.
+#[derive(Args, Debug)]
+#[command(
+    name = "continue",
+    after_help = "Examples:
+  navfield continue worlds/eight.toml --field corrected --outer-barrier on --k 1..30:1 --out cont.csv
+  navfield continue worlds/flat.toml --field navigation --k 2..40:2 --res 96 --out cont.csv --json cont.json
+
+At each k the equilibria of the previous k are continued by Newton's method (in substeps of k,
+each keeping the zero near and its number of unstable directions), and a full search as in
+'navfield equilibria' catches new ones. A branch keeps its id (0 the target, then in order of
+appearance) over the range; where one ends or begins (a saddle-node: a stable equilibrium and
+a saddle meeting), the k is bisected to 1e-3 relative. k* is the smallest k above which the
+only stable equilibrium is the target within the range, bisected between the scanned values
+(or 'none up to k_max').
+
+With --res N, a basin map of N x N pixels at each k (the paper's flow parameters, or the world's
+[run] table) gives every stable equilibrium's basin fraction (stall clusters matched to exact
+equilibria); for the corrected field without the outer barrier, the fraction of starts lost
+through the workspace boundary at k* is reported too, since those failures are no equilibria.
+
+CSV (--out): k,id,type,unstable,target,x,y[,z],basin_fraction, one row per equilibrium per k,
+with the manifest OUT.json. JSON (--json): the provenance, ks, branches (id, target, born,
+died, first_k, last_k, types), critical_k (k_star, status), boundary_fractions,
+boundary_fraction_at_critical_k."
+)]
+pub struct ContinueArgs {
+    /// The world file (TOML)
+    pub world: PathBuf,
+    /// The field [default: the world's [run] field]
+    #[arg(long, value_enum)]
+    pub field: Option<FieldArg>,
+    /// Include the workspace barrier beta0 [default: on for navigation, off for corrected]
+    #[arg(long, value_enum)]
+    pub outer_barrier: Option<OnOff>,
+    /// The range of k, A..B:STEP
+    #[arg(long, value_parser = parse_ks)]
+    pub k: Ks,
+    /// Basin maps of N x N pixels at each k, for basin fractions
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub res: Option<u32>,
+    #[command(flatten)]
+    pub backend: BackendArgs,
+    /// The CSV table of equilibria per k
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write branches, births, deaths and k* as JSON
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// No progress bar
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The scanned values of k: one flag value, so clap must not take it for a list of flags.
+#[derive(Clone, Debug)]
+pub struct Ks(Vec<f64>);
+
+fn parse_ks(s: &str) -> Result<Ks, String> {
+    parse_k_range(s).map(Ks)
+}
+
+pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
+    let world = World::load(&args.world)?;
+    let flags = FlowArgs {
+        field: args.field,
+        outer_barrier: args.outer_barrier,
+        k: args.k.0.first().copied(),
+        eta: None,
+        eps: None,
+        max_steps: None,
+        tol: None,
+        no_stall: false,
+    };
+    let (field, flow): (Field, _) = flags.resolve(&world.run_defaults())?;
+    let mut outputs = OutputSet::new();
+    outputs.input("the world file", &args.world);
+    outputs.declare_with_manifest("--out", &args.out)?;
+    if let Some(path) = &args.json {
+        outputs.declare("--json", path)?;
+    }
+    let selected = args.backend.select()?;
+    let backend = selected.backend.as_ref();
+    if args.res.is_some() {
+        selected.announce();
+    }
+    let bar = progress(args.quiet, args.k.0.len(), "continue");
+    let c = continue_in_k(&world, &field, &args.k.0, args.res.map(|r| (r, flow, backend)), &|i| {
+        bar.set_position(i as u64)
+    })?;
+    bar.finish_and_clear();
+    let source = args.world.display().to_string();
+    let record = run_record(
+        "continuation",
+        Some(&command_line()),
+        (&world, &source),
+        &field,
+        args.res.map(|_| &flow),
+        backend,
+    )
+    .with("res", args.res)
+    .extend(c.to_json());
+    outputs.write_with_manifest(
+        &args.out,
+        record.clone().with("output", "continuation table").value(),
+        |w| c.write_csv(w),
+    )?;
+    if let Some(path) = &args.json {
+        outputs.write_json(path, &record.value())?;
+    }
+    outputs.commit()?;
+    println!(
+        "{}: {} field, outer barrier {}, {} values of k from {} to {}: {} branches ({:.2} s)",
+        world.name(),
+        field.kind.name(),
+        if field.outer_barrier { "on" } else { "off" },
+        c.ks.len(),
+        c.ks[0],
+        c.ks[c.ks.len() - 1],
+        c.branches.len(),
+        c.wall_seconds
+    );
+    for b in &c.branches {
+        let kinds: std::collections::BTreeSet<&str> = b.points.iter().map(|p| p.kind.name()).collect();
+        let span =
+            |v: Option<f64>, what: &str| v.map(|k| format!(", {what} at k = {k:.6}")).unwrap_or_default();
+        println!(
+            "  branch {:>3}{}: {}{}{}",
+            b.id,
+            if b.target { " (target)" } else { "" },
+            kinds.into_iter().collect::<Vec<_>>().join(" / "),
+            span(b.born, "born"),
+            span(b.died, "dies")
+        );
+    }
+    println!("  critical k: {}", c.critical_k.describe());
+    if let Some(f) = c.boundary_at_critical {
+        println!("  at k*, {:.2}% of free starts leave through the workspace boundary", 100.0 * f);
+    }
+    Ok(ExitCode::SUCCESS)
+}
