@@ -152,6 +152,20 @@ impl SearchOptions {
     }
 }
 
+impl SearchOptions {
+    /// Refuses a grid of no points, or of more than `MAX_GRID_SEEDS` in `dim` dimensions.
+    pub fn check(&self, dim: usize) -> Result<()> {
+        let cells = (self.grid as u64).saturating_pow(dim as u32);
+        if self.grid == 0 || cells > MAX_GRID_SEEDS {
+            return Err(Error::Input(format!(
+                "a seed grid of {} per side is {cells} points in {dim}-D; at most {MAX_GRID_SEEDS} are allowed",
+                self.grid
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// A Newton step shorter than this times the workspace radius ends the iteration.
 const STEP_TOL: f64 = 1e-11;
 /// Zeros closer than this times the workspace radius are one equilibrium.
@@ -170,7 +184,8 @@ const BOUNDARY_SCALES: [f64; 2] = [0.9, 0.98];
 /// Directions per ring: around a circle in 2-D, on a sphere in 3-D.
 const RING_DIRECTIONS_2D: usize = 64;
 const RING_DIRECTIONS_3D: usize = 96;
-/// The most grid seeds a search takes: about a second of Newton iterations per million.
+/// The most grid seeds a search takes: Newton's iterations cost about 20 s per million seeds
+/// on two cores, so this bounds a search to minutes and its memory to a few hundred MiB.
 const MAX_GRID_SEEDS: u64 = 10_000_000;
 /// A basin-map stall cluster names the stable equilibrium within this many step sizes.
 pub const MATCH_ETAS: f64 = 5.0;
@@ -335,13 +350,7 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
     let started = std::time::Instant::now();
     let scene = Scene::from_world(world);
     let dim = world.dim;
-    let cells = (options.grid as u64).saturating_pow(dim as u32);
-    if options.grid == 0 || cells > MAX_GRID_SEEDS {
-        return Err(Error::Input(format!(
-            "a seed grid of {} per side is {cells} points in {dim}-D; at most {MAX_GRID_SEEDS} are allowed",
-            options.grid
-        )));
-    }
+    options.check(dim)?;
     let (grid, rings) = seeds(world, &scene, options);
     let target: Vec<f64> = world.target.as_slice().to_vec();
     let extra: Vec<Vec<f64>> = options

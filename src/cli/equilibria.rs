@@ -72,16 +72,17 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
     }
     let selected = args.backend.select()?;
     let backend = selected.backend.as_ref();
+    let mut options = SearchOptions::for_dim(world.dim);
+    if let Some(g) = args.grid {
+        options.grid = g as usize;
+    }
+    options.check(world.dim)?;
     let map = if args.basin_res > 0 {
         selected.announce();
         Some(basin_seed_map(&world, &field, flow, args.basin_res, backend)?)
     } else {
         None
     };
-    let mut options = SearchOptions::for_dim(world.dim);
-    if let Some(g) = args.grid {
-        options.grid = g as usize;
-    }
     if let Some(map) = &map {
         options.extra_seeds = map.attractors.iter().map(|a| a.position).collect();
     }

@@ -243,6 +243,19 @@ fn equilibria_command_refuses_bad_input_and_writes_nothing() {
         (
             vec![
                 "equilibria",
+                "worlds/ellipsoids3d.toml",
+                "--field",
+                "navigation",
+                "--k",
+                "5",
+                "--grid",
+                "1000",
+            ],
+            "at most",
+        ),
+        (
+            vec![
+                "equilibria",
                 "worlds/flat.toml",
                 "--field",
                 "navigation",

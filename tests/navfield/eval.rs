@@ -142,6 +142,19 @@ fn write_npy(path: &Path, data: &[f64], shape: &[u64]) {
 }
 
 #[test]
+fn the_new_commands_have_help_with_examples_and_eval_names_its_columns() {
+    for cmd in ["eval", "equilibria", "continue"] {
+        let o = navfield(&[cmd, "--help"]);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success() && text.contains("Examples:"), "{cmd}: {text}");
+    }
+    let help = String::from_utf8_lossy(&navfield(&["eval", "--help"]).stdout).into_owned();
+    for name in columns(2, true) {
+        assert!(help.contains(&name), "eval --help does not name {name}");
+    }
+}
+
+#[test]
 fn eval_command_writes_csv_and_npy_tables_with_manifests() {
     let dir = tempfile::tempdir().unwrap();
     let csv_in = dir.path().join("p.csv");
