@@ -14,11 +14,13 @@ use serde_json::{Value, json};
 
 use crate::basin::BasinMap;
 use crate::engine::Backend;
-use crate::equilibria::{Kind, SearchOptions, basin_seed_map, classify, find_equilibria, match_attractors};
+use crate::equilibria::{
+    Kind, STEP_TOL, SearchOptions, basin_seed_map, classify, find_equilibria, h_and_jacobian,
+    match_attractors,
+};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
-use crate::flow::{FlowParams, Outcome, in_free_space};
-use crate::jacobian::field_jacobian;
+use crate::flow::{FlowParams, Outcome};
 use crate::world::World;
 
 /// Births, deaths and the critical k are located to this relative width in k.
@@ -29,37 +31,8 @@ const MAX_JUMP: f64 = 0.02;
 const MIN_SUBSTEP: f64 = 1e-6;
 /// Newton iterations per substep, at most.
 const NEWTON_ITERATIONS: usize = 40;
-/// A Newton step below this times the workspace radius has converged (as in `equilibria`).
-const STEP_TOL: f64 = 1e-11;
 /// A continued zero within this times the workspace radius of a searched one is the same.
 const SAME_TOL: f64 = 1e-6;
-
-/// `h`, `grad h` at a free point of a 2-D or 3-D scene.
-fn h_and_jh(
-    x: &[f64],
-    scene: &Scene,
-    field: &Field,
-) -> Option<(nalgebra::DVector<f64>, nalgebra::DMatrix<f64>)> {
-    fn pack<const N: usize>(
-        x: &[f64; N],
-        scene: &Scene,
-        field: &Field,
-    ) -> Option<(nalgebra::DVector<f64>, nalgebra::DMatrix<f64>)> {
-        if !in_free_space(x, scene) {
-            return None;
-        }
-        let fj = field_jacobian(x, scene, field);
-        Some((
-            nalgebra::DVector::from_column_slice(&fj.h),
-            nalgebra::DMatrix::from_fn(N, N, |i, k| fj.jh[i][k]),
-        ))
-    }
-    match *x {
-        [a, b] => pack(&[a, b], scene, field),
-        [a, b, c] => pack(&[a, b, c], scene, field),
-        _ => None,
-    }
-}
 
 /// Plain Newton from `x` (no damping: the start is next to the zero, and the nearest zero is
 /// the one wanted). `None` when it leaves free space, jumps more than `jump`, or does not
@@ -69,14 +42,14 @@ fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec
     let start = nalgebra::DVector::from_column_slice(x);
     let mut y = start.clone();
     for _ in 0..NEWTON_ITERATIONS {
-        let (h, j) = h_and_jh(y.as_slice(), scene, field)?;
+        let (h, j, _) = h_and_jacobian(y.as_slice(), scene, field)?;
         let step = -(j.try_inverse()? * h);
         y += &step;
         if (&y - &start).norm() > jump {
             return None;
         }
         if step.norm() < tol {
-            return h_and_jh(y.as_slice(), scene, field).map(|_| y.as_slice().to_vec());
+            return h_and_jacobian(y.as_slice(), scene, field).map(|_| y.as_slice().to_vec());
         }
     }
     None
@@ -84,7 +57,7 @@ fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec
 
 /// The number of unstable directions of the zero `x`, with its type.
 fn kind_at(x: &[f64], scene: &Scene, field: &Field) -> Option<(Kind, usize)> {
-    let (_, j) = h_and_jh(x, scene, field)?;
+    let (_, j, _) = h_and_jacobian(x, scene, field)?;
     let eig: Vec<nalgebra::Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
     Some(classify(&eig))
 }

@@ -167,7 +167,7 @@ impl SearchOptions {
 }
 
 /// A Newton step shorter than this times the workspace radius ends the iteration.
-const STEP_TOL: f64 = 1e-11;
+pub(crate) const STEP_TOL: f64 = 1e-11;
 /// Zeros closer than this times the workspace radius are one equilibrium.
 const SAME_TOL: f64 = 1e-7;
 /// Levenberg–Marquardt iterations per seed, at most.
@@ -190,35 +190,40 @@ const MAX_GRID_SEEDS: u64 = 10_000_000;
 /// A basin-map stall cluster names the stable equilibrium within this many step sizes.
 pub const MATCH_ETAS: f64 = 5.0;
 
+/// True when `x` has the scene's dimension and lies in free space.
 fn is_free(x: &[f64], scene: &Scene) -> bool {
-    match *x {
-        [a, b] => in_free_space(&[a, b], scene),
-        [a, b, c] => in_free_space(&[a, b, c], scene),
+    match (scene.dim, x) {
+        (2, &[a, b]) => in_free_space(&[a, b], scene),
+        (3, &[a, b, c]) => in_free_space(&[a, b, c], scene),
         _ => false,
     }
 }
 
-/// `h`, `grad h` and `ln P` at a free point.
-fn h_and_jacobian(x: &[f64], scene: &Scene, field: &Field) -> (DVector<f64>, DMatrix<f64>, f64) {
+/// `h`, `grad h` and `ln P` at `x`, or `None` where `x` is not a point of the free space.
+pub(crate) fn h_and_jacobian(
+    x: &[f64],
+    scene: &Scene,
+    field: &Field,
+) -> Option<(DVector<f64>, DMatrix<f64>, f64)> {
     fn pack<const N: usize>(fj: crate::jacobian::FactoredJacobian<N>) -> (DVector<f64>, DMatrix<f64>, f64) {
         (DVector::from_column_slice(&fj.h), DMatrix::from_fn(N, N, |i, k| fj.jh[i][k]), fj.log_p)
     }
+    if !is_free(x, scene) {
+        return None;
+    }
     match *x {
-        [a, b] => pack(field_jacobian(&[a, b], scene, field)),
-        [a, b, c] => pack(field_jacobian(&[a, b, c], scene, field)),
-        _ => unreachable!("scenes are 2-D or 3-D"),
+        [a, b] => Some(pack(field_jacobian(&[a, b], scene, field))),
+        [a, b, c] => Some(pack(field_jacobian(&[a, b, c], scene, field))),
+        _ => None,
     }
 }
 
 /// Drives `x0` to a zero of `h` in free space, or `None` when the iteration leaves no way
 /// down (`|h|` has a local minimum that is no zero) or runs out of iterations.
 pub fn newton(x0: &[f64], scene: &Scene, field: &Field) -> Option<Vec<f64>> {
-    if !is_free(x0, scene) {
-        return None;
-    }
     let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
     let mut x = DVector::from_column_slice(x0);
-    let (mut h, mut j, _) = h_and_jacobian(x.as_slice(), scene, field);
+    let (mut h, mut j, _) = h_and_jacobian(x0, scene, field)?;
     let mut damping = 1e-3;
     for _ in 0..MAX_ITERATIONS {
         if let Some(inv) = j.clone().try_inverse() {
@@ -240,13 +245,13 @@ pub fn newton(x0: &[f64], scene: &Scene, field: &Field) -> Option<Vec<f64>> {
             let step = a.cholesky().map(|c| -c.solve(&grad));
             if let Some(step) = step {
                 let x1 = &x + step;
-                if is_free(x1.as_slice(), scene) {
-                    let (h1, j1, _) = h_and_jacobian(x1.as_slice(), scene, field);
-                    if h1.norm() < r {
-                        (x, h, j) = (x1, h1, j1);
-                        damping = (damping * 0.1).max(1e-12);
-                        break;
-                    }
+                // Outside the free space there is no h: the step is too long.
+                if let Some((h1, j1, _)) = h_and_jacobian(x1.as_slice(), scene, field)
+                    && h1.norm() < r
+                {
+                    (x, h, j) = (x1, h1, j1);
+                    damping = (damping * 0.1).max(1e-12);
+                    break;
                 }
             }
             damping *= 10.0;
@@ -378,13 +383,14 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
             let at_target = z.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
             // h vanishes at the target exactly (f0 = 0 and grad f0 = 0 there).
             let z = if at_target { target.clone() } else { z };
-            let (h, j, log_p) = h_and_jacobian(&z, &scene, field);
+            let (h, j, log_p) = h_and_jacobian(&z, &scene, field)
+                .ok_or_else(|| Error::Internal("a zero of the search is not in free space".into()))?;
             let mut eigenvalues_h: Vec<Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
             eigenvalues_h.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
             let (kind, unstable) = classify(&eigenvalues_h);
             let mut position = [0.0; 3];
             position[..dim].copy_from_slice(&z);
-            Equilibrium {
+            Ok(Equilibrium {
                 position,
                 target: at_target,
                 kind,
@@ -392,9 +398,9 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
                 eigenvalues_h,
                 log_p,
                 residual: h.norm(),
-            }
+            })
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let distance = |e: &Equilibrium| (0..dim).map(|d| (e.position[d] - target[d]).powi(2)).sum::<f64>();
     equilibria.sort_by(|a, b| {
         (!a.target, a.kind != Kind::Degenerate && !a.kind.is_stable(), a.kind == Kind::Degenerate, a.unstable)
