@@ -11,7 +11,7 @@ use navfield::provenance::run_record;
 use navfield::{Field, World};
 
 use super::args::{BackendArgs, FieldArg, FlowArgs, OnOff, command_line};
-use super::view::progress;
+use super::view::progress_in;
 
 /// Follow every equilibrium over a range of k: one id per branch over the whole range,
 /// births and deaths located by bisection in k, and the critical k above which the target is
@@ -101,7 +101,7 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
     if args.res.is_some() {
         selected.announce();
     }
-    let bar = progress(args.quiet, args.k.0.len(), "continue");
+    let bar = progress_in(args.quiet, args.k.0.len(), "continue", "values of k");
     let c = continue_in_k(&world, &field, &args.k.0, args.res.map(|r| (r, flow, backend)), &|i| {
         bar.set_position(i as u64)
     })?;

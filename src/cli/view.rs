@@ -111,15 +111,22 @@ impl ViewArgs {
 
 /// A progress bar on a terminal; hidden when stderr is piped or with `--quiet`.
 pub fn progress(quiet: bool, total: usize, what: &str) -> ProgressBar {
+    progress_in(quiet, total, what, "pixels")
+}
+
+/// A progress bar counting `unit`s (e.g. "values of k").
+pub fn progress_in(quiet: bool, total: usize, what: &str, unit: &str) -> ProgressBar {
     use std::io::IsTerminal;
     if quiet || !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} pixels, {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{elapsed}} (eta {{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
     bar
