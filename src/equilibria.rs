@@ -496,6 +496,64 @@ pub fn match_attractors(map: &BasinMap, set: &EquilibriumSet) -> Vec<Option<usiz
         .collect()
 }
 
+/// What naming a basin map's attractors by exact equilibria found.
+#[derive(Clone, Debug)]
+pub struct Naming {
+    /// Each attractor's stall cluster (its agents' mean end point), in the map's order.
+    pub clusters: Vec<[f64; 3]>,
+    /// For each, the index in `set.equilibria` of the equilibrium it is, if one matched.
+    pub matched: Vec<Option<usize>>,
+    /// The search's equilibria; `None` when the map has no spurious attractor to name.
+    pub set: Option<EquilibriumSet>,
+}
+
+impl Naming {
+    /// For a summary: each attractor's id, stall cluster and exact position (or null).
+    pub fn record(&self, map: &BasinMap) -> Value {
+        let dim = map.dim;
+        let attractors: Vec<Value> = map
+            .attractors
+            .iter()
+            .zip(&self.clusters)
+            .zip(&self.matched)
+            .map(|((a, c), m)| {
+                json!({
+                    "id": a.id,
+                    "stall_cluster": &c[..dim],
+                    "equilibrium": m.and_then(|i| self.set.as_ref().map(|s| s.equilibria[i].position[..dim].to_vec())),
+                })
+            })
+            .collect();
+        json!({
+            "rule": format!(
+                "an attractor's position is the stable spurious equilibrium (navfield equilibria) within {MATCH_ETAS} step sizes of its stall cluster, else the cluster's mean end point"
+            ),
+            "attractors": attractors,
+        })
+    }
+}
+
+/// Names a basin map's spurious attractors by the exact equilibria they are: the search runs
+/// with the map's stall clusters as extra seeds, and each cluster within `MATCH_ETAS` step
+/// sizes of a stable spurious equilibrium takes that equilibrium's position (to about 1e-9,
+/// where the cluster's mean end point is only within about eta). Unmatched clusters keep it.
+pub fn name_attractors(world: &World, map: &mut BasinMap) -> Result<Naming> {
+    let clusters: Vec<[f64; 3]> = map.attractors.iter().map(|a| a.position).collect();
+    if clusters.is_empty() {
+        return Ok(Naming { clusters, matched: Vec::new(), set: None });
+    }
+    let mut options = SearchOptions::for_dim(world.dim);
+    options.extra_seeds = clusters.clone();
+    let set = find_equilibria(world, &map.field, &options)?;
+    let matched = match_attractors(map, &set);
+    for (a, m) in map.attractors.iter_mut().zip(&matched) {
+        if let Some(i) = m {
+            a.position = set.equilibria[*i].position;
+        }
+    }
+    Ok(Naming { clusters, matched, set: Some(set) })
+}
+
 fn complex_list(v: &[Complex<f64>]) -> Value {
     Value::Array(v.iter().map(|l| json!([l.re, l.im])).collect())
 }

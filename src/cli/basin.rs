@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::basin::{BasinMap, npy_files};
+use navfield::equilibria::name_attractors;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
@@ -132,15 +133,19 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     selected.announce();
     let backend = selected.backend.as_ref();
     let bar = progress(args.view.quiet, grid.len(), "basin");
-    let map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
+    let mut map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
+    let naming = name_attractors(&world, &mut map)?;
     let title = picture_title("basins", &field, Some(&flow), &world, &grid);
     let command = command_line();
     let source = args.world.display().to_string();
-    let record =
-        |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
+    let record = |output: &str| {
+        Provenance::new(output, Some(&command))
+            .with("world", world_record(&world, &source))
+            .with("attractor_positions", naming.record(&map))
+    };
     write_figure(
         &mut outputs,
         &args.out,

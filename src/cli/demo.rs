@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use clap::Args;
 use navfield::basin::Grid;
+use navfield::equilibria::name_attractors;
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
@@ -126,9 +127,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let title = picture_title("field", &field, Some(&flow), &world, &grid);
         let basin_title = picture_title("basins", &field, Some(&flow), &world, &grid);
         let bar = progress(args.quiet, grid.len(), kind.name());
-        let map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|d| {
+        let mut map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|d| {
             bar.set_position(d as u64)
         })?;
+        let naming = name_attractors(&world, &mut map)?;
         bar.finish_and_clear();
         let samples = backend.raster(&scene, &field, &grid)?;
         let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
@@ -148,7 +150,8 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let summary = |output: &str| {
             map.summary(
                 Provenance::new(output, Some(&command))
-                    .with("world", world_record(&world, "embedded: eight")),
+                    .with("world", world_record(&world, "embedded: eight"))
+                    .with("attractor_positions", naming.record(&map)),
             )
         };
         summaries.push(summary("demo basin summary"));

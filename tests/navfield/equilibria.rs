@@ -141,6 +141,17 @@ fn the_flat_world_has_a_spurious_minimum_for_navigation_only() {
     assert_eq!(map.attractors.len(), 1);
     let idx = set.equilibria.iter().position(|e| e.position == min).unwrap();
     assert_eq!(match_attractors(&map, &set), vec![Some(idx)]);
+    // Named by it: the attractor's position becomes the exact minimum, where the stall
+    // cluster's mean end point was only within a step size or so of it.
+    let mut named = map.clone();
+    let naming = navfield::equilibria::name_attractors(&world, &mut named).unwrap();
+    assert_eq!(naming.clusters, vec![map.attractors[0].position]);
+    let off = |p: [f64; 3]| ((p[0] - min[0]).powi(2) + (p[1] - min[1]).powi(2)).sqrt();
+    assert!(
+        off(named.attractors[0].position) < 1e-9 && off(map.attractors[0].position) > 1e-6,
+        "{:?}",
+        named.attractors
+    );
 
     let corrected = Field::new(FieldKind::Corrected, Some(true), 10.0);
     let set = find_equilibria(&world, &corrected, &SearchOptions::for_dim(2)).unwrap();
