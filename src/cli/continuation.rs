@@ -8,6 +8,8 @@ use clap::Args;
 use navfield::continuation::{continue_in_k, parse_k_range};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
+use navfield::render::continuation::plot_continuation;
+use navfield::render::formats::Format;
 use navfield::{Field, World};
 
 use super::args::{BackendArgs, FieldArg, FlowArgs, OnOff, command_line};
@@ -64,6 +66,10 @@ pub struct ContinueArgs {
     /// Write branches, births, deaths and k* as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Plot (.png, .svg or .pdf): the equilibria's distance to the target against k coloured
+    /// by type (the bifurcation diagram), and with --res the basin fractions as stacked areas
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
@@ -96,6 +102,10 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.json {
         outputs.declare("--json", path)?;
     }
+    if let Some(path) = &args.plot {
+        Format::of("--plot", path)?;
+        outputs.declare("--plot", path)?;
+    }
     let selected = args.backend.select()?;
     let backend = selected.backend.as_ref();
     if args.res.is_some() {
@@ -124,6 +134,18 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
     )?;
     if let Some(path) = &args.json {
         outputs.write_json(path, &record.value())?;
+    }
+    if let Some(path) = &args.plot {
+        let mut target = [0.0; 3];
+        target[..world.dim].copy_from_slice(world.target.as_slice());
+        let title = format!(
+            "{}: {} field, outer barrier {}",
+            world.name(),
+            field.kind.name(),
+            if field.outer_barrier { "on" } else { "off" }
+        );
+        let record = record.clone().with("output", "continuation plot");
+        plot_continuation(&mut outputs, path, &c, target, &title, &record.value())?;
     }
     outputs.commit()?;
     println!(

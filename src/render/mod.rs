@@ -6,6 +6,7 @@ pub mod axes;
 pub mod basin;
 pub mod canvas;
 pub mod colormap;
+pub mod continuation;
 pub mod equilibria;
 pub mod field;
 pub mod formats;

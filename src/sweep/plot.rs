@@ -10,20 +10,13 @@ use super::plan::SweepField;
 use super::summary::Cell;
 use crate::error::{Error, Result};
 use crate::output::OutputSet;
-use crate::render::formats::write_figure;
+use crate::render::formats::{register_plot_font, write_figure};
 
 /// Which variable runs along the x axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Against {
     M,
     K,
-}
-
-fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-    });
 }
 
 /// Okabe–Ito colours for the lines.
@@ -224,7 +217,7 @@ pub fn plot_success(
         SweepField::ALL.iter().filter(|f| cells.iter().any(|c| c.field == **f)).count().max(1) as u32;
     let size = (520 * fields, 460);
     // plotters lays out text with this font; the figure's formats render it with the same.
-    register_font();
+    register_plot_font();
     let mut svg = String::new();
     draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), cells, against, y)?;
     write_figure(outputs, path, &svg, provenance)

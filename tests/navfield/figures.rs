@@ -33,7 +33,7 @@ fn parse(path: &Path) -> Parsed {
     for n in doc.descendants().filter(|n| n.is_element()) {
         let num = |a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
         match n.tag_name().name() {
-            "text" => p.texts.push(n.text().unwrap_or("").to_string()),
+            "text" => p.texts.push(n.text().unwrap_or("").trim().to_string()),
             "image" => p.images.push((num("width"), num("height"))),
             "path" => p.paths += 1,
             "circle" => p.circles += 1,
@@ -220,4 +220,47 @@ fn equilibria_and_critical_points_are_marked_by_type() {
     let svg = parse(&field);
     assert!(!svg.texts.iter().any(|t| t.starts_with("red square")), "{:?}", svg.texts);
     assert!(svg.texts.iter().any(|t| t.starts_with("white triangle: a saddle")), "{:?}", svg.texts);
+}
+
+#[test]
+fn the_continuation_plot_shows_branches_fractions_and_the_critical_k() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, plot) = (dir.path().join("c.csv"), dir.path().join("c.svg"));
+    run(&[
+        "continue",
+        "worlds/flat.toml",
+        "--field",
+        "corrected",
+        "--outer-barrier",
+        "on",
+        "--k",
+        "1..12:1",
+        "--res",
+        "24",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    let texts = parse(&plot).texts;
+    for label in ["basin fractions", "equilibria", "distance to the target", "target", "saddle"] {
+        assert!(texts.iter().any(|t| t == label), "{label}: {texts:?}");
+    }
+    // The printed and the drawn critical k agree.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.csv.json")).unwrap()).unwrap();
+    match json["critical_k"]["k_star"].as_f64() {
+        Some(k) if json["critical_k"]["status"] == "found" => {
+            assert!(texts.contains(&format!("k* = {k:.4}")), "k* = {k:.4}")
+        }
+        _ => assert!(!texts.iter().any(|t| t.starts_with("k* = ")), "{}", json["critical_k"]),
+    }
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+        .args(["continue", "worlds/flat.toml", "--field", "navigation", "--k", "1..3:1", "--out"])
+        .arg(&csv)
+        .args(["--plot", "c.gif"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains(".png, .svg or .pdf"));
 }
