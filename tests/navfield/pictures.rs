@@ -275,6 +275,18 @@ fn every_picture_command_draws_or_refuses_at_any_size() {
         vec!["field", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--out", out],
         vec!["field", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--potential", "--out", out],
         vec![
+            "equilibria",
+            "worlds/eight.toml",
+            "--field",
+            "navigation",
+            "--k",
+            "15",
+            "--basin-res",
+            "0",
+            "--plot",
+            out,
+        ],
+        vec![
             "simulate",
             "worlds/eight.toml",
             "--field",
