@@ -1,63 +1,168 @@
 #!/usr/bin/env bash
-# The hardware-GPU check: the GPU tests, `navfield devices`, and `navfield bench` on the GPU
-# at 1024^2 and 4096^2 starts (and the CPU at 1024^2 for comparison), then a short table.
+# The hardware-GPU check, made to give trustworthy numbers in one short run on an NVIDIA
+# machine without Rust.
 #
-# The GPU machine has no Rust, so build here first:
-#   scripts/gpu-check.sh --prepare      # release binary + test executable into .gpu-check/
-# then, on the machine with the GPU, from the repository root:
+# Here, where Rust is:
+#   scripts/gpu-check.sh --prepare
+# builds the release binary and the test executable, strips both, and copies them into
+# .gpu-check/ (ignored by git; carried to the GPU machine, under 64 MiB together). Then, on the
+# GPU machine, from the repository root:
 #   bash scripts/gpu-check.sh
-# If that machine has no Vulkan loader, carry one in .gl/ (Debian's libvulkan1 .deb files);
-# this script unpacks it. GPU_CHECK_RES overrides the bench sizes (e.g. "64 128" to try it
-# on a software adapter).
-set -euo pipefail
+# It prints the machine (nvidia-smi, the driver's libraries, /dev/nvidia*), makes the NVIDIA
+# Vulkan driver findable when the container lacks its ICD manifest, and stops unless wgpu sees
+# a discrete GPU (never benchmarking a software adapter by mistake). Then: the GPU tests (with
+# a timeout; a failure does not stop the script), a throughput scan of basin starts from 64^2
+# to 4096^2 for m = 2, 8, 32 and both fields on the GPU and the fast CPU kernel of the same
+# host, GPU-against-CPU agreement of a 1024^2 map's arrays with cmp, and the paper's sweep on
+# both backends. nvidia-smi is sampled in the background throughout. Everything lands in
+# $OUT/gpu-check (default /tmp/gpu-check), with a summary at the end.
+#
+# GPU_CHECK_DRY=1 runs the same steps at tiny sizes on any adapter (e.g. llvmpipe here), to
+# check the script itself.
+set -uo pipefail
 cd "$(dirname "$0")/.."
 
 if [ "${1:-}" = "--prepare" ]; then
+    set -e
     cargo build --release
-    test_bin=$(cargo test --release --no-run 2>&1 | grep -o 'target/release/deps/navfield-[0-9a-f]*' | head -n 1)
+    test_bin=$(cargo test --release --no-run --message-format=json 2>/dev/null \
+        | grep -o '"executable":"[^"]*/deps/navfield-[0-9a-f]*"' | head -n 1 | cut -d'"' -f4)
+    [ -n "$test_bin" ] || { echo "error: no test executable found" >&2; exit 1; }
     mkdir -p .gpu-check
-    cp target/release/navfield .gpu-check/navfield
-    cp "$test_bin" .gpu-check/navfield-tests
+    strip -o .gpu-check/navfield target/release/navfield
+    strip -o .gpu-check/navfield-tests "$test_bin"
     grep -qx '/.gpu-check/' .git/info/exclude 2>/dev/null || echo '/.gpu-check/' >> .git/info/exclude
     ls -la .gpu-check
+    total=$(du -cb .gpu-check/navfield .gpu-check/navfield-tests | tail -n 1 | cut -f1)
+    echo "carry: $total bytes"
+    if [ "$total" -ge $((64 * 1024 * 1024)) ]; then
+        echo "error: .gpu-check is over 64 MiB and will not travel" >&2
+        exit 1
+    fi
     exit 0
 fi
+
+dry=${GPU_CHECK_DRY:-0}
+out=${OUT:-/tmp}/gpu-check
+mkdir -p "$out"
+bin=.gpu-check/navfield
+tests=.gpu-check/navfield-tests
+[ -x "$bin" ] || bin=target/release/navfield
+# The tests run the binary through this variable: the path cargo baked in is this machine's.
+export NAVFIELD_BIN="$PWD/$bin"
+
+echo "== machine" | tee "$out/machine.txt"
+{
+    date -u
+    command -v nvidia-smi >/dev/null && nvidia-smi
+    ls -la /dev/nvidia* 2>&1
+    ldconfig -p 2>/dev/null | grep -Ei 'nvidia|libvulkan|libEGL_nvidia' || echo "no NVIDIA or Vulkan libraries in ldconfig's cache"
+    ls /usr/share/vulkan/icd.d /etc/vulkan/icd.d /usr/local/nvidia/share/vulkan/icd.d 2>&1
+} 2>&1 | tee -a "$out/machine.txt"
 
 if [ -d .gl ] && ls .gl/*.deb >/dev/null 2>&1; then
     for f in .gl/*.deb; do dpkg -x "$f" /; done
     ldconfig
 fi
-if [ -z "${VK_DRIVER_FILES:-}" ] && [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ] \
-    && ! ls /usr/share/vulkan/icd.d/nvidia* >/dev/null 2>&1 && ! ls /etc/vulkan/icd.d/nvidia* >/dev/null 2>&1; then
-    export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+
+# Headless containers often carry the NVIDIA driver's libraries but no Vulkan ICD manifest:
+# write one pointing at libEGL_nvidia.so.0, the library that holds the driver's Vulkan entry.
+icd=""
+for f in /usr/share/vulkan/icd.d/nvidia_icd.json /etc/vulkan/icd.d/nvidia_icd.json \
+    /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json; do
+    [ -f "$f" ] && icd=$f && break
+done
+if [ -z "$icd" ] && ldconfig -p 2>/dev/null | grep -q libEGL_nvidia.so.0; then
+    icd="$out/nvidia_icd.json"
+    cat > "$icd" <<'EOF'
+{
+    "file_format_version": "1.0.0",
+    "ICD": { "library_path": "libEGL_nvidia.so.0", "api_version": "1.3" }
+}
+EOF
+    echo "wrote $icd"
+fi
+if [ -n "$icd" ]; then
+    export VK_ICD_FILENAMES="$icd" VK_DRIVER_FILES="$icd"
 fi
 
-bin=.gpu-check/navfield
-tests=.gpu-check/navfield-tests
-[ -x "$bin" ] || bin=target/release/navfield
-out=${OUT:-/tmp}/gpu-check
-mkdir -p "$out"
+echo "== adapters"
+"$bin" devices 2>&1 | tee "$out/devices.txt"
+if [ "$dry" != 1 ] && ! grep -q 'DiscreteGpu' "$out/devices.txt"; then
+    echo "error: wgpu sees no discrete GPU; the Vulkan loader's account follows" | tee -a "$out/devices.txt"
+    VK_LOADER_DEBUG=all "$bin" devices 2>&1 | tail -n 60 | tee "$out/loader.txt"
+    exit 1
+fi
 
-echo "== devices"
-"$bin" devices | tee "$out/devices.txt"
-command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee -a "$out/devices.txt"
+sampler=""
+if command -v nvidia-smi >/dev/null; then
+    nvidia-smi --query-gpu=timestamp,name,utilization.gpu,memory.used,power.draw,clocks.sm \
+        --format=csv -lms 500 > "$out/nvidia-smi.csv" 2>&1 &
+    sampler=$!
+fi
+trap '[ -n "$sampler" ] && kill "$sampler" 2>/dev/null' EXIT
 
 echo "== GPU tests"
 if [ -x "$tests" ]; then
-    NAVFIELD_REQUIRE_GPU=1 "$tests" gpu:: shaders:: 2>&1 | tee "$out/tests.txt" | grep -E "^test |test result"
+    NAVFIELD_REQUIRE_GPU=1 timeout "${GPU_CHECK_TEST_TIMEOUT:-300}" "$tests" gpu:: shaders:: > "$out/tests.txt" 2>&1
+    echo "exit status $?" >> "$out/tests.txt"
+    grep -E "^test .*(FAILED|ok)$|test result|exit status" "$out/tests.txt" | tail -n 40
 else
     echo "no test executable in .gpu-check (run scripts/gpu-check.sh --prepare where Rust is)" | tee "$out/tests.txt"
 fi
 
-echo "== bench"
+if [ "$dry" = 1 ]; then
+    sizes=${GPU_CHECK_RES:-"16 32"} agree=48 trials=4 ms="2 8"
+else
+    sizes=${GPU_CHECK_RES:-"64 256 1024 4096"} agree=1024 trials=100 ms="2 8 32"
+fi
+
+echo "== throughput scan"
 : > "$out/bench.txt"
-"$bin" bench --backend all --res 1024 | tee -a "$out/bench.txt"
-for res in ${GPU_CHECK_RES:-1024 4096}; do
-    "$bin" bench --backend gpu --res "$res" | tee -a "$out/bench.txt"
+for field in corrected navigation; do
+    for m in $ms; do
+        for res in $sizes; do
+            for backend in gpu cpu; do
+                # The CPU kernel only at the smaller sizes: the largest would take many minutes.
+                [ "$backend" = cpu ] && [ "$res" -gt 1024 ] && continue
+                timeout 300 "$bin" bench --backend "$backend" --res "$res" --field "$field" --m "$m" \
+                    >> "$out/bench.txt" 2>&1 || echo "bench $backend $res $field m=$m: exit $?" >> "$out/bench.txt"
+            done
+        done
+    done
 done
+awk '/^job:/ { job = $0 }
+     /^(cpu|gpu)[ ,]/ { n = split(job, j, ", "); print j[1] ", " j[2] " | " $0 }' "$out/bench.txt" | tee "$out/scan.txt"
+
+echo "== GPU against CPU, ${agree}^2 map"
+for backend in gpu cpu; do
+    timeout 600 "$bin" basin worlds/eight.toml --field corrected --k 15 --res "$agree" --backend "$backend" \
+        --quiet --out "$out/agree-$backend.png" --npy "$out/agree-$backend" > "$out/agree-$backend.txt" 2>&1
+done
+for a in labels attractor steps final; do
+    if cmp -s "$out/agree-gpu.$a.npy" "$out/agree-cpu.$a.npy"; then
+        echo "$a: identical"
+    else
+        echo "$a: differ ($(cmp -l "$out/agree-gpu.$a.npy" "$out/agree-cpu.$a.npy" 2>/dev/null | wc -l) bytes)"
+    fi
+done | tee "$out/agree.txt"
+
+echo "== the paper's sweep on both backends ($trials trials per cell)"
+for backend in gpu cpu; do
+    start=$(date +%s.%N)
+    timeout 600 "$bin" sweep --trials "$trials" --backend "$backend" --quiet \
+        --out "$out/sweep-$backend.csv" --summary "$out/summary-$backend.csv" > "$out/sweep-$backend.txt" 2>&1
+    status=$?
+    echo "$backend: exit $status, $(awk "BEGIN { print $(date +%s.%N) - $start }") s"
+done
+if cmp -s "$out/summary-gpu.csv" "$out/summary-cpu.csv"; then
+    echo "sweep summaries: identical"
+else
+    echo "sweep summaries differ:"
+    diff "$out/summary-gpu.csv" "$out/summary-cpu.csv" | head -n 20
+fi | tee "$out/sweep-agreement.txt"
 
 echo "== summary"
-printf '%-10s %-48s %12s %16s\n' res backend "wall s" "agent-steps/s"
-awk '/^job:/ { split($0, a, " starts"); n = split(a[1], b, " "); res = b[n] }
-     /^(cpu|gpu) / { name = $1; for (i = 2; i <= NF - 4; i++) name = name " " $i;
-                     printf "%-10s %-48s %12s %16s\n", res, name, $(NF-2), $NF }' "$out/bench.txt"
+head -n 3 "$out/devices.txt"
+grep -E "test result|exit status" "$out/tests.txt"
+cat "$out/scan.txt" "$out/agree.txt" "$out/sweep-agreement.txt"
