@@ -5,7 +5,7 @@ use std::io::Read;
 use std::process::{Command, Output, Stdio};
 
 fn check(path: &std::path::Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).arg("check").arg(path).output().unwrap()
+    Command::new(crate::common::navfield_bin()).arg("check").arg(path).output().unwrap()
 }
 
 #[test]
@@ -72,7 +72,7 @@ fn a_closed_pipe_ends_quietly() {
         );
     }
     std::fs::write(&path, text).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_navfield"))
+    let mut child = Command::new(crate::common::navfield_bin())
         .arg("check")
         .arg(&path)
         .stdout(Stdio::piped())

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn navfield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().expect("run navfield")
+    Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
 }
 
 fn stdout(o: &Output) -> String {
@@ -315,7 +315,7 @@ fn random_is_reproducible_and_valid() {
 }
 
 fn navfield_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_navfield"));
+    let mut c = Command::new(crate::common::navfield_bin());
     c.args(args);
     for (k, v) in env {
         c.env(k, v);

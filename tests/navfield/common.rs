@@ -99,3 +99,9 @@ pub fn test_worlds() -> Vec<World> {
     worlds.push(World::load(std::path::Path::new("worlds/ellipsoids3d.toml")).expect("3-D world"));
     worlds
 }
+
+/// The navfield binary: `NAVFIELD_BIN` where it is set (`scripts/gpu-check.sh` runs the tests on
+/// a machine where the path cargo baked in does not exist), else the one cargo built.
+pub fn navfield_bin() -> std::path::PathBuf {
+    std::env::var_os("NAVFIELD_BIN").map_or_else(|| env!("CARGO_BIN_EXE_navfield").into(), Into::into)
+}

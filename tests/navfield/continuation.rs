@@ -105,14 +105,14 @@ fn k_ranges_parse_and_bad_ones_are_refused() {
     ] {
         let mut args = args;
         args.push(out.to_str().unwrap());
-        let o = Command::new(env!("CARGO_BIN_EXE_navfield")).args(&args).output().unwrap();
+        let o = Command::new(crate::common::navfield_bin()).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.starts_with("error: ") && !err.contains("panicked"), "{err}");
         assert!(!out.exists());
     }
-    let o = Command::new(env!("CARGO_BIN_EXE_navfield"))
+    let o = Command::new(crate::common::navfield_bin())
         .args([
             "continue",
             "worlds/flat.toml",

@@ -184,7 +184,7 @@ fn newton_converges_to_1e9_and_classification_follows_the_eigenvalues() {
 }
 
 fn navfield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().expect("run navfield")
+    Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
 }
 
 #[test]

@@ -123,7 +123,7 @@ fn eval_columns_are_named_in_order() {
 }
 
 fn navfield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().expect("run navfield")
+    Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
 }
 
 fn assert_refused(o: &Output, mention: &str) {

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Output;
 
 fn run(args: &[&str]) -> Output {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+    let o = std::process::Command::new(crate::common::navfield_bin())
         .args(args)
         .args(["--quiet", "--backend", "cpu"])
         .env_remove("NAVFIELD_BACKEND")
@@ -255,7 +255,7 @@ fn the_continuation_plot_shows_branches_fractions_and_the_critical_k() {
         }
         _ => assert!(!texts.iter().any(|t| t.starts_with("k* = ")), "{}", json["critical_k"]),
     }
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+    let bad = std::process::Command::new(crate::common::navfield_bin())
         .args(["continue", "worlds/flat.toml", "--field", "navigation", "--k", "1..3:1", "--out"])
         .arg(&csv)
         .args(["--plot", "c.gif"])

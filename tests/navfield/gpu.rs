@@ -263,7 +263,7 @@ fn simulate_runs_on_the_gpu_backend() {
         return;
     }
     let run = |backend: &str| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+        let o = std::process::Command::new(crate::common::navfield_bin())
             .args([
                 "simulate",
                 "worlds/eight.toml",
@@ -399,7 +399,7 @@ fn the_cli_exits_1_when_the_gpu_times_out_and_2_on_a_bad_timeout() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("b.png");
     let run = |timeout: &str| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+        std::process::Command::new(crate::common::navfield_bin())
             .args(["basin", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--res", "200"])
             .args(["--backend", "gpu", "--quiet", "--out", out.to_str().unwrap()])
             .env("NAVFIELD_GPU_TIMEOUT_MS", timeout)

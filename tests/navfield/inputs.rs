@@ -119,7 +119,7 @@ fn the_binary_refuses_endless_and_binary_inputs_in_one_line() {
         ),
     ];
     for (args, mention) in runs {
-        let o = Command::new(env!("CARGO_BIN_EXE_navfield")).args(&args).output().unwrap();
+        let o = Command::new(crate::common::navfield_bin()).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");

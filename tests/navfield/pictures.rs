@@ -304,7 +304,7 @@ fn every_picture_command_draws_or_refuses_at_any_size() {
         ],
     ];
     let run = |args: &[&str]| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+        let o = std::process::Command::new(crate::common::navfield_bin())
             .args(args)
             .args(["--quiet", "--backend", "cpu"])
             .output()
@@ -383,7 +383,7 @@ fn pixels_are_square_whatever_the_resolution_or_box() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("b.json");
     let prefix = dir.path().join("arr");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+    let o = std::process::Command::new(crate::common::navfield_bin())
         .args([
             "basin",
             "worlds/spheres.toml",
@@ -422,7 +422,7 @@ fn pixels_are_square_whatever_the_resolution_or_box() {
 fn the_corrected_field_has_no_potential_to_draw() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("phi.png");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_navfield"))
+    let o = std::process::Command::new(crate::common::navfield_bin())
         .args([
             "field",
             "worlds/eight.toml",

@@ -190,7 +190,7 @@ fn inherited_pixels_have_no_steps_or_end_point_of_their_own() {
 }
 
 fn navfield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().expect("run navfield")
+    Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
 }
 
 fn npy_u8(path: &Path) -> (String, Vec<u64>, Vec<u8>) {

@@ -144,7 +144,7 @@ fn a_small_study_lands_in_broad_bands() {
 }
 
 fn navfield(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().unwrap()
+    Command::new(crate::common::navfield_bin()).args(args).output().unwrap()
 }
 
 const SMALL: [&str; 12] = [

@@ -9,7 +9,7 @@ use std::process::{Command, Output, Stdio};
 use super::sweep::journal_manifest;
 
 fn command(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_navfield"));
+    let mut c = Command::new(crate::common::navfield_bin());
     c.args(args).env_remove("NAVFIELD_BACKEND");
     c
 }
@@ -422,7 +422,7 @@ fn a_failed_write_leaves_no_output() {
     // A file-size limit stands in for a full disk: the arrays do not fit, so nothing is written.
     let script = format!(
         "ulimit -f 40; trap '' XFSZ; exec {} {} --res 96 --out {} --npy {} --quiet",
-        env!("CARGO_BIN_EXE_navfield"),
+        crate::common::navfield_bin().display(),
         FLAT_BASIN.join(" "),
         p(d, "b.png"),
         p(d, "arr")
