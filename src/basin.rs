@@ -180,6 +180,57 @@ pub struct BasinMap {
     pub refinement: Option<crate::refine::Refinement>,
 }
 
+/// What the flow did from a run of consecutive pixels of a grid, in pixel order.
+pub(crate) struct Pixels {
+    pub labels: Vec<u8>,
+    pub steps: Vec<u32>,
+    /// The obstacle entered (`u32::MAX` for none).
+    pub obstacle: Vec<u32>,
+    /// `dim` numbers per pixel.
+    pub finals: Vec<f32>,
+}
+
+/// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of `BLOCK`;
+/// `progress(done)` after each block. A pixel's result depends on its centre alone, so a
+/// band of rows run on its own gives the same numbers as the whole grid (tiles rely on it).
+pub(crate) fn run_pixels(
+    scene: &Scene,
+    (field, flow): (Field, FlowParams),
+    grid: &Grid,
+    dim: usize,
+    pixels: std::ops::Range<usize>,
+    backend: &dyn Backend,
+    progress: &dyn Fn(usize),
+) -> Result<Pixels> {
+    let n = pixels.len();
+    let mut out = Pixels {
+        labels: Vec::with_capacity(n),
+        steps: Vec::with_capacity(n),
+        obstacle: Vec::with_capacity(n),
+        finals: Vec::with_capacity(n * dim),
+    };
+    for first in pixels.clone().step_by(BLOCK) {
+        let count = BLOCK.min(pixels.end - first);
+        let agents =
+            (first..first + count).map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
+        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+        for r in backend.run(&batch)? {
+            out.labels.push(r.outcome.code() as u8);
+            out.steps.push(r.steps);
+            out.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
+            out.finals.extend(r.position[..dim].iter().map(|&v| v as f32));
+        }
+        progress(first + count - pixels.start);
+    }
+    Ok(out)
+}
+
+/// A pixel's attractor before the stalled end points are clustered: 0 where it reached the
+/// target, -1 elsewhere (`BasinMap::find_attractors` numbers the rest).
+pub(crate) fn initial_attractor(label: u8) -> i32 {
+    if u32::from(label) == Outcome::Converged.code() { 0 } else { -1 }
+}
+
 impl BasinMap {
     /// Runs the flow from every pixel centre of `grid`; `progress(done)` after each block.
     pub fn compute(
@@ -192,23 +243,10 @@ impl BasinMap {
     ) -> Result<BasinMap> {
         let started = std::time::Instant::now();
         let scene = Scene::from_world(world);
-        let n = grid.len();
         let mut map = BasinMap::empty(world, field, flow, grid, backend)?;
-        for first in (0..n).step_by(BLOCK) {
-            let count = BLOCK.min(n - first);
-            let agents = (first..first + count)
-                .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
-                .collect();
-            let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
-            for r in backend.run(&batch)? {
-                map.labels.push(r.outcome.code() as u8);
-                map.steps.push(r.steps);
-                map.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
-                map.finals.extend(r.position[..map.dim].iter().map(|&v| v as f32));
-                map.attractor.push(if r.outcome == Outcome::Converged { 0 } else { -1 });
-            }
-            progress(first + count);
-        }
+        let run = run_pixels(&scene, (field, flow), &grid, map.dim, 0..grid.len(), backend, progress)?;
+        map.attractor = run.labels.iter().map(|&l| initial_attractor(l)).collect();
+        (map.labels, map.steps, map.obstacle, map.finals) = (run.labels, run.steps, run.obstacle, run.finals);
         map.find_attractors(&scene, backend)?;
         map.wall_seconds = started.elapsed().as_secs_f64();
         Ok(map)

@@ -28,6 +28,7 @@ pub mod render;
 pub mod shaders;
 pub mod starts;
 pub mod sweep;
+pub mod tiles;
 pub mod world;
 
 pub use engine::{

@@ -380,7 +380,7 @@ impl<'a> Work<'a> {
                     map.finals[i * dim + d] = map.finals[s * dim + d];
                 }
             }
-            map.attractor[i] = if u32::from(map.labels[i]) == Outcome::Converged.code() { 0 } else { -1 };
+            map.attractor[i] = crate::basin::initial_attractor(map.labels[i]);
         }
         map.find_attractors(&scene, backend)?;
         for (i, &s) in source.iter().enumerate() {

@@ -1,6 +1,6 @@
 //! `navfield basin`: where the flow from every pixel centre ends, as a picture and arrays.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
@@ -10,6 +10,7 @@ use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
+use navfield::tiles::{BasinTile, Tile, tile_files};
 use navfield::{Error, World};
 
 use super::args::{BackendArgs, FlowArgs, RefineArgs, basin_map, command_line};
@@ -42,7 +43,14 @@ sample: their steps are 0, their final positions NaN and computed 0; the picture
 inherited pixel of the target's basin by its source's steps. The audit runs a seeded 1% of
 the inherited pixels exactly, and around each disagreement every pixel within one coarse
 spacing, until no new one turns up; the JSON's refinement.audit records the sample and its
-mismatches."
+mismatches.
+
+Tiles (--tile I/N, 0-based as sweep's --shard): tile I runs rows [I*H/N, (I+1)*H/N) of the
+full grid and writes only arrays: PREFIX.labels.npy, PREFIX.steps.npy, PREFIX.obstacle.npy
+(u32, 4294967295 for none), PREFIX.final.npy and PREFIX.manifest.json (the world, field,
+flow, backend, full grid and tile, with SHA-256s). navfield merge-basin joins all N into the
+one-machine map's arrays, picture and summary. --tile needs --npy, and takes no --out,
+--json or --refine."
 )]
 pub struct BasinArgs {
     /// The world file (TOML)
@@ -55,9 +63,9 @@ pub struct BasinArgs {
     pub backend: BackendArgs,
     #[command(flatten)]
     pub refine: RefineArgs,
-    /// The picture (PNG)
-    #[arg(long)]
-    pub out: PathBuf,
+    /// The picture (.png, .svg or .pdf)
+    #[arg(long, required_unless_present = "tile")]
+    pub out: Option<PathBuf>,
     /// Write the arrays as PREFIX.labels.npy, PREFIX.attractor.npy, PREFIX.steps.npy, PREFIX.final.npy,
     /// PREFIX.computed.npy, with PREFIX.manifest.json (what made them, dtypes, shapes, SHA-256s)
     #[arg(long)]
@@ -65,6 +73,10 @@ pub struct BasinArgs {
     /// Write a JSON summary (grid, parameters, fractions, attractors)
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Compute only tile I of N (0-based): a band of rows, written as arrays under --npy for
+    /// navfield merge-basin, which writes the picture and summary (see below)
+    #[arg(long, value_name = "I/N")]
+    pub tile: Option<String>,
 }
 
 /// One line per class and attractor, for standard output.
@@ -113,10 +125,17 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let (field, flow) = args.flow.resolve(&world.run_defaults())?;
     let grid = args.view.grid(&world)?;
     let refine = args.refine.params()?;
+    let tile = args.tile.as_deref().map(Tile::parse).transpose()?;
+    if let Some(t) = tile {
+        check_tile_flags(&args, refine.is_some())?;
+        t.check(&grid)?;
+    }
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
-    Format::of("--out", &args.out)?;
-    outputs.declare("--out", &args.out)?;
+    if let Some(out) = &args.out {
+        Format::of("--out", out)?;
+        outputs.declare("--out", out)?;
+    }
     if let Some(path) = &args.json {
         outputs.declare("--json", path)?;
     }
@@ -124,36 +143,102 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
         if prefix.is_empty() {
             return Err(Error::Input("--npy needs a prefix".into()).into());
         }
-        for f in npy_files(prefix) {
+        let files = if tile.is_some() { tile_files(prefix).to_vec() } else { npy_files(prefix).to_vec() };
+        for f in files {
             outputs.declare("--npy", &f)?;
         }
     }
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
+    let command = command_line();
+    let source = args.world.display().to_string();
+    let record =
+        |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
+    if let (Some(t), Some(prefix)) = (tile, &args.npy) {
+        let rows = t.rows(grid.height);
+        let bar = progress(args.view.quiet, (rows.end - rows.start) as usize * grid.width as usize, "tile");
+        let band = BasinTile::compute(&world, (field, flow), grid, t, backend, &|done| {
+            bar.set_position(done as u64)
+        })?;
+        bar.finish_and_clear();
+        band.stage(&mut outputs, prefix, record("basin tile"), &world)?;
+        outputs.commit()?;
+        println!(
+            "{}: tile {}/{}, rows {}..{} of {}, {} pixels, {:.2} s on {}",
+            world.name(),
+            t.index,
+            t.count,
+            rows.start,
+            rows.end,
+            grid.height,
+            band.labels.len(),
+            band.wall_seconds,
+            band.backend
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let bar = progress(args.view.quiet, grid.len(), "basin");
     let map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
-    let title = picture_title("basins", &field, Some(&flow), &world, &grid);
-    let command = command_line();
-    let source = args.world.display().to_string();
-    let record =
-        |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
-    write_figure(
-        &mut outputs,
-        &args.out,
-        &basin_picture(&world, &map, &title).svg(),
-        &map.summary(record("basin picture")),
-    )?;
-    if let Some(prefix) = &args.npy {
-        map.stage_npy(&mut outputs, prefix, record("basin arrays"))?;
+    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    stage_map(&mut outputs, &world, &map, &paths, &record)?;
+    outputs.commit()?;
+    print_summary(&format!("{} ({})", world.name(), map_title(&world, &map)), &map);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What a tile may be asked for: its arrays, nothing that belongs to the whole map.
+fn check_tile_flags(args: &BasinArgs, refine: bool) -> navfield::Result<()> {
+    if refine {
+        return Err(Error::Input(
+            "--tile with --refine: a refined map's blocks, margins and audit reach across the bands, so a band refined alone is not the map's; tile the exact map, or refine on one machine".into(),
+        ));
     }
-    if let Some(path) = &args.json {
+    if args.npy.is_none() {
+        return Err(Error::Input("--tile writes the band's arrays: it needs --npy PREFIX".into()));
+    }
+    if args.out.is_some() || args.json.is_some() {
+        return Err(Error::Input(
+            "--tile writes only the band's arrays (--npy): the picture (--out) and summary (--json) are written by navfield merge-basin from all the tiles".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The title of a map's picture.
+pub fn map_title(world: &World, map: &BasinMap) -> String {
+    picture_title("basins", &map.field, Some(&map.flow), world, &map.grid)
+}
+
+/// Where a map's outputs go; each is optional.
+pub struct MapOutputs<'a> {
+    pub out: Option<&'a Path>,
+    pub npy: Option<&'a str>,
+    pub json: Option<&'a Path>,
+}
+
+/// Stages a whole map's picture, arrays and summary (declared before), each with
+/// `record(what it is)`: one code path for `basin` and `merge-basin`, so a merged map's
+/// outputs are drawn and written exactly as the one-machine map's.
+pub fn stage_map(
+    outputs: &mut OutputSet,
+    world: &World,
+    map: &BasinMap,
+    paths: &MapOutputs,
+    record: &dyn Fn(&str) -> Provenance,
+) -> navfield::Result<()> {
+    if let Some(out) = paths.out {
+        let figure = basin_picture(world, map, &map_title(world, map)).svg();
+        write_figure(outputs, out, &figure, &map.summary(record("basin picture")))?;
+    }
+    if let Some(prefix) = paths.npy {
+        map.stage_npy(outputs, prefix, record("basin arrays"))?;
+    }
+    if let Some(path) = paths.json {
         outputs.write_json(path, &map.summary(record("basin summary")))?;
     }
-    outputs.commit()?;
-    print_summary(&format!("{} ({})", world.name(), title), &map);
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }

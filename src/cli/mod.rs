@@ -11,6 +11,7 @@ mod devices;
 mod equilibria;
 mod eval;
 mod field;
+mod merge_basin;
 mod peak;
 mod random;
 mod simulate;
@@ -46,6 +47,7 @@ enum Command {
     Random(random::RandomArgs),
     Sweep(sweep::SweepArgs),
     Merge(sweep::MergeArgs),
+    MergeBasin(merge_basin::MergeBasinArgs),
     Devices(devices::DevicesArgs),
     Bench(bench::BenchArgs),
 }
@@ -128,6 +130,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Random(a) => random::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),
+        Command::MergeBasin(a) => merge_basin::run(a),
         Command::Devices(a) => devices::run(a),
         Command::Bench(a) => bench::run(a),
     }

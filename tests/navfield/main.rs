@@ -21,5 +21,6 @@ mod refine;
 mod robustness;
 mod shaders;
 mod sweep;
+mod tiles;
 mod trust;
 mod worlds;

@@ -1,0 +1,86 @@
+//! `navfield merge-basin`: the tiles of a basin map (`basin --tile`) joined into the map one
+//! machine writes.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use navfield::Error;
+use navfield::basin::npy_files;
+use navfield::output::OutputSet;
+use navfield::render::formats::Format;
+use navfield::tiles::{merge_tiles, merged_record, tile_files};
+
+use super::args::{BackendArgs, command_line};
+use super::basin::{MapOutputs, map_title, print_summary, stage_map};
+
+/// Join the tiles of a basin map (basin --tile I/N) into its arrays, picture and summary.
+#[derive(Args, Debug)]
+#[command(after_help = "Examples:
+  navfield basin worlds/eight.toml --field navigation --k 15 --res 4096 --tile 0/4 --npy tiles/t0   # ... to 3/4
+  navfield merge-basin tiles/t0 tiles/t1 tiles/t2 tiles/t3 --npy out/eight --out eight.png --json eight.json
+
+Every tile must be there exactly once, all of one map (navfield version, world, field, k, flow
+parameters, backend, grid, tile count), each array matching the SHA-256 its manifest records.
+The spurious attractors are then clustered and probed over the whole map exactly as basin
+does, on the tiles' backend (pass the same --backend). The arrays are byte for byte those of
+one basin run with the same flags; the picture and summary are too, but for what records the
+run itself: the command, wall_seconds (the tiles' sum plus the merge's), the backend's name,
+and merged_from (each tile's prefix, rows and manifest SHA-256).")]
+pub struct MergeBasinArgs {
+    /// The tiles' --npy prefixes
+    #[arg(required = true)]
+    pub tiles: Vec<String>,
+    /// The picture (.png, .svg or .pdf)
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the merged arrays as basin --npy does
+    #[arg(long)]
+    pub npy: Option<String>,
+    /// Write a JSON summary, as basin --json does
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    pub backend: BackendArgs,
+}
+
+pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
+    if args.out.is_none() && args.npy.is_none() && args.json.is_none() {
+        return Err(Error::Input("merge-basin writes nothing without --npy, --out or --json".into()).into());
+    }
+    let mut outputs = OutputSet::new();
+    for prefix in &args.tiles {
+        for f in tile_files(prefix) {
+            outputs.input("a tile's file", &f);
+        }
+    }
+    if let Some(out) = &args.out {
+        Format::of("--out", out)?;
+        outputs.declare("--out", out)?;
+    }
+    if let Some(path) = &args.json {
+        outputs.declare("--json", path)?;
+    }
+    if let Some(prefix) = &args.npy {
+        if prefix.is_empty() {
+            return Err(Error::Input("--npy needs a prefix".into()).into());
+        }
+        for f in npy_files(prefix) {
+            outputs.declare("--npy", &f)?;
+        }
+    }
+    let selected = args.backend.select()?;
+    let merged = merge_tiles(&args.tiles, selected.backend.as_ref())?;
+    let command = command_line();
+    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    stage_map(&mut outputs, &merged.world, &merged.map, &paths, &|what| {
+        merged_record(&merged, what, &command)
+    })?;
+    outputs.commit()?;
+    let title = map_title(&merged.world, &merged.map);
+    print_summary(
+        &format!("{} ({title}), merged from {} tiles", merged.world.name(), args.tiles.len()),
+        &merged.map,
+    );
+    Ok(ExitCode::SUCCESS)
+}
