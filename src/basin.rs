@@ -291,12 +291,14 @@ impl BasinMap {
         self.keep_stable_attractors(scene, backend)
     }
 
-    /// Groups the end points of stalled agents into attractors, numbered by basin size.
+    /// Groups the end points of stalled agents into attractors, numbered by basin size. A
+    /// pixel's cluster is kept in `attractor` itself (its index + 1 until the clusters are
+    /// numbered), not in lists of members: at 8192² those would take 8 bytes per stalled pixel.
     fn cluster_stalled(&mut self) {
         let radius = CLUSTER_RADIUS_ETAS * self.flow.eta;
         let dim = self.dim;
         // (representative, sum of positions, members)
-        let mut clusters: Vec<([f64; 3], [f64; 3], Vec<usize>)> = Vec::new();
+        let mut clusters: Vec<([f64; 3], [f64; 3], usize)> = Vec::new();
         for i in 0..self.labels.len() {
             if u32::from(self.labels[i]) != crate::consts::OUTCOME_STALLED {
                 continue;
@@ -308,27 +310,39 @@ impl BasinMap {
             let near = clusters.iter().position(|(rep, _, _)| {
                 (0..3).map(|d| (rep[d] - p[d]).powi(2)).sum::<f64>() < radius * radius
             });
-            match near {
+            let c = match near {
                 Some(c) => {
                     let (_, sum, members) = &mut clusters[c];
                     (0..3).for_each(|d| sum[d] += p[d]);
-                    members.push(i);
+                    *members += 1;
+                    c
                 }
-                None => clusters.push((p, p, vec![i])),
+                None => {
+                    clusters.push((p, p, 1));
+                    clusters.len() - 1
+                }
+            };
+            self.attractor[i] = c as i32 + 1;
+        }
+        // Largest basin first; ties keep the order of first appearance (a stable sort).
+        let mut order: Vec<usize> = (0..clusters.len()).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(clusters[c].2));
+        let mut id_of = vec![0i32; clusters.len()];
+        for (k, &c) in order.iter().enumerate() {
+            id_of[c] = k as i32 + 1;
+        }
+        for v in &mut self.attractor {
+            if *v > 0 {
+                *v = id_of[*v as usize - 1];
             }
         }
-        // Largest basin first; ties keep the order of first appearance.
-        clusters.sort_by_key(|c| std::cmp::Reverse(c.2.len()));
-        self.attractors = clusters
-            .into_iter()
+        self.attractors = order
+            .iter()
             .enumerate()
-            .map(|(k, (_, sum, members))| {
-                let id = k as u32 + 1;
-                for &i in &members {
-                    self.attractor[i] = id as i32;
-                }
-                let n = members.len() as f64;
-                Attractor { id, position: sum.map(|s| s / n), pixels: members.len() }
+            .map(|(k, &c)| {
+                let (_, sum, members) = clusters[c];
+                let n = members as f64;
+                Attractor { id: k as u32 + 1, position: sum.map(|s| s / n), pixels: members }
             })
             .collect();
     }
@@ -476,7 +490,7 @@ impl BasinMap {
             outputs.write_npy(&files[1], &self.attractor, &hw)?,
             outputs.write_npy(&files[2], &self.steps, &hw)?,
             outputs.write_npy(&files[3], &self.finals, &hwn)?,
-            outputs.write_npy(&files[4], &self.computed_mask(), &hw)?,
+            outputs.write_npy_from(&files[4], self.computed_flags(), &hw)?,
         ];
         let dtypes = ["uint8", "int32", "uint32", "float32", "uint8"];
         let arrays: serde_json::Map<String, serde_json::Value> = [

@@ -337,10 +337,20 @@ impl OutputSet {
         data: &[T],
         shape: &[u64],
     ) -> Result<String> {
+        self.write_npy_from(path, data.iter().copied(), shape)
+    }
+
+    /// `write_npy` of an array made as it is written, never held whole.
+    pub fn write_npy_from<T: npyz::AutoSerialize>(
+        &mut self,
+        path: &Path,
+        data: impl IntoIterator<Item = T>,
+        shape: &[u64],
+    ) -> Result<String> {
         self.write_hashed(path, |w| {
             use npyz::WriterBuilder;
             let mut npy = npyz::WriteOptions::<T>::new().default_dtype().shape(shape).writer(w).begin_nd()?;
-            npy.extend(data.iter().copied())?;
+            npy.extend(data)?;
             npy.finish()
         })
     }

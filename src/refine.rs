@@ -151,10 +151,13 @@ impl Refinement {
 impl BasinMap {
     /// 1 per pixel whose own flow was run, 0 per pixel a refined map inherited.
     pub fn computed_mask(&self) -> Vec<u8> {
-        match &self.refinement {
-            None => vec![1; self.labels.len()],
-            Some(r) => r.source.iter().enumerate().map(|(i, &s)| u8::from(s as usize == i)).collect(),
-        }
+        self.computed_flags().collect()
+    }
+
+    /// `computed_mask`, pixel by pixel.
+    pub fn computed_flags(&self) -> impl Iterator<Item = u8> + '_ {
+        let source = self.refinement.as_ref().map(|r| &r.source);
+        (0..self.labels.len()).map(move |i| source.map_or(1, |s| u8::from(s[i] as usize == i)))
     }
 
     /// The step count a picture shades each pixel by: its own where it was computed; an

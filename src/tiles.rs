@@ -469,9 +469,15 @@ pub fn merge_tiles(prefixes: &[String], backend: &dyn Backend) -> Result<MergedB
 }
 
 /// The provenance of a merged map's outputs: `output`, the merge's command line, the world
-/// and the tiles merged.
-pub fn merged_record(merged: &MergedBasin, output: &str, command: &[String]) -> Provenance {
+/// (`MergedBasin::world` and `world_source`) and the tiles merged (`MergedBasin::parts`).
+pub fn merged_record(
+    world: &World,
+    world_source: &str,
+    parts: &[serde_json::Value],
+    output: &str,
+    command: &[String],
+) -> Provenance {
     Provenance::new(output, Some(command))
-        .with("world", world_record(&merged.world, &merged.world_source))
-        .with("merged_from", merged.parts.clone())
+        .with("world", world_record(world, world_source))
+        .with("merged_from", parts.to_vec())
 }

@@ -81,43 +81,51 @@ pub struct BasinArgs {
 
 /// One line per class and attractor, for standard output.
 pub fn print_summary(title: &str, map: &BasinMap) {
-    println!(
+    print!("{}", summary_text(title, map));
+}
+
+/// What `print_summary` prints: made before `stage_map` (which frees the map), printed once
+/// the outputs are in place.
+pub fn summary_text(title: &str, map: &BasinMap) -> String {
+    let mut lines = Vec::new();
+    lines.push(format!(
         "{title}: {} pixels, {} in free space, {:.2} s on {}",
         map.labels.len(),
         map.free_pixels(),
         map.wall_seconds,
         map.backend
-    );
+    ));
     let fr: Vec<String> = map
         .fractions()
         .iter()
         .filter(|(_, f)| *f > 0.0)
         .map(|(o, f)| format!("{} {:.2}%", o.name(), 100.0 * f))
         .collect();
-    println!("  fractions of free pixels: {}", fr.join(", "));
+    lines.push(format!("  fractions of free pixels: {}", fr.join(", ")));
     if let Some(r) = &map.refinement {
         let computed = r.computed_pixels();
-        println!(
+        lines.push(format!(
             "  refined: {computed} pixels computed ({:.1}%), {} inherited; audit: {} inherited pixels run exactly, {} mismatches, {} more corrected around them",
             100.0 * computed as f64 / map.labels.len().max(1) as f64,
             map.labels.len() - computed,
             r.audit.sample,
             r.audit.mismatches,
             r.audit.corrected,
-        );
+        ));
     }
     if map.attractors.is_empty() {
-        println!("  spurious minima: none");
+        lines.push("  spurious minima: none".to_string());
     }
     for a in &map.attractors {
         let p: Vec<String> = a.position[..map.dim].iter().map(|v| format!("{v:.3}")).collect();
-        println!(
+        lines.push(format!(
             "  spurious minimum {} at ({}): {:.2}% of free pixels",
             a.id,
             p.join(", "),
             100.0 * map.attractor_fraction(a)
-        );
+        ));
     }
+    lines.iter().map(|l| format!("{l}\n")).collect()
 }
 
 pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
@@ -184,9 +192,10 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     })?;
     bar.finish_and_clear();
     let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
-    stage_map(&mut outputs, &world, &map, &paths, &record)?;
+    let report = summary_text(&format!("{} ({})", world.name(), map_title(&world, &map)), &map);
+    stage_map(&mut outputs, &world, map, &paths, &record)?;
     outputs.commit()?;
-    print_summary(&format!("{} ({})", world.name(), map_title(&world, &map)), &map);
+    print!("{report}");
     Ok(ExitCode::SUCCESS)
 }
 
@@ -220,25 +229,30 @@ pub struct MapOutputs<'a> {
     pub json: Option<&'a Path>,
 }
 
-/// Stages a whole map's picture, arrays and summary (declared before), each with
+/// Stages a whole map's arrays, summary and picture (declared before), each with
 /// `record(what it is)`: one code path for `basin` and `merge-basin`, so a merged map's
-/// outputs are drawn and written exactly as the one-machine map's.
+/// outputs are drawn and written exactly as the one-machine map's. The map is freed as its
+/// arrays stop being needed: the end points and obstacles once the arrays are staged (the
+/// picture uses neither), the rest once the picture is drawn as SVG, before rasterizing it,
+/// which takes the most memory (an 8192² map's end points alone are 537 MB).
 pub fn stage_map(
     outputs: &mut OutputSet,
     world: &World,
-    map: &BasinMap,
+    mut map: BasinMap,
     paths: &MapOutputs,
     record: &dyn Fn(&str) -> Provenance,
 ) -> navfield::Result<()> {
-    if let Some(out) = paths.out {
-        let figure = basin_picture(world, map, &map_title(world, map)).svg();
-        write_figure(outputs, out, &figure, &map.summary(record("basin picture")))?;
-    }
     if let Some(prefix) = paths.npy {
         map.stage_npy(outputs, prefix, record("basin arrays"))?;
     }
     if let Some(path) = paths.json {
         outputs.write_json(path, &map.summary(record("basin summary")))?;
     }
-    Ok(())
+    let Some(out) = paths.out else { return Ok(()) };
+    map.finals = Vec::new();
+    map.obstacle = Vec::new();
+    let summary = map.summary(record("basin picture"));
+    let figure = basin_picture(world, &map, &map_title(world, &map)).svg();
+    drop(map);
+    write_figure(outputs, out, &figure, &summary)
 }

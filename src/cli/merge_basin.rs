@@ -9,10 +9,10 @@ use navfield::Error;
 use navfield::basin::npy_files;
 use navfield::output::OutputSet;
 use navfield::render::formats::Format;
-use navfield::tiles::{merge_tiles, merged_record, tile_files};
+use navfield::tiles::{MergedBasin, merge_tiles, merged_record, tile_files};
 
 use super::args::{BackendArgs, command_line};
-use super::basin::{MapOutputs, map_title, print_summary, stage_map};
+use super::basin::{MapOutputs, map_title, stage_map, summary_text};
 
 /// Join the tiles of a basin map (basin --tile I/N) into its arrays, picture and summary.
 #[derive(Args, Debug)]
@@ -73,14 +73,13 @@ pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
     let merged = merge_tiles(&args.tiles, selected.backend.as_ref())?;
     let command = command_line();
     let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
-    stage_map(&mut outputs, &merged.world, &merged.map, &paths, &|what| {
-        merged_record(&merged, what, &command)
-    })?;
+    let MergedBasin { map, world, world_source, parts } = merged;
+    let title =
+        format!("{} ({}), merged from {} tiles", world.name(), map_title(&world, &map), args.tiles.len());
+    let report = summary_text(&title, &map);
+    let record = |what: &str| merged_record(&world, &world_source, &parts, what, &command);
+    stage_map(&mut outputs, &world, map, &paths, &record)?;
     outputs.commit()?;
-    let title = map_title(&merged.world, &merged.map);
-    print_summary(
-        &format!("{} ({title}), merged from {} tiles", merged.world.name(), args.tiles.len()),
-        &merged.map,
-    );
+    print!("{report}");
     Ok(ExitCode::SUCCESS)
 }

@@ -4,7 +4,7 @@
 //! minima marked; a legend with each class's fraction.
 
 use super::canvas::{Canvas, Marker};
-use super::colormap::{attractor_colour, darken, failure_colour, lighten, quantile_range};
+use super::colormap::{attractor_colour, darken, failure_colour, lighten};
 use super::legend::{Key, Legend};
 use super::svg::Figure;
 use crate::basin::BasinMap;
@@ -12,31 +12,31 @@ use crate::flow::Outcome;
 use crate::world::World;
 
 /// The range of the target basin's shading: ln steps, 1st to 99th percentile of its pixels.
-/// Panels to be compared share the union of their ranges.
+/// Panels to be compared share the union of their ranges. The order statistics are taken
+/// on the step counts (4 bytes a pixel, not a log's 8: an 8192² map has 67 million pixels),
+/// which ln, being increasing, maps to those of the logs.
 pub fn steps_range(map: &BasinMap) -> (f64, f64) {
-    let logs: Vec<f64> = map
+    let mut steps: Vec<u32> = map
         .attractor
         .iter()
         .zip(map.picture_steps().iter())
         .filter(|(a, _)| **a == 0)
-        .map(|(_, s)| f64::from((*s).max(1)).ln())
+        .map(|(_, s)| (*s).max(1))
         .collect();
-    quantile_range(&logs, 0.01, 0.99)
+    if steps.is_empty() {
+        return (0.0, 1.0);
+    }
+    steps.sort_unstable();
+    let at = |q: f64| f64::from(steps[((steps.len() - 1) as f64 * q).round() as usize]).ln();
+    let (a, b) = (at(0.01), at(0.99));
+    if b > a { (a, b) } else { (a, a + 1.0) }
 }
 
-/// `t` in [0, 1] per pixel of the target's basin: its log step count within `(lo, hi)`.
+/// `t` in [0, 1] for a pixel of the target's basin: its log step count within `(lo, hi)`.
 /// Spurious basins are not shaded: a stalled agent's step count is where the stall
 /// detector's windows ended, which would draw bands, not a quantity.
-fn shading(map: &BasinMap, (lo, hi): (f64, f64)) -> Vec<f64> {
-    map.attractor
-        .iter()
-        .zip(map.picture_steps().iter())
-        .map(
-            |(&a, &s)| {
-                if a == 0 { ((f64::from(s.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 }
-            },
-        )
-        .collect()
+fn shade(steps: u32, (lo, hi): (f64, f64)) -> f64 {
+    ((f64::from(steps.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0)
 }
 
 /// The target basin's colour at shade `t`: fast convergence light, slow dark.
@@ -118,11 +118,11 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> Figure {
 /// compared on one scale.
 pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64, f64)) -> Figure {
     let mut canvas = Canvas::new(world, &map.grid);
-    let shade = shading(map, steps);
+    let picture_steps = map.picture_steps();
     canvas.paint(|i| {
         let a = map.attractor[i];
         if a == 0 {
-            target_shade(shade[i])
+            target_shade(shade(picture_steps[i], steps))
         } else if a > 0 {
             attractor_colour(a as u32)
         } else {

@@ -63,7 +63,15 @@ pub fn rasterize(svg: &str) -> Result<image::RgbImage> {
         .ok_or_else(|| Error::Internal(format!("a figure of {} x {} pixels", size.width(), size.height())))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     resvg::render(&tree, tiny_skia::Transform::identity(), &mut pixmap.as_mut());
-    let rgb: Vec<u8> = pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    // On white every pixel is opaque, so the premultiplied RGBA is plain RGBA. It is packed
+    // to RGB in place: a second buffer would be a quarter of a gigabyte for an 8192² map.
+    let mut rgb = pixmap.take();
+    let n = rgb.len() / 4;
+    for i in 0..n {
+        rgb.copy_within(4 * i..4 * i + 3, 3 * i);
+    }
+    rgb.truncate(3 * n);
+    rgb.shrink_to_fit();
     image::RgbImage::from_raw(size.width(), size.height(), rgb)
         .ok_or_else(|| Error::Internal("rasterizing the figure".into()))
 }
