@@ -180,6 +180,57 @@ pub struct BasinMap {
     pub refinement: Option<crate::refine::Refinement>,
 }
 
+/// What the flow did from a run of consecutive pixels of a grid, in pixel order.
+pub(crate) struct Pixels {
+    pub labels: Vec<u8>,
+    pub steps: Vec<u32>,
+    /// The obstacle entered (`u32::MAX` for none).
+    pub obstacle: Vec<u32>,
+    /// `dim` numbers per pixel.
+    pub finals: Vec<f32>,
+}
+
+/// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of `BLOCK`;
+/// `progress(done)` after each block. A pixel's result depends on its centre alone, so a
+/// band of rows run on its own gives the same numbers as the whole grid (tiles rely on it).
+pub(crate) fn run_pixels(
+    scene: &Scene,
+    (field, flow): (Field, FlowParams),
+    grid: &Grid,
+    dim: usize,
+    pixels: std::ops::Range<usize>,
+    backend: &dyn Backend,
+    progress: &dyn Fn(usize),
+) -> Result<Pixels> {
+    let n = pixels.len();
+    let mut out = Pixels {
+        labels: Vec::with_capacity(n),
+        steps: Vec::with_capacity(n),
+        obstacle: Vec::with_capacity(n),
+        finals: Vec::with_capacity(n * dim),
+    };
+    for first in pixels.clone().step_by(BLOCK) {
+        let count = BLOCK.min(pixels.end - first);
+        let agents =
+            (first..first + count).map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
+        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+        for r in backend.run(&batch)? {
+            out.labels.push(r.outcome.code() as u8);
+            out.steps.push(r.steps);
+            out.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
+            out.finals.extend(r.position[..dim].iter().map(|&v| v as f32));
+        }
+        progress(first + count - pixels.start);
+    }
+    Ok(out)
+}
+
+/// A pixel's attractor before the stalled end points are clustered: 0 where it reached the
+/// target, -1 elsewhere (`BasinMap::find_attractors` numbers the rest).
+pub(crate) fn initial_attractor(label: u8) -> i32 {
+    if u32::from(label) == Outcome::Converged.code() { 0 } else { -1 }
+}
+
 impl BasinMap {
     /// Runs the flow from every pixel centre of `grid`; `progress(done)` after each block.
     pub fn compute(
@@ -192,23 +243,10 @@ impl BasinMap {
     ) -> Result<BasinMap> {
         let started = std::time::Instant::now();
         let scene = Scene::from_world(world);
-        let n = grid.len();
         let mut map = BasinMap::empty(world, field, flow, grid, backend)?;
-        for first in (0..n).step_by(BLOCK) {
-            let count = BLOCK.min(n - first);
-            let agents = (first..first + count)
-                .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
-                .collect();
-            let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
-            for r in backend.run(&batch)? {
-                map.labels.push(r.outcome.code() as u8);
-                map.steps.push(r.steps);
-                map.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
-                map.finals.extend(r.position[..map.dim].iter().map(|&v| v as f32));
-                map.attractor.push(if r.outcome == Outcome::Converged { 0 } else { -1 });
-            }
-            progress(first + count);
-        }
+        let run = run_pixels(&scene, (field, flow), &grid, map.dim, 0..grid.len(), backend, progress)?;
+        map.attractor = run.labels.iter().map(|&l| initial_attractor(l)).collect();
+        (map.labels, map.steps, map.obstacle, map.finals) = (run.labels, run.steps, run.obstacle, run.finals);
         map.find_attractors(&scene, backend)?;
         map.wall_seconds = started.elapsed().as_secs_f64();
         Ok(map)
@@ -253,12 +291,14 @@ impl BasinMap {
         self.keep_stable_attractors(scene, backend)
     }
 
-    /// Groups the end points of stalled agents into attractors, numbered by basin size.
+    /// Groups the end points of stalled agents into attractors, numbered by basin size. A
+    /// pixel's cluster is kept in `attractor` itself (its index + 1 until the clusters are
+    /// numbered), not in lists of members: at 8192² those would take 8 bytes per stalled pixel.
     fn cluster_stalled(&mut self) {
         let radius = CLUSTER_RADIUS_ETAS * self.flow.eta;
         let dim = self.dim;
         // (representative, sum of positions, members)
-        let mut clusters: Vec<([f64; 3], [f64; 3], Vec<usize>)> = Vec::new();
+        let mut clusters: Vec<([f64; 3], [f64; 3], usize)> = Vec::new();
         for i in 0..self.labels.len() {
             if u32::from(self.labels[i]) != crate::consts::OUTCOME_STALLED {
                 continue;
@@ -270,27 +310,39 @@ impl BasinMap {
             let near = clusters.iter().position(|(rep, _, _)| {
                 (0..3).map(|d| (rep[d] - p[d]).powi(2)).sum::<f64>() < radius * radius
             });
-            match near {
+            let c = match near {
                 Some(c) => {
                     let (_, sum, members) = &mut clusters[c];
                     (0..3).for_each(|d| sum[d] += p[d]);
-                    members.push(i);
+                    *members += 1;
+                    c
                 }
-                None => clusters.push((p, p, vec![i])),
+                None => {
+                    clusters.push((p, p, 1));
+                    clusters.len() - 1
+                }
+            };
+            self.attractor[i] = c as i32 + 1;
+        }
+        // Largest basin first; ties keep the order of first appearance (a stable sort).
+        let mut order: Vec<usize> = (0..clusters.len()).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(clusters[c].2));
+        let mut id_of = vec![0i32; clusters.len()];
+        for (k, &c) in order.iter().enumerate() {
+            id_of[c] = k as i32 + 1;
+        }
+        for v in &mut self.attractor {
+            if *v > 0 {
+                *v = id_of[*v as usize - 1];
             }
         }
-        // Largest basin first; ties keep the order of first appearance.
-        clusters.sort_by_key(|c| std::cmp::Reverse(c.2.len()));
-        self.attractors = clusters
-            .into_iter()
+        self.attractors = order
+            .iter()
             .enumerate()
-            .map(|(k, (_, sum, members))| {
-                let id = k as u32 + 1;
-                for &i in &members {
-                    self.attractor[i] = id as i32;
-                }
-                let n = members.len() as f64;
-                Attractor { id, position: sum.map(|s| s / n), pixels: members.len() }
+            .map(|(k, &c)| {
+                let (_, sum, members) = clusters[c];
+                let n = members as f64;
+                Attractor { id: k as u32 + 1, position: sum.map(|s| s / n), pixels: members }
             })
             .collect();
     }
@@ -438,7 +490,7 @@ impl BasinMap {
             outputs.write_npy(&files[1], &self.attractor, &hw)?,
             outputs.write_npy(&files[2], &self.steps, &hw)?,
             outputs.write_npy(&files[3], &self.finals, &hwn)?,
-            outputs.write_npy(&files[4], &self.computed_mask(), &hw)?,
+            outputs.write_npy_from(&files[4], self.computed_flags(), &hw)?,
         ];
         let dtypes = ["uint8", "int32", "uint32", "float32", "uint8"];
         let arrays: serde_json::Map<String, serde_json::Value> = [

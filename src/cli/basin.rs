@@ -1,6 +1,6 @@
 //! `navfield basin`: where the flow from every pixel centre ends, as a picture and arrays.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
@@ -11,6 +11,7 @@ use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
+use navfield::tiles::{BasinTile, Tile, tile_files};
 use navfield::{Error, World};
 
 use super::args::{BackendArgs, FlowArgs, RefineArgs, basin_map, command_line};
@@ -43,7 +44,14 @@ sample: their steps are 0, their final positions NaN and computed 0; the picture
 inherited pixel of the target's basin by its source's steps. The audit runs a seeded 1% of
 the inherited pixels exactly, and around each disagreement every pixel within one coarse
 spacing, until no new one turns up; the JSON's refinement.audit records the sample and its
-mismatches."
+mismatches.
+
+Tiles (--tile I/N, 0-based as sweep's --shard): tile I runs rows [I*H/N, (I+1)*H/N) of the
+full grid and writes only arrays: PREFIX.labels.npy, PREFIX.steps.npy, PREFIX.obstacle.npy
+(u32, 4294967295 for none), PREFIX.final.npy and PREFIX.manifest.json (the world, field,
+flow, backend, full grid and tile, with SHA-256s). navfield merge-basin joins all N into the
+one-machine map's arrays, picture and summary. --tile needs --npy, and takes no --out,
+--json or --refine."
 )]
 pub struct BasinArgs {
     /// The world file (TOML)
@@ -56,9 +64,9 @@ pub struct BasinArgs {
     pub backend: BackendArgs,
     #[command(flatten)]
     pub refine: RefineArgs,
-    /// The picture (PNG)
-    #[arg(long)]
-    pub out: PathBuf,
+    /// The picture (.png, .svg or .pdf)
+    #[arg(long, required_unless_present = "tile")]
+    pub out: Option<PathBuf>,
     /// Write the arrays as PREFIX.labels.npy, PREFIX.attractor.npy, PREFIX.steps.npy, PREFIX.final.npy,
     /// PREFIX.computed.npy, with PREFIX.manifest.json (what made them, dtypes, shapes, SHA-256s)
     #[arg(long)]
@@ -66,47 +74,59 @@ pub struct BasinArgs {
     /// Write a JSON summary (grid, parameters, fractions, attractors)
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Compute only tile I of N (0-based): a band of rows, written as arrays under --npy for
+    /// navfield merge-basin, which writes the picture and summary (see below)
+    #[arg(long, value_name = "I/N")]
+    pub tile: Option<String>,
 }
 
 /// One line per class and attractor, for standard output.
 pub fn print_summary(title: &str, map: &BasinMap) {
-    println!(
+    print!("{}", summary_text(title, map));
+}
+
+/// What `print_summary` prints: made before `stage_map` (which frees the map), printed once
+/// the outputs are in place.
+pub fn summary_text(title: &str, map: &BasinMap) -> String {
+    let mut lines = Vec::new();
+    lines.push(format!(
         "{title}: {} pixels, {} in free space, {:.2} s on {}",
         map.labels.len(),
         map.free_pixels(),
         map.wall_seconds,
         map.backend
-    );
+    ));
     let fr: Vec<String> = map
         .fractions()
         .iter()
         .filter(|(_, f)| *f > 0.0)
         .map(|(o, f)| format!("{} {:.2}%", o.name(), 100.0 * f))
         .collect();
-    println!("  fractions of free pixels: {}", fr.join(", "));
+    lines.push(format!("  fractions of free pixels: {}", fr.join(", ")));
     if let Some(r) = &map.refinement {
         let computed = r.computed_pixels();
-        println!(
+        lines.push(format!(
             "  refined: {computed} pixels computed ({:.1}%), {} inherited; audit: {} inherited pixels run exactly, {} mismatches, {} more corrected around them",
             100.0 * computed as f64 / map.labels.len().max(1) as f64,
             map.labels.len() - computed,
             r.audit.sample,
             r.audit.mismatches,
             r.audit.corrected,
-        );
+        ));
     }
     if map.attractors.is_empty() {
-        println!("  spurious minima: none");
+        lines.push("  spurious minima: none".to_string());
     }
     for a in &map.attractors {
         let p: Vec<String> = a.position[..map.dim].iter().map(|v| format!("{v:.3}")).collect();
-        println!(
+        lines.push(format!(
             "  spurious minimum {} at ({}): {:.2}% of free pixels",
             a.id,
             p.join(", "),
             100.0 * map.attractor_fraction(a)
-        );
+        ));
     }
+    lines.iter().map(|l| format!("{l}\n")).collect()
 }
 
 pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
@@ -114,10 +134,17 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let (field, flow) = args.flow.resolve(&world.run_defaults())?;
     let grid = args.view.grid(&world)?;
     let refine = args.refine.params()?;
+    let tile = args.tile.as_deref().map(Tile::parse).transpose()?;
+    if let Some(t) = tile {
+        check_tile_flags(&args, refine.is_some())?;
+        t.check(&grid)?;
+    }
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
-    Format::of("--out", &args.out)?;
-    outputs.declare("--out", &args.out)?;
+    if let Some(out) = &args.out {
+        Format::of("--out", out)?;
+        outputs.declare("--out", out)?;
+    }
     if let Some(path) = &args.json {
         outputs.declare("--json", path)?;
     }
@@ -125,40 +152,117 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
         if prefix.is_empty() {
             return Err(Error::Input("--npy needs a prefix".into()).into());
         }
-        for f in npy_files(prefix) {
+        let files = if tile.is_some() { tile_files(prefix).to_vec() } else { npy_files(prefix).to_vec() };
+        for f in files {
             outputs.declare("--npy", &f)?;
         }
     }
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
+    let command = command_line();
+    let source = args.world.display().to_string();
+    let record =
+        |output: &str| Provenance::new(output, Some(&command)).with("world", world_record(&world, &source));
+    if let (Some(t), Some(prefix)) = (tile, &args.npy) {
+        let rows = t.rows(grid.height);
+        let bar = progress(args.view.quiet, (rows.end - rows.start) as usize * grid.width as usize, "tile");
+        let band = BasinTile::compute(&world, (field, flow), grid, t, backend, &|done| {
+            bar.set_position(done as u64)
+        })?;
+        bar.finish_and_clear();
+        band.stage(&mut outputs, prefix, record("basin tile"), &world)?;
+        outputs.commit()?;
+        println!(
+            "{}: tile {}/{}, rows {}..{} of {}, {} pixels, {:.2} s on {}",
+            world.name(),
+            t.index,
+            t.count,
+            rows.start,
+            rows.end,
+            grid.height,
+            band.labels.len(),
+            band.wall_seconds,
+            band.backend
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let bar = progress(args.view.quiet, grid.len(), "basin");
     let mut map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
-    let naming = name_attractors(&world, &mut map)?;
-    let title = picture_title("basins", &field, Some(&flow), &world, &grid);
-    let command = command_line();
-    let source = args.world.display().to_string();
-    let record = |output: &str| {
-        Provenance::new(output, Some(&command))
-            .with("world", world_record(&world, &source))
-            .with("attractor_positions", naming.record(&map))
-    };
-    write_figure(
-        &mut outputs,
-        &args.out,
-        &basin_picture(&world, &map, &title).svg(),
-        &map.summary(record("basin picture")),
-    )?;
-    if let Some(prefix) = &args.npy {
-        map.stage_npy(&mut outputs, prefix, record("basin arrays"))?;
+    let positions = name_by_equilibria(&world, &mut map)?;
+    let record = |output: &str| record(output).with("attractor_positions", positions.clone());
+    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    let report = summary_text(&format!("{} ({})", world.name(), map_title(&world, &map)), &map);
+    stage_map(&mut outputs, &world, map, &paths, &record)?;
+    outputs.commit()?;
+    print!("{report}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What a tile may be asked for: its arrays, nothing that belongs to the whole map.
+fn check_tile_flags(args: &BasinArgs, refine: bool) -> navfield::Result<()> {
+    if refine {
+        return Err(Error::Input(
+            "--tile with --refine: a refined map's blocks, margins and audit reach across the bands, so a band refined alone is not the map's; tile the exact map, or refine on one machine".into(),
+        ));
     }
-    if let Some(path) = &args.json {
+    if args.npy.is_none() {
+        return Err(Error::Input("--tile writes the band's arrays: it needs --npy PREFIX".into()));
+    }
+    if args.out.is_some() || args.json.is_some() {
+        return Err(Error::Input(
+            "--tile writes only the band's arrays (--npy): the picture (--out) and summary (--json) are written by navfield merge-basin from all the tiles".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The title of a map's picture.
+/// Names the map's spurious attractors by the exact equilibria they are
+/// (`equilibria::name_attractors`); returns the record of what was matched, for the outputs.
+pub fn name_by_equilibria(world: &World, map: &mut BasinMap) -> navfield::Result<serde_json::Value> {
+    let naming = name_attractors(world, map)?;
+    Ok(naming.record(map))
+}
+
+pub fn map_title(world: &World, map: &BasinMap) -> String {
+    picture_title("basins", &map.field, Some(&map.flow), world, &map.grid)
+}
+
+/// Where a map's outputs go; each is optional.
+pub struct MapOutputs<'a> {
+    pub out: Option<&'a Path>,
+    pub npy: Option<&'a str>,
+    pub json: Option<&'a Path>,
+}
+
+/// Stages a whole map's arrays, summary and picture (declared before), each with
+/// `record(what it is)`: one code path for `basin` and `merge-basin`, so a merged map's
+/// outputs are drawn and written exactly as the one-machine map's. The map is freed as its
+/// arrays stop being needed: the end points and obstacles once the arrays are staged (the
+/// picture uses neither), the rest once the picture is drawn as SVG, before rasterizing it,
+/// which takes the most memory (an 8192² map's end points alone are 537 MB).
+pub fn stage_map(
+    outputs: &mut OutputSet,
+    world: &World,
+    mut map: BasinMap,
+    paths: &MapOutputs,
+    record: &dyn Fn(&str) -> Provenance,
+) -> navfield::Result<()> {
+    if let Some(prefix) = paths.npy {
+        map.stage_npy(outputs, prefix, record("basin arrays"))?;
+    }
+    if let Some(path) = paths.json {
         outputs.write_json(path, &map.summary(record("basin summary")))?;
     }
-    outputs.commit()?;
-    print_summary(&format!("{} ({})", world.name(), title), &map);
-    Ok(ExitCode::SUCCESS)
+    let Some(out) = paths.out else { return Ok(()) };
+    map.finals = Vec::new();
+    map.obstacle = Vec::new();
+    let summary = map.summary(record("basin picture"));
+    let figure = basin_picture(world, &map, &map_title(world, &map)).svg();
+    drop(map);
+    write_figure(outputs, out, &figure, &summary)
 }
