@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn navfield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().expect("run navfield")
+    Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
 }
 
 fn ok(o: Output) -> Output {
