@@ -7,14 +7,18 @@ use std::process::ExitCode;
 use clap::Args;
 use navfield::output::{OutputSet, is_special};
 use navfield::render::formats::Format;
+use navfield::sweep::critical::{
+    CRITICAL_CHUNK, CriticalCell, CriticalRow, THRESHOLDS, critical_cells, critical_summary_csv,
+    run_critical_units,
+};
 use navfield::sweep::files::{write_summary, write_trials};
 use navfield::sweep::journal::{Journal, resumable_rows, run_sweep};
 use navfield::sweep::manifest::{SweepManifest, journal_path, manifest_path};
-use navfield::sweep::merge::merge_parts;
-use navfield::sweep::plan::{SweepField, SweepPlan, parse_shard, parse_values};
+use navfield::sweep::merge::{merge_parts, part_manifests};
+use navfield::sweep::plan::{SweepField, SweepPlan, Unit, parse_shard, parse_values};
 use navfield::sweep::plot::{Against, YRange, plot_success};
 use navfield::sweep::summary::{Cell, cells, smallest_k, summary_csv};
-use navfield::sweep::trials::{TrialRow, header};
+use navfield::sweep::trials::{Row, RowKey, TrialRow, run_units};
 use navfield::{Error, FlowParams, Result};
 
 use super::args::{BackendArgs, command_line};
@@ -28,6 +32,7 @@ use super::view::progress;
   navfield sweep --m 2..7 --k 20,40,60 --trials 1000 --fields navigation,corrected,corrected+outer --out trials.csv --summary summary.csv --plot sweep.png
   navfield sweep --m 4 --k 10..200:10 --fields corrected --out k.csv --plot k.png --plot-against k
   navfield sweep --trials 1000 --shard 0/8 --out part0.csv   # then: navfield merge part*.csv --out trials.csv
+  navfield sweep --critical-k --m 2..7 --trials 100 --fields navigation,corrected --out kstar.csv --summary kstar-summary.csv
 
 Lists are a,b,c; ranges lo..hi (step 1) or lo..hi:step, inclusive. A trial's world depends
 only on (seed, m, trial index), so shards merged give the unsharded output byte for byte.
@@ -36,14 +41,28 @@ command, the seed, every parameter, the backend, the shard, the row count and th
 SHA-256. Rows are written to OUT.partial as they finish; --resume picks up from there after an
 interruption, and refuses (exit 2, saying what differs) a partial file made with other
 parameters, seed, backend or shard. merge refuses an incomplete or inconsistent set of
-shards, and a file that does not match its manifest.")]
+shards, and a file that does not match its manifest.
+
+--critical-k: instead of running the flow, for each trial's world (the same worlds) and each
+field, k* = the smallest k above which the only stable equilibrium in free space is the target,
+as 'navfield continue' finds it over the scanned values of k (--k, default 1..100:1), bisected
+to 1e-3 relative between them. It counts equilibria only: starts the corrected field without
+its outer barrier loses through the workspace boundary are no equilibria. No flow runs, so the
+flow flags and --plot do not apply and the manifest names no backend. Rows (OUT):
+m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda with status found,
+at-or-below (k_star is then the first k) or none (a spurious stable equilibrium remains at
+k_max; k_star empty); spurious_stable counts the spurious stable equilibria met over the range.
+Summary: m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,
+share_below_20,share_below_40,share_below_60 (a none world counts as k* = inf, an at-or-below
+world at the first k; a share that those leave undecided is empty). Shards, --resume and
+merge work as for the flow sweep.")]
 pub struct SweepArgs {
     /// Obstacle counts
     #[arg(long, default_value = "2..7")]
     pub m: String,
-    /// Values of k
-    #[arg(long, default_value = "20,40,60")]
-    pub k: String,
+    /// Values of k [default: 20,40,60; with --critical-k, the scanned values 1..100:1]
+    #[arg(long)]
+    pub k: Option<String>,
     /// Trials per m
     #[arg(long, default_value_t = 100)]
     pub trials: u32,
@@ -76,10 +95,17 @@ pub struct SweepArgs {
     /// were made with other parameters
     #[arg(long)]
     pub resume: bool,
+    /// For each world and field, the critical k over the values of --k instead of a flow
+    #[arg(long, conflicts_with_all = ["eta", "eps", "max_steps", "tol", "no_stall", "plot", "backend"])]
+    pub critical_k: bool,
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
 }
+
+/// The values of k a critical-k sweep scans by default: the paper's range, at a step that
+/// keeps 1000 worlds per m affordable on a cluster.
+const CRITICAL_KS: &str = "1..100:1";
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum AgainstArg {
@@ -139,7 +165,41 @@ impl SweepOutputs {
         Ok(())
     }
 
-    /// Stages every output of a finished sweep or merge.
+    /// Stages the trials file; returns its manifest (with rows and hash where it has one).
+    fn stage_rows<R: Row>(
+        &self,
+        outputs: &mut OutputSet,
+        rows: &[R],
+        manifest: &SweepManifest,
+    ) -> Result<SweepManifest> {
+        if is_special(&self.out) {
+            let with_eta = manifest.eta.len() > 1;
+            outputs.write(&self.out, |w| {
+                writeln!(w, "{}", R::header(with_eta))?;
+                rows.iter().try_for_each(|r| writeln!(w, "{}", r.line(with_eta)))
+            })?;
+            Ok(manifest.clone())
+        } else {
+            write_trials(outputs, &self.out, rows, manifest)
+        }
+    }
+
+    /// Stages the summary CSV `text` (`lines` data lines), when one was asked for.
+    fn stage_summary(
+        &self,
+        outputs: &mut OutputSet,
+        text: &str,
+        lines: usize,
+        written: &SweepManifest,
+    ) -> Result<()> {
+        match &self.summary {
+            Some(path) if is_special(path) => outputs.write(path, |w| w.write_all(text.as_bytes())),
+            Some(path) => write_summary(outputs, path, text, lines, written),
+            None => Ok(()),
+        }
+    }
+
+    /// Stages every output of a finished flow sweep or merge.
     fn stage(
         &self,
         outputs: &mut OutputSet,
@@ -147,24 +207,8 @@ impl SweepOutputs {
         cells: &[Cell],
         manifest: &SweepManifest,
     ) -> Result<()> {
-        let written = if is_special(&self.out) {
-            let with_eta = manifest.eta.len() > 1;
-            outputs.write(&self.out, |w| {
-                writeln!(w, "{}", header(with_eta))?;
-                rows.iter().try_for_each(|r| writeln!(w, "{}", r.line(with_eta)))
-            })?;
-            manifest.clone()
-        } else {
-            write_trials(outputs, &self.out, rows, manifest)?
-        };
-        if let Some(path) = &self.summary {
-            if is_special(path) {
-                let text = summary_csv(cells, manifest.eta.len() > 1);
-                outputs.write(path, |w| w.write_all(text.as_bytes()))?;
-            } else {
-                write_summary(outputs, path, cells, &written)?;
-            }
-        }
+        let written = self.stage_rows(outputs, rows, manifest)?;
+        self.stage_summary(outputs, &summary_csv(cells, manifest.eta.len() > 1), cells.len(), &written)?;
         if let Some(path) = &self.plot {
             let against = if matches!(self.plot_against, AgainstArg::K) { Against::K } else { Against::M };
             let mut record = written.clone();
@@ -173,6 +217,18 @@ impl SweepOutputs {
             plot_success(outputs, path, cells, (against, y), &record.to_json())?;
         }
         Ok(())
+    }
+
+    /// Stages every output of a finished critical-k sweep or merge.
+    fn stage_critical(
+        &self,
+        outputs: &mut OutputSet,
+        rows: &[CriticalRow],
+        cells: &[CriticalCell],
+        manifest: &SweepManifest,
+    ) -> Result<()> {
+        let written = self.stage_rows(outputs, rows, manifest)?;
+        self.stage_summary(outputs, &critical_summary_csv(cells), cells.len(), &written)
     }
 }
 
@@ -233,12 +289,13 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         args.fields.split(',').map(|f| SweepField::parse(f.trim())).collect::<Result<_>>()?;
     fields.sort();
     fields.dedup();
+    let k = args.k.as_deref().unwrap_or(if args.critical_k { CRITICAL_KS } else { "20,40,60" });
     let plan = SweepPlan {
         seed: args.seed,
         ms,
         trials: args.trials,
         fields,
-        ks: parse_values("k", &args.k)?,
+        ks: parse_values("k", k)?,
         etas: parse_values("eta", &args.eta)?,
         flow: FlowParams {
             eps: args.eps,
@@ -247,6 +304,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             ..FlowParams::default()
         },
         tol: args.tol,
+        critical_k: args.critical_k,
     };
     plan.check()?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -260,32 +318,134 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     }
     let mut outputs = OutputSet::new();
     args.outputs.declare(&mut outputs, true)?;
+    if plan.critical_k {
+        let manifest = SweepManifest::new("sweep trials", &plan, shard, None, Some(command_line()));
+        let (rows, journal) = journaled(&args, &plan, shard, &manifest, CRITICAL_CHUNK, &|units, skip| {
+            run_critical_units(&plan, units, skip)
+        })?;
+        let cells = critical_cells(&rows, &plan.ks)?;
+        args.outputs.stage_critical(&mut outputs, &rows, &cells, &manifest)?;
+        finish(outputs, journal)?;
+        print_critical(&cells, &plan.ks);
+        return Ok(ExitCode::SUCCESS);
+    }
     let selected = args.backend.select()?;
     let backend = selected.backend.as_ref();
-    let manifest = SweepManifest::new("sweep trials", &plan, shard, backend, Some(command_line()));
-    let kept = if args.resume { resumable_rows(out, &manifest)? } else { Vec::new() };
-    plan.check_worlds(shard)?;
-    selected.announce();
-
-    let mut journal = Journal::start(out, &manifest, &kept)?;
-    let bar = progress(args.quiet, plan.shard_units(shard).len(), "sweep");
-    let rows = match run_sweep(&plan, shard, backend, &mut journal, kept, &|done, _| {
-        bar.set_position(done as u64)
-    }) {
-        Ok(rows) => rows,
-        Err(e) => {
-            journal.keep_if_useful();
-            return Err(e.into());
-        }
-    };
-    bar.finish_and_clear();
+    let manifest = SweepManifest::new("sweep trials", &plan, shard, Some(backend), Some(command_line()));
+    let announce = || selected.announce();
+    // Chunks of about 20 000 agents keep a GPU busy.
+    let per_chunk = 20_000 / plan.variants().len().max(1);
+    let (rows, journal) =
+        journaled_then(&args, &plan, shard, &manifest, per_chunk, &announce, &|units, skip| {
+            run_units(&plan, units, skip, backend)
+        })?;
     let cells = cells(&rows);
-    // The journal stays until every output is in place: a failed write can still resume.
     args.outputs.stage(&mut outputs, &rows, &cells, &manifest)?;
-    outputs.commit()?;
-    journal.remove()?;
+    finish(outputs, journal)?;
     print_summary(&cells, plan.ks.len(), plan.etas.len() > 1);
     Ok(ExitCode::SUCCESS)
+}
+
+type RunUnits<'a, R> = dyn Fn(&[Unit], &dyn Fn(&RowKey) -> bool) -> Result<Vec<R>> + 'a;
+
+/// `journaled_then` with nothing to announce.
+fn journaled<R: Row>(
+    args: &SweepArgs,
+    plan: &SweepPlan,
+    shard: Option<(u32, u32)>,
+    manifest: &SweepManifest,
+    per_chunk: usize,
+    run: &RunUnits<R>,
+) -> Result<(Vec<R>, Journal)> {
+    journaled_then(args, plan, shard, manifest, per_chunk, &|| {}, run)
+}
+
+/// Runs the sweep through its journal: the rows kept by --resume, then the rest in chunks of
+/// `per_chunk` units, with a progress bar. `announce` runs once the input is checked, just
+/// before the work starts. Returns every row and the journal, to remove once the outputs are
+/// in place.
+fn journaled_then<R: Row>(
+    args: &SweepArgs,
+    plan: &SweepPlan,
+    shard: Option<(u32, u32)>,
+    manifest: &SweepManifest,
+    per_chunk: usize,
+    announce: &dyn Fn(),
+    run: &RunUnits<R>,
+) -> Result<(Vec<R>, Journal)> {
+    let out = &args.outputs.out;
+    let kept: Vec<R> = if args.resume { resumable_rows(out, manifest)? } else { Vec::new() };
+    plan.check_worlds(shard)?;
+    announce();
+    let mut journal = Journal::start(out, manifest, &kept)?;
+    let units = plan.shard_units(shard);
+    let bar = progress(args.quiet, units.len(), "sweep");
+    match run_sweep(&units, per_chunk, run, &mut journal, kept, &|done, _| bar.set_position(done as u64)) {
+        Ok(rows) => {
+            bar.finish_and_clear();
+            Ok((rows, journal))
+        }
+        Err(e) => {
+            journal.keep_if_useful();
+            Err(e)
+        }
+    }
+}
+
+/// Commits the staged outputs, then removes the journal: until every output is in place, a
+/// failed write can still resume.
+fn finish(outputs: OutputSet, journal: Journal) -> Result<()> {
+    outputs.commit()?;
+    journal.remove()
+}
+
+fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
+    let k_max = ks.last().copied().unwrap_or(f64::NAN);
+    let shares: Vec<String> = THRESHOLDS.iter().map(|t| format!("{:>7}", format!("k*<{t}"))).collect();
+    println!(
+        "{:<16} {:>3} {:>7} {:>5} {:>5} {:>5} {:>9} {:>9} {:>9} {}",
+        "field",
+        "m",
+        "trials",
+        "found",
+        "<=k0",
+        "none",
+        "q1",
+        "median",
+        "q3",
+        shares.join(" ")
+    );
+    for c in cells {
+        let q = |v: f64| if v.is_finite() { format!("{v:.3}") } else { format!(">{k_max}") };
+        let shares: Vec<String> = c
+            .below
+            .iter()
+            .map(|b| format!("{:>7}", b.map_or("?".to_string(), |b| format!("{:.1}%", 100.0 * b))))
+            .collect();
+        println!(
+            "{:<16} {:>3} {:>7} {:>5} {:>5} {:>5} {:>9} {:>9} {:>9} {}",
+            c.field.name(),
+            c.m,
+            c.trials,
+            c.found,
+            c.at_or_below,
+            c.none,
+            q(c.quartiles[0]),
+            q(c.quartiles[1]),
+            q(c.quartiles[2]),
+            shares.join(" ")
+        );
+    }
+    println!(
+        "\nk* over k = {}..{k_max} ({} values), bisected to 1e-3 relative; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.",
+        ks.first().copied().unwrap_or(f64::NAN),
+        ks.len()
+    );
+    if cells.iter().any(|c| c.field == SweepField::Corrected) {
+        println!(
+            "k* counts equilibria only: the corrected field without its outer barrier also loses starts through the workspace boundary, which are no equilibria."
+        );
+    }
 }
 
 /// Merge the trials files of a sharded sweep into the file one unsharded run writes.
@@ -308,7 +468,19 @@ pub fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
         outputs.input("the manifest of a trials file to merge", &manifest_path(p));
     }
     args.outputs.declare(&mut outputs, false)?;
-    let merged = merge_parts(&args.inputs, Some(command_line()))?;
+    let manifests = part_manifests(&args.inputs)?;
+    if manifests[0].critical_k {
+        if args.outputs.plot.is_some() {
+            return Err(Error::Input("--plot: a critical-k sweep has no success plot".into()).into());
+        }
+        let merged = merge_parts::<CriticalRow>(&args.inputs, manifests, Some(command_line()))?;
+        let cells = critical_cells(&merged.rows, &merged.manifest.k)?;
+        args.outputs.stage_critical(&mut outputs, &merged.rows, &cells, &merged.manifest)?;
+        outputs.commit()?;
+        print_critical(&cells, &merged.manifest.k);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let merged = merge_parts::<TrialRow>(&args.inputs, manifests, Some(command_line()))?;
     let cells = cells(&merged.rows);
     args.outputs.stage(&mut outputs, &merged.rows, &cells, &merged.manifest)?;
     outputs.commit()?;

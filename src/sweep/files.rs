@@ -5,22 +5,21 @@ use std::io::{BufRead, Read};
 use std::path::Path;
 
 use super::manifest::{SweepManifest, manifest_path};
-use super::summary::{Cell, summary_csv};
-use super::trials::{TrialRow, header};
+use super::trials::Row;
 use crate::error::{Error, Result};
 use crate::output::OutputSet;
 
 /// Stages `path` (rows in canonical order) and its manifest `path.json` (with the row count
 /// and the CSV's SHA-256 filled in). Both must have been declared.
-pub fn write_trials(
+pub fn write_trials<R: Row>(
     outputs: &mut OutputSet,
     path: &Path,
-    rows: &[TrialRow],
+    rows: &[R],
     manifest: &SweepManifest,
 ) -> Result<SweepManifest> {
     let with_eta = manifest.eta.len() > 1;
     let digest = outputs.write_hashed(path, |w| {
-        writeln!(w, "{}", header(with_eta))?;
+        writeln!(w, "{}", R::header(with_eta))?;
         rows.iter().try_for_each(|r| writeln!(w, "{}", r.line(with_eta)))
     })?;
     let mut m = manifest.clone();
@@ -31,18 +30,18 @@ pub fn write_trials(
     Ok(m)
 }
 
-/// Stages the summary CSV and its manifest `path.json`.
+/// Stages the summary CSV `text` (`rows` data lines) and its manifest `path.json`.
 pub fn write_summary(
     outputs: &mut OutputSet,
     path: &Path,
-    cells: &[Cell],
+    text: &str,
+    rows: usize,
     manifest: &SweepManifest,
 ) -> Result<()> {
-    let text = summary_csv(cells, manifest.eta.len() > 1);
     outputs.write(path, |w| w.write_all(text.as_bytes()))?;
     let mut m = manifest.clone();
     m.output = "sweep summary".into();
-    m.rows = Some(cells.len() as u64);
+    m.rows = Some(rows as u64);
     m.sha256 = Some(crate::provenance::sha256_hex(text.as_bytes()));
     outputs.write_json(&manifest_path(path), &m.to_json())
 }
@@ -59,10 +58,9 @@ pub enum Ending {
 const MAX_LINE: u64 = 4096;
 
 /// The rows of a trials file written for `manifest`'s sweep.
-pub fn read_trials(path: &Path, manifest: &SweepManifest, ending: Ending) -> Result<Vec<TrialRow>> {
+pub fn read_trials<R: Row>(path: &Path, manifest: &SweepManifest, ending: Ending) -> Result<Vec<R>> {
     let with_eta = manifest.eta.len() > 1;
-    let eta = manifest.eta.first().copied().unwrap_or(f64::NAN);
-    let expect = header(with_eta);
+    let expect = R::header(with_eta);
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut r = std::io::BufReader::new(f);
     let mut rows = Vec::new();
@@ -90,7 +88,7 @@ pub fn read_trials(path: &Path, manifest: &SweepManifest, ending: Ending) -> Res
             }
             continue;
         }
-        match TrialRow::parse(text, with_eta, eta) {
+        match R::parse(text, manifest) {
             Some(row) if whole => rows.push(row),
             // Only an interrupted journal's last line may be cut.
             _ if !whole && ending == Ending::MayBeTorn => break,

@@ -7,19 +7,17 @@ use std::path::{Path, PathBuf};
 
 use super::files::{Ending, read_trials};
 use super::manifest::{SweepManifest, journal_path, manifest_path};
-use super::plan::{SweepPlan, Unit};
-use super::trials::{RowKey, TrialRow, header, run_units};
-use crate::engine::Backend;
+use super::plan::Unit;
+use super::trials::{Row, RowKey};
 use crate::error::{Error, Result};
 use crate::output::file_sha256;
 
 /// The rows a resumed sweep keeps: those in `out` (a finished earlier run) and in its journal,
 /// each file checked against its manifest and against `manifest`, the command's. A file made
 /// by another sweep is refused, naming what differs.
-pub fn resumable_rows(out: &Path, manifest: &SweepManifest) -> Result<Vec<TrialRow>> {
+pub fn resumable_rows<R: Row>(out: &Path, manifest: &SweepManifest) -> Result<Vec<R>> {
     let plan = manifest.plan()?;
-    let units = plan.shard_units(manifest.shard_pair());
-    let variants = plan.variants();
+    let keys = plan.row_keys(&plan.shard_units(manifest.shard_pair()));
     let mut done = Vec::new();
     for (path, ending) in [(out.to_path_buf(), Ending::Whole), (journal_path(out), Ending::MayBeTorn)] {
         if !path.exists() {
@@ -37,11 +35,8 @@ pub fn resumable_rows(out: &Path, manifest: &SweepManifest) -> Result<Vec<TrialR
         if ending == Ending::Whole {
             check_hash(&path, &theirs)?;
         }
-        let rows = read_trials(&path, &theirs, ending)?;
-        if let Some(r) = rows.iter().find(|r| {
-            units.binary_search(&Unit { m: r.m, trial: r.trial }).is_err()
-                || !variants.iter().any(|v| v.field == r.field && v.k == r.k && v.eta == r.eta)
-        }) {
+        let rows: Vec<R> = read_trials(&path, &theirs, ending)?;
+        if let Some(r) = rows.iter().find(|r| keys.binary_search_by(|k| k.canonical_cmp(&r.key())).is_err()) {
             return Err(Error::Input(format!(
                 "{}: row '{}' is not part of this sweep",
                 path.display(),
@@ -81,7 +76,7 @@ pub struct Journal {
 impl Journal {
     /// Starts the journal of `out`: its manifest, then the header and the rows kept from
     /// before.
-    pub fn start(out: &Path, manifest: &SweepManifest, kept: &[TrialRow]) -> Result<Journal> {
+    pub fn start<R: Row>(out: &Path, manifest: &SweepManifest, kept: &[R]) -> Result<Journal> {
         let with_eta = manifest.eta.len() > 1;
         if crate::output::is_special(out) {
             return Ok(Journal { file: None, with_eta, rows: 0 });
@@ -93,14 +88,14 @@ impl Journal {
         let text = serde_json::to_string_pretty(&m.to_json()).map_err(|e| Error::Internal(e.to_string()))?;
         std::fs::write(&meta, text + "\n").map_err(|e| Error::io(&meta, e))?;
         let mut w = std::io::BufWriter::new(std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?);
-        writeln!(w, "{}", header(with_eta)).map_err(|e| Error::io(&path, e))?;
+        writeln!(w, "{}", R::header(with_eta)).map_err(|e| Error::io(&path, e))?;
         let mut j = Journal { file: Some((path, w)), with_eta, rows: 0 };
         j.append(kept)?;
         Ok(j)
     }
 
     /// Appends rows and flushes them, so an interruption loses at most a torn last line.
-    pub fn append(&mut self, rows: &[TrialRow]) -> Result<()> {
+    pub fn append<R: Row>(&mut self, rows: &[R]) -> Result<()> {
         if let Some((path, w)) = &mut self.file {
             for r in rows {
                 writeln!(w, "{}", r.line(self.with_eta)).map_err(|e| Error::io(&*path, e))?;
@@ -128,23 +123,23 @@ impl Journal {
     }
 }
 
-/// Runs what `kept` lacks of the sweep, in chunks of about 20 000 agents (a GPU stays busy,
-/// an interruption loses little), appending each chunk's rows to the journal. `progress`
-/// gets the units done and the total. Returns every row, kept and new, in canonical order.
-pub fn run_sweep(
-    plan: &SweepPlan,
-    shard: Option<(u32, u32)>,
-    backend: &dyn Backend,
+/// Runs what `kept` lacks of the sweep's `units`, `per_chunk` units at a time (so an
+/// interruption loses little), appending each chunk's rows to the journal. `run` computes the
+/// rows of some units, skipping the keys it is told are done; `progress` gets the units done
+/// and the total. Returns every row, kept and new, in canonical order.
+pub fn run_sweep<R: Row>(
+    units: &[Unit],
+    per_chunk: usize,
+    run: &dyn Fn(&[Unit], &dyn Fn(&RowKey) -> bool) -> Result<Vec<R>>,
     journal: &mut Journal,
-    kept: Vec<TrialRow>,
+    kept: Vec<R>,
     progress: &dyn Fn(usize, usize),
-) -> Result<Vec<TrialRow>> {
-    let units = plan.shard_units(shard);
-    let per_chunk = (20_000 / plan.variants().len().max(1)).max(1);
+) -> Result<Vec<R>> {
+    let per_chunk = per_chunk.max(1);
     let is_done = |k: &RowKey| kept.binary_search_by(|r| r.key().canonical_cmp(k)).is_ok();
     let mut rows = Vec::new();
     for (n, chunk) in units.chunks(per_chunk).enumerate() {
-        let new = run_units(plan, chunk, &is_done, backend)?;
+        let new = run(chunk, &is_done)?;
         journal.append(&new)?;
         rows.extend(new);
         progress(((n + 1) * per_chunk).min(units.len()), units.len());

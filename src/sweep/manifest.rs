@@ -51,6 +51,9 @@ pub struct SweepManifest {
     /// `None`: the success radius is each eta.
     pub tol: Option<f64>,
     pub stall_detection: bool,
+    /// A critical-k sweep (`k` are then the scanned values); absent for a flow sweep.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub critical_k: bool,
     /// The backend's identity (`Backend::identity`): what decides the results.
     pub backend: String,
     /// The backend as reported (kernel, threads), for information only.
@@ -66,21 +69,28 @@ pub struct SweepManifest {
     pub merged_from: Vec<MergedPart>,
 }
 
+/// The backend a critical-k sweep's manifest names.
+pub const NO_BACKEND: &str = "none (f64 equilibria search, no flow)";
+
 /// The journal a running sweep appends rows to: `OUT.partial`.
 pub fn journal_path(out: &Path) -> PathBuf {
     with_suffix(out, ".partial")
 }
 
 impl SweepManifest {
-    /// The manifest of `plan` run as `shard` on a backend; rows and hash are filled in when
+    /// The manifest of `plan` run as `shard` on a backend (`None` for a critical-k sweep); rows and hash are filled in when
     /// the file is written.
     pub fn new(
         output: &str,
         plan: &SweepPlan,
         shard: Option<(u32, u32)>,
-        backend: &dyn crate::engine::Backend,
+        backend: Option<&dyn crate::engine::Backend>,
         command: Option<Vec<String>>,
     ) -> SweepManifest {
+        // A critical-k sweep runs no flow: its numbers come from the f64 equilibria search
+        // whatever backend was chosen, so no backend may make its files differ.
+        let (identity, name) = backend
+            .map_or_else(|| (NO_BACKEND.to_string(), NO_BACKEND.to_string()), |b| (b.identity(), b.name()));
         SweepManifest {
             navfield: VERSION.to_string(),
             output: output.to_string(),
@@ -95,8 +105,9 @@ impl SweepManifest {
             max_steps: plan.flow.max_steps,
             tol: plan.tol,
             stall_detection: plan.flow.stall,
-            backend: backend.identity(),
-            backend_name: backend.name(),
+            critical_k: plan.critical_k,
+            backend: identity,
+            backend_name: name,
             shard: shard.map(|(index, count)| Shard { index, count }),
             units: plan.shard_units(shard).len() as u64,
             rows: None,
@@ -122,6 +133,7 @@ impl SweepManifest {
                 ..FlowParams::default()
             },
             tol: self.tol,
+            critical_k: self.critical_k,
         };
         plan.check()?;
         Ok(plan)
@@ -147,6 +159,8 @@ impl SweepManifest {
             }
         };
         cmp("navfield version", self.navfield.clone(), other.navfield.clone());
+        let kind = |critical: bool| if critical { "critical-k" } else { "flow" }.to_string();
+        cmp("sweep kind", kind(self.critical_k), kind(other.critical_k));
         cmp("seed", self.seed.to_string(), other.seed.to_string());
         cmp("m", list(&self.m), list(&other.m));
         cmp("trials", self.trials.to_string(), other.trials.to_string());

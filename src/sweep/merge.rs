@@ -8,49 +8,40 @@ use std::path::PathBuf;
 use super::files::{Ending, read_trials};
 use super::journal::check_hash;
 use super::manifest::{MergedPart, SweepManifest};
-use super::trials::{RowKey, TrialRow};
+use super::trials::Row;
 use crate::error::{Error, Result};
 
 /// A merged sweep: its rows in canonical order and the manifest of the whole.
-pub struct Merged {
-    pub rows: Vec<TrialRow>,
+pub struct Merged<R> {
+    pub rows: Vec<R>,
     pub manifest: SweepManifest,
-}
-
-/// Every row key shard `shard` of the plan holds, in canonical order.
-fn expected_keys(manifest: &SweepManifest) -> Result<Vec<RowKey>> {
-    let plan = manifest.plan()?;
-    let variants = plan.variants();
-    let mut keys: Vec<RowKey> = plan
-        .shard_units(manifest.shard_pair())
-        .iter()
-        .flat_map(|u| {
-            variants.iter().map(move |v| RowKey {
-                m: u.m,
-                trial: u.trial,
-                field: v.field,
-                k: v.k,
-                eta: v.eta,
-            })
-        })
-        .collect();
-    keys.sort_by(|a, b| a.canonical_cmp(b));
-    Ok(keys)
 }
 
 fn shard_name(m: &SweepManifest) -> String {
     m.shard.map_or("the whole sweep".to_string(), |s| format!("shard {}/{}", s.index, s.count))
 }
 
-/// Merges `parts`, refusing (with the file and the problem named) anything but a complete,
-/// consistent set of shards.
-pub fn merge_parts(parts: &[PathBuf], command: Option<Vec<String>>) -> Result<Merged> {
+/// The manifests of `parts`, each read beside its file: what `merge` reads first, to know
+/// which kind of sweep it merges.
+pub fn part_manifests(parts: &[PathBuf]) -> Result<Vec<SweepManifest>> {
+    if parts.is_empty() {
+        return Err(Error::Input("merge needs at least one trials file".into()));
+    }
+    parts.iter().map(|p| SweepManifest::read_beside(p)).collect()
+}
+
+/// Merges `parts` (with their manifests, from `part_manifests`), refusing (with the file and
+/// the problem named) anything but a complete, consistent set of shards.
+pub fn merge_parts<R: Row>(
+    parts: &[PathBuf],
+    read: Vec<SweepManifest>,
+    command: Option<Vec<String>>,
+) -> Result<Merged<R>> {
     let Some(first_path) = parts.first() else {
         return Err(Error::Input("merge needs at least one trials file".into()));
     };
     let mut manifests = Vec::with_capacity(parts.len());
-    for p in parts {
-        let m = SweepManifest::read_beside(p)?;
+    for (p, m) in parts.iter().zip(read) {
         if m.output != "sweep trials" {
             let why = if m.output == "sweep journal" {
                 "the journal of an unfinished sweep: finish it with --resume first"
@@ -115,10 +106,11 @@ pub fn merge_parts(parts: &[PathBuf], command: Option<Vec<String>>) -> Result<Me
     let mut rows = Vec::new();
     let mut merged_from = Vec::with_capacity(parts.len());
     for (p, m) in parts.iter().zip(&manifests) {
-        let got = read_trials(p, m, Ending::Whole)?;
-        let mut keys: Vec<RowKey> = got.iter().map(TrialRow::key).collect();
+        let got: Vec<R> = read_trials(p, m, Ending::Whole)?;
+        let mut keys: Vec<_> = got.iter().map(R::key).collect();
         keys.sort_by(|a, b| a.canonical_cmp(b));
-        let expected = expected_keys(m)?;
+        let plan = m.plan()?;
+        let expected = plan.row_keys(&plan.shard_units(m.shard_pair()));
         let same = keys.len() == expected.len()
             && keys.iter().zip(&expected).all(|(a, b)| a.canonical_cmp(b).is_eq());
         if !same {

@@ -1,7 +1,8 @@
 //! The paper's random worlds and Monte Carlo sweeps over them: plans, trials run as one
 //! batch of many worlds, the journal that makes them resumable, the manifests that say what
-//! made each file, merging shards, per-cell statistics and the success plot.
+//! made each file, merging shards, the critical k per world, per-cell statistics and the success plot.
 
+pub mod critical;
 pub mod files;
 pub mod generator;
 pub mod journal;

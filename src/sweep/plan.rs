@@ -1,6 +1,7 @@
 //! What a sweep runs: obstacle counts, trials, fields, k and eta values, and how its trials
 //! split into shards. A trial's world depends only on (seed, m, trial index).
 
+use super::trials::RowKey;
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldKind};
 use crate::flow::FlowParams;
@@ -89,6 +90,9 @@ pub struct SweepPlan {
     /// eps, max_steps and stall; eta comes from `etas`, tol from `tol` (default: eta).
     pub flow: FlowParams,
     pub tol: Option<f64>,
+    /// A critical-k sweep: per trial and field, the critical k over the scanned values `ks`
+    /// (`sweep::critical`); no flow is run, so the flow parameters decide nothing.
+    pub critical_k: bool,
 }
 
 /// One (m, trial): a world with its start.
@@ -155,6 +159,31 @@ impl SweepPlan {
             }
         }
         Ok(())
+    }
+
+    /// The keys of the rows `units` give, in canonical order: one per variant for a flow
+    /// sweep; one per field for a critical-k sweep, whose rows cover the whole range of k and
+    /// so have k and eta keys of 0.
+    pub fn row_keys(&self, units: &[Unit]) -> Vec<RowKey> {
+        let variants = if self.critical_k {
+            self.fields.iter().map(|&field| Variant { field, k: 0.0, eta: 0.0 }).collect()
+        } else {
+            self.variants()
+        };
+        let mut keys: Vec<RowKey> = units
+            .iter()
+            .flat_map(|u| {
+                variants.iter().map(move |v| RowKey {
+                    m: u.m,
+                    trial: u.trial,
+                    field: v.field,
+                    k: v.k,
+                    eta: v.eta,
+                })
+            })
+            .collect();
+        keys.sort_by(|a, b| a.canonical_cmp(b));
+        keys
     }
 
     /// Every variant in canonical order: field, then k, then eta.

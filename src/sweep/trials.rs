@@ -4,6 +4,7 @@
 use std::cmp::Ordering;
 
 use super::generator::paper_world;
+use super::manifest::SweepManifest;
 use super::plan::{SweepField, SweepPlan, Unit};
 use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
@@ -24,6 +25,18 @@ pub struct TrialRow {
     pub start: [f64; 2],
     pub target: [f64; 2],
     pub lambda: f64,
+}
+
+/// A row of a trials file, as the journal, `--resume` and `merge` handle it: the flow
+/// sweep's [`TrialRow`] and the critical-k sweep's `CriticalRow` share one machinery.
+pub trait Row: Sized {
+    /// The CSV header; `with_eta`: the sweep has several values of eta.
+    fn header(with_eta: bool) -> String;
+    fn key(&self) -> RowKey;
+    /// The CSV line (without newline), the same bytes for the same row in every run.
+    fn line(&self, with_eta: bool) -> String;
+    /// Parses a line written by `line` for the sweep `manifest` describes.
+    fn parse(line: &str, manifest: &SweepManifest) -> Option<Self>;
 }
 
 /// The CSV header; `eta` is a column only when the sweep has several.
@@ -55,14 +68,17 @@ impl RowKey {
     }
 }
 
-impl TrialRow {
-    pub fn key(&self) -> RowKey {
+impl Row for TrialRow {
+    fn header(with_eta: bool) -> String {
+        header(with_eta)
+    }
+
+    fn key(&self) -> RowKey {
         RowKey { m: self.m, trial: self.trial, field: self.field, k: self.k, eta: self.eta }
     }
 
-    /// The CSV line (without newline); numbers in their shortest exact form, so the same row
-    /// is the same bytes in every run.
-    pub fn line(&self, with_eta: bool) -> String {
+    /// Numbers in their shortest exact form, so the same row is the same bytes in every run.
+    fn line(&self, with_eta: bool) -> String {
         let mut s = format!(
             "{},{:?},{},{},{},{},{},{:?},{:?},{:?},{:?},{:?}",
             self.m,
@@ -84,9 +100,9 @@ impl TrialRow {
         s
     }
 
-    /// Parses a line written by `line`; `eta` is the sweep's single eta when the file has no
-    /// eta column.
-    pub fn parse(line: &str, with_eta: bool, eta: f64) -> Option<TrialRow> {
+    /// A file without an eta column has the sweep's single eta.
+    fn parse(line: &str, manifest: &SweepManifest) -> Option<TrialRow> {
+        let with_eta = manifest.eta.len() > 1;
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 12 + usize::from(with_eta) {
             return None;
@@ -103,7 +119,7 @@ impl TrialRow {
             start: [num(7)?, num(8)?],
             target: [num(9)?, num(10)?],
             lambda: num(11)?,
-            eta: if with_eta { num(12)? } else { eta },
+            eta: if with_eta { num(12)? } else { *manifest.eta.first()? },
         })
     }
 }

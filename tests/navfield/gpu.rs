@@ -298,6 +298,7 @@ fn a_sweep_on_the_gpu_agrees_with_the_cpu() {
         etas: vec![0.01],
         flow: FlowParams::default(),
         tol: None,
+        critical_k: false,
     };
     let cpu = run_units(&plan, &plan.units(), &|_| false, &CpuBackend::default()).unwrap();
     let got = run_units(&plan, &plan.units(), &|_| false, &gpu).unwrap();

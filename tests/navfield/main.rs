@@ -4,6 +4,7 @@ mod check_command;
 mod cli;
 mod common;
 mod continuation;
+mod critical_k;
 mod determinism;
 mod equilibria;
 mod eval;

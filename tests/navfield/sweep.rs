@@ -114,6 +114,7 @@ fn a_small_study_lands_in_broad_bands() {
         etas: vec![0.01],
         flow: FlowParams::default(),
         tol: None,
+        critical_k: false,
     };
     let rows = run_units(&plan, &plan.units(), &|_| false, &CpuBackend::default()).unwrap();
     assert_eq!(rows.len(), 2 * 60 * 3 * 2);
