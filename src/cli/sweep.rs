@@ -12,13 +12,13 @@ use navfield::sweep::critical::{
     run_critical_units,
 };
 use navfield::sweep::files::{write_summary, write_trials};
-use navfield::sweep::journal::{Journal, resumable_rows, run_sweep};
+use navfield::sweep::journal::{Journal, RunUnits, resumable_rows, run_sweep};
 use navfield::sweep::manifest::{SweepManifest, journal_path, manifest_path};
 use navfield::sweep::merge::{merge_parts, part_manifests};
-use navfield::sweep::plan::{SweepField, SweepPlan, Unit, parse_shard, parse_values};
+use navfield::sweep::plan::{SweepField, SweepPlan, parse_shard, parse_values};
 use navfield::sweep::plot::{Against, YRange, plot_success};
 use navfield::sweep::summary::{Cell, cells, smallest_k, summary_csv};
-use navfield::sweep::trials::{Row, RowKey, TrialRow, run_units};
+use navfield::sweep::trials::{Row, TrialRow, run_units};
 use navfield::{Error, FlowParams, Result};
 
 use super::args::{BackendArgs, command_line};
@@ -345,8 +345,6 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     print_summary(&cells, plan.ks.len(), plan.etas.len() > 1);
     Ok(ExitCode::SUCCESS)
 }
-
-type RunUnits<'a, R> = dyn Fn(&[Unit], &dyn Fn(&RowKey) -> bool) -> Result<Vec<R>> + 'a;
 
 /// `journaled_then` with nothing to announce.
 fn journaled<R: Row>(

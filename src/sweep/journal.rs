@@ -123,14 +123,16 @@ impl Journal {
     }
 }
 
+/// Computes the rows of some units, skipping the row keys the second argument says are done.
+pub type RunUnits<'a, R> = dyn Fn(&[Unit], &dyn Fn(&RowKey) -> bool) -> Result<Vec<R>> + 'a;
+
 /// Runs what `kept` lacks of the sweep's `units`, `per_chunk` units at a time (so an
-/// interruption loses little), appending each chunk's rows to the journal. `run` computes the
-/// rows of some units, skipping the keys it is told are done; `progress` gets the units done
+/// interruption loses little), appending each chunk's rows to the journal; `progress` gets the units done
 /// and the total. Returns every row, kept and new, in canonical order.
 pub fn run_sweep<R: Row>(
     units: &[Unit],
     per_chunk: usize,
-    run: &dyn Fn(&[Unit], &dyn Fn(&RowKey) -> bool) -> Result<Vec<R>>,
+    run: &RunUnits<R>,
     journal: &mut Journal,
     kept: Vec<R>,
     progress: &dyn Fn(usize, usize),

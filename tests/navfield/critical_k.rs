@@ -145,7 +145,7 @@ fn the_summary_statistics_of_a_hand_made_input() {
     let c = &critical_cells(&two, &short).unwrap()[0];
     assert_eq!(c.quartiles, [f64::INFINITY; 3]);
     assert_eq!(c.below, [Some(0.5), Some(0.5), None]);
-    assert!(critical_summary_csv(&[c.clone()]).ends_with(",inf,inf,inf,0.500000,0.500000,\n"));
+    assert!(critical_summary_csv(std::slice::from_ref(c)).ends_with(",inf,inf,inf,0.500000,0.500000,\n"));
     // Rows read back as written; a none row takes k_max from the manifest.
     let plan = SweepPlan {
         seed: 1,
