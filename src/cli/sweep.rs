@@ -320,9 +320,10 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     args.outputs.declare(&mut outputs, true)?;
     if plan.critical_k {
         let manifest = SweepManifest::new("sweep trials", &plan, shard, None, Some(command_line()));
-        let (rows, journal) = journaled(&args, &plan, shard, &manifest, CRITICAL_CHUNK, &|units, skip| {
-            run_critical_units(&plan, units, skip)
-        })?;
+        let (rows, journal) =
+            journaled(&args, &plan, shard, &manifest, CRITICAL_CHUNK, &|| {}, &|units, skip| {
+                run_critical_units(&plan, units, skip)
+            })?;
         let cells = critical_cells(&rows, &plan.ks)?;
         args.outputs.stage_critical(&mut outputs, &rows, &cells, &manifest)?;
         finish(outputs, journal)?;
@@ -335,10 +336,9 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let announce = || selected.announce();
     // Chunks of about 20 000 agents keep a GPU busy.
     let per_chunk = 20_000 / plan.variants().len().max(1);
-    let (rows, journal) =
-        journaled_then(&args, &plan, shard, &manifest, per_chunk, &announce, &|units, skip| {
-            run_units(&plan, units, skip, backend)
-        })?;
+    let (rows, journal) = journaled(&args, &plan, shard, &manifest, per_chunk, &announce, &|units, skip| {
+        run_units(&plan, units, skip, backend)
+    })?;
     let cells = cells(&rows);
     args.outputs.stage(&mut outputs, &rows, &cells, &manifest)?;
     finish(outputs, journal)?;
@@ -346,23 +346,11 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `journaled_then` with nothing to announce.
-fn journaled<R: Row>(
-    args: &SweepArgs,
-    plan: &SweepPlan,
-    shard: Option<(u32, u32)>,
-    manifest: &SweepManifest,
-    per_chunk: usize,
-    run: &RunUnits<R>,
-) -> Result<(Vec<R>, Journal)> {
-    journaled_then(args, plan, shard, manifest, per_chunk, &|| {}, run)
-}
-
 /// Runs the sweep through its journal: the rows kept by --resume, then the rest in chunks of
 /// `per_chunk` units, with a progress bar. `announce` runs once the input is checked, just
 /// before the work starts. Returns every row and the journal, to remove once the outputs are
 /// in place.
-fn journaled_then<R: Row>(
+fn journaled<R: Row>(
     args: &SweepArgs,
     plan: &SweepPlan,
     shard: Option<(u32, u32)>,
