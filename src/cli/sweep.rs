@@ -48,7 +48,7 @@ field, k* = the smallest k above which the only stable equilibrium in free space
 as 'navfield continue' finds it over the scanned values of k (--k, default 1..100:1), bisected
 to 1e-3 relative between them. It counts equilibria only: starts the corrected field without
 its outer barrier loses through the workspace boundary are no equilibria. No flow runs, so the
-flow flags and --plot do not apply and the manifest names no backend. Rows (OUT):
+flow flags, --backend and --plot are refused, and the manifest names no backend. Rows (OUT):
 m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda with status found,
 at-or-below (k_star is then the first k) or none (a spurious stable equilibrium remains at
 k_max; k_star empty); spurious_stable counts the spurious stable equilibria met over the range.

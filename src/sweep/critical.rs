@@ -122,7 +122,7 @@ pub fn run_critical_units(
             }
         }
     }
-    let rows: Vec<CriticalRow> = jobs
+    let mut rows: Vec<CriticalRow> = jobs
         .par_iter()
         .map(|(u, field, pw)| {
             let c = continue_in_k(&pw.world, &field.field(plan.ks[0]), &plan.ks, None, &|_| {})?;
@@ -142,7 +142,6 @@ pub fn run_critical_units(
             })
         })
         .collect::<Result<_>>()?;
-    let mut rows = rows;
     rows.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
     Ok(rows)
 }
