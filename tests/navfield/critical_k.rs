@@ -17,7 +17,7 @@ use navfield::{Field, FlowParams};
 use super::sweep::journal_manifest;
 
 fn navfield(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_navfield")).args(args).output().unwrap()
+    Command::new(crate::common::navfield_bin()).args(args).output().unwrap()
 }
 
 fn ok(args: &[&str]) -> String {
