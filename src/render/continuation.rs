@@ -78,6 +78,44 @@ fn k_range(c: &Continuation) -> std::ops::Range<f64> {
     a - pad..b + pad
 }
 
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The axes against k, with `y` named, on a light grid.
+fn draw_mesh<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, y: &str) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_mesh()
+        .x_desc("k")
+        .x_label_formatter(&|k| tick(*k))
+        .y_desc(y)
+        .label_style(("sans-serif", 15))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .draw()
+        .map_err(|e| err(&e))
+}
+
+/// The series' legend in the lower right corner, where both panels have the least to hide.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(|e| err(&e))
+}
+
 fn draw_fractions<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Continuation) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -89,16 +127,7 @@ where
         .y_label_area_size(56)
         .build_cartesian_2d(k_range(c), 0.0..1.0)
         .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("k")
-        .x_label_formatter(&|k| tick(*k))
-        .y_desc("share of free starts")
-        .label_style(("sans-serif", 15))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225))
-        .draw()
-        .map_err(|e| err(&e))?;
+    draw_mesh(&mut chart, "share of free starts")?;
     let n = c.ks.len();
     let mut below = vec![0.0; n];
     // One band per stable branch, then the starts lost through the boundary, then the rest
@@ -133,15 +162,7 @@ where
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled()));
         below = top;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|e| err(&e))?;
-    Ok(())
+    draw_legend(&mut chart)
 }
 
 fn draw_branches<DB: DrawingBackend>(
@@ -166,16 +187,7 @@ where
         .y_label_area_size(56)
         .build_cartesian_2d(k_range(c), 0.0..top * 1.05)
         .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("k")
-        .x_label_formatter(&|k| tick(*k))
-        .y_desc("distance to the target")
-        .label_style(("sans-serif", 15))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225))
-        .draw()
-        .map_err(|e| err(&e))?;
+    draw_mesh(&mut chart, "distance to the target")?;
     let mut shown: Vec<(Kind, bool)> = Vec::new();
     for b in &c.branches {
         // One line per run of scanned k values of one type.
@@ -237,15 +249,7 @@ where
             .label(format!("k* = {k:.4}"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|e| err(&e))?;
-    Ok(())
+    draw_legend(&mut chart)
 }
 
 fn draw<DB: DrawingBackend>(
