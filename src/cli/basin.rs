@@ -141,22 +141,10 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     }
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
-    if let Some(out) = &args.out {
-        Format::of("--out", out)?;
-        outputs.declare("--out", out)?;
-    }
-    if let Some(path) = &args.json {
-        outputs.declare("--json", path)?;
-    }
-    if let Some(prefix) = &args.npy {
-        if prefix.is_empty() {
-            return Err(Error::Input("--npy needs a prefix".into()).into());
-        }
-        let files = if tile.is_some() { tile_files(prefix).to_vec() } else { npy_files(prefix).to_vec() };
-        for f in files {
-            outputs.declare("--npy", &f)?;
-        }
-    }
+    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    paths.declare(&mut outputs, &|prefix| {
+        if tile.is_some() { tile_files(prefix).to_vec() } else { npy_files(prefix).to_vec() }
+    })?;
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
@@ -194,7 +182,6 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     let positions = name_by_equilibria(&world, &mut map)?;
     let record = |output: &str| record(output).with("attractor_positions", positions.clone());
-    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
     let report = summary_text(&format!("{} ({})", world.name(), map_title(&world, &map)), &map);
     stage_map(&mut outputs, &world, map, &paths, &record)?;
     outputs.commit()?;
@@ -237,6 +224,33 @@ pub struct MapOutputs<'a> {
     pub out: Option<&'a Path>,
     pub npy: Option<&'a str>,
     pub json: Option<&'a Path>,
+}
+
+impl MapOutputs<'_> {
+    /// Declares the picture, the summary and the arrays (`arrays` names a prefix's files),
+    /// refusing a picture format or an empty prefix before any work.
+    pub fn declare(
+        &self,
+        outputs: &mut OutputSet,
+        arrays: &dyn Fn(&str) -> Vec<PathBuf>,
+    ) -> navfield::Result<()> {
+        if let Some(out) = self.out {
+            Format::of("--out", out)?;
+            outputs.declare("--out", out)?;
+        }
+        if let Some(path) = self.json {
+            outputs.declare("--json", path)?;
+        }
+        if let Some(prefix) = self.npy {
+            if prefix.is_empty() {
+                return Err(Error::Input("--npy needs a prefix".into()));
+            }
+            for f in arrays(prefix) {
+                outputs.declare("--npy", &f)?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Stages a whole map's arrays, summary and picture (declared before), each with

@@ -8,7 +8,6 @@ use clap::Args;
 use navfield::Error;
 use navfield::basin::npy_files;
 use navfield::output::OutputSet;
-use navfield::render::formats::Format;
 use navfield::tiles::{MergedBasin, merge_tiles, merged_record, tile_files};
 
 use super::args::{BackendArgs, command_line};
@@ -54,25 +53,11 @@ pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
             outputs.input("a tile's file", &f);
         }
     }
-    if let Some(out) = &args.out {
-        Format::of("--out", out)?;
-        outputs.declare("--out", out)?;
-    }
-    if let Some(path) = &args.json {
-        outputs.declare("--json", path)?;
-    }
-    if let Some(prefix) = &args.npy {
-        if prefix.is_empty() {
-            return Err(Error::Input("--npy needs a prefix".into()).into());
-        }
-        for f in npy_files(prefix) {
-            outputs.declare("--npy", &f)?;
-        }
-    }
+    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    paths.declare(&mut outputs, &|prefix| npy_files(prefix).to_vec())?;
     let selected = args.backend.select()?;
     let merged = merge_tiles(&args.tiles, selected.backend.as_ref())?;
     let command = command_line();
-    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
     let MergedBasin { mut map, world, world_source, parts } = merged;
     let positions = name_by_equilibria(&world, &mut map)?;
     let title =
