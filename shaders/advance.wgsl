@@ -39,12 +39,13 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let job = jobs[s.job];
     var stall = StallState(s.anchor, s.quiet_windows);
     let tol = tolerance(job.tol);
-    for (var n = 0u; n < params.steps; n++) {
-        if s.steps == 0u && !in_free_space(s.pos, w) {
-            s.outcome = OUTCOME_INVALID_START;
-            break;
-        }
-        let o = outcome_at(s.pos, w, tol);
+    if s.steps == 0u && !in_free_space(s.pos, w) {
+        s.outcome = OUTCOME_INVALID_START;
+    }
+    for (var n = 0u; n < params.steps && s.outcome == OUTCOME_LIVE; n++) {
+        // One evaluation of every barrier per step, for the outcome test and the step alike.
+        let f = field_h(s.pos, w, job);
+        let o = outcome_at(s.pos, w, tol, f);
         if o.x != OUTCOME_LIVE {
             s.outcome = o.x;
             s.obstacle = o.y;
@@ -61,7 +62,6 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
                 break;
             }
         }
-        let f = field_h(s.pos, w, job);
         s.pos = normalized_step(s.pos, f.h, eps_over_p(job.eps, f.inv_p), job.eta);
         s.steps = s.steps + 1u;
     }

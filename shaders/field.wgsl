@@ -55,9 +55,13 @@ struct ScaledProduct {
     exponent: i32,
 }
 
+// h and 1/P, and what the outcome test reads at the same point: beta0 and the first obstacle
+// with beta_i <= 0 (NO_OBSTACLE if none), so that every beta_i is evaluated once per step.
 struct FactoredField {
     h: vec3<f32>,
     inv_p: ScaledProduct,
+    beta0: f32,
+    hit: u32,
 }
 
 struct StallState {
@@ -131,17 +135,23 @@ fn add_repulsion(rep: vec3<f32>, x: vec3<f32>, ob: Obstacle, q: f32, kind: u32) 
 }
 
 // h and 1/P; the reciprocals in pairs of obstacles, 1/P normalized after every PAIR_GROUP
-// pairs, as src/field.rs takes them.
+// pairs, as src/field.rs takes them. Also the barrier values the outcome test needs (the
+// src/flow.rs oracle evaluates those apart, in outcome_at); outside the free space h and
+// 1/P are meaningless, and the flow stops there before using them.
 fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
     let f = f0(x, w);
     var inv_p = ScaledProduct(1.0, 0);
     var rep = vec3<f32>(0.0);
+    var hit = NO_OBSTACLE;
     let count = w.obstacle_count / 2u;
     for (var n = 0u; n < count; n++) {
         let oa = obstacles[w.obstacle_start + 2u * n];
         let ob = obstacles[w.obstacle_start + 2u * n + 1u];
         let a = beta_i(x, oa);
         let b = beta_i(x, ob);
+        if hit == NO_OBSTACLE {
+            hit = select(select(NO_OBSTACLE, 2u * n + 1u, b <= 0.0), 2u * n, a <= 0.0);
+        }
         let r = pair_reciprocal(a, b);
         var qa: f32;
         var qb: f32;
@@ -162,12 +172,17 @@ fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
     }
     if w.obstacle_count % 2u == 1u {
         let ol = obstacles[w.obstacle_start + w.obstacle_count - 1u];
-        let q = 1.0 / beta_i(x, ol);
+        let bl = beta_i(x, ol);
+        if hit == NO_OBSTACLE && bl <= 0.0 {
+            hit = w.obstacle_count - 1u;
+        }
+        let q = 1.0 / bl;
         inv_p = scaled_mul(inv_p, q);
         rep = add_repulsion(rep, x, ol, q, job.kind);
     }
+    let b0 = beta0(x, w);
     if job.outer_barrier != 0u {
-        let q0 = 1.0 / beta0(x, w);
+        let q0 = 1.0 / b0;
         if job.kind == FIELD_NAVIGATION {
             // grad beta0 / beta0 = -2 (x - c0) / beta0
             rep = rep + (-2.0 * (x - w.center0)) * q0;
@@ -184,7 +199,7 @@ fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
         h = -(x - w.target_pos);
     }
     let coef = f * (1.0 / job.k);
-    return FactoredField(h + coef * rep, inv_p);
+    return FactoredField(h + coef * rep, inv_p, b0, hit);
 }
 
 fn normalized_step(x: vec3<f32>, h: vec3<f32>, eps_p: f32, eta: f32) -> vec3<f32> {
@@ -235,18 +250,17 @@ fn tolerance(tol: f32) -> Tolerance {
 }
 
 // The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
-fn outcome_at(x: vec3<f32>, w: World, tol: Tolerance) -> vec2<u32> {
+// The barriers come from field_h at the same x (`f`), evaluated there once for both.
+fn outcome_at(x: vec3<f32>, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
     let d = (x - w.target_pos) * tol.scale;
     if dot(d, d) < tol.scaled_sq {
         return vec2<u32>(OUTCOME_CONVERGED, NO_OBSTACLE);
     }
-    if beta0(x, w) <= 0.0 {
+    if f.beta0 <= 0.0 {
         return vec2<u32>(OUTCOME_BOUNDARY, NO_OBSTACLE);
     }
-    for (var i = 0u; i < w.obstacle_count; i++) {
-        if beta_i(x, obstacles[w.obstacle_start + i]) <= 0.0 {
-            return vec2<u32>(OUTCOME_OBSTACLE, i);
-        }
+    if f.hit != NO_OBSTACLE {
+        return vec2<u32>(OUTCOME_OBSTACLE, f.hit);
     }
     return vec2<u32>(OUTCOME_LIVE, NO_OBSTACLE);
 }
