@@ -1,23 +1,13 @@
 // One invocation per agent: up to `params.steps` steps of the discrete flow per dispatch,
 // the same sequence of tests as src/flow.rs `run_agent_with`. An agent that is still moving
-// at the end of the dispatch counts itself in `live`.
+// at the end of the dispatch counts itself in `live`. One entry for both dimensions: the
+// module's dimension file defines `AgentState` (src/shaders.rs).
 
 struct AdvanceParams {
     count: u32,
     steps: u32,
     row_width: u32,
     _pad0: u32,
-}
-
-struct AgentState {
-    pos: vec3<f32>,
-    steps: u32,
-    anchor: vec3<f32>,
-    quiet_windows: u32,
-    world: u32,
-    job: u32,
-    outcome: u32,
-    obstacle: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: AdvanceParams;

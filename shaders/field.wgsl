@@ -3,35 +3,11 @@
 // DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, EXPONENT_CLAMP, STALL_*) come from the
 // generated prelude.
 //
+// Written once for both dimensions: the vector type `Vec`, the records `Sym`, `Obstacle`,
+// `World` and `mat_vec` come from dim2.wgsl or dim3.wgsl, as Rust's `N` does.
+//
 // The obstacle data is read from `obstacles`, the array<Obstacle> that scene.wgsl binds:
 // WGSL cannot pass a storage array to a function.
-
-// beta_i(x) = 1/2 (x - c)^T A (x - c) - 1/2 r^2, A by rows (A is symmetric).
-struct Obstacle {
-    center: vec3<f32>,
-    r2: f32,
-    a0: vec3<f32>,
-    _pad0: f32,
-    a1: vec3<f32>,
-    _pad1: f32,
-    a2: vec3<f32>,
-    _pad2: f32,
-}
-
-// One world: workspace, potential, and its obstacles as a range of `obstacles`. 2-D worlds
-// have z = 0 and zero third rows and columns, so 3-vector arithmetic adds only exact zeros.
-struct World {
-    center0: vec3<f32>,
-    radius0_sq: f32,
-    target_pos: vec3<f32>,
-    obstacle_start: u32,
-    q0: vec3<f32>,
-    obstacle_count: u32,
-    q1: vec3<f32>,
-    _pad0: u32,
-    q2: vec3<f32>,
-    _pad1: u32,
-}
 
 // A field with the flow's parameters.
 struct Job {
@@ -58,19 +34,25 @@ struct ScaledProduct {
 // h and 1/P, and what the outcome test reads at the same point: beta0 and the first obstacle
 // with beta_i <= 0 (NO_OBSTACLE if none), so that every beta_i is evaluated once per step.
 struct FactoredField {
-    h: vec3<f32>,
+    h: Vec,
     inv_p: ScaledProduct,
     beta0: f32,
     hit: u32,
 }
 
+struct ObstacleTerms {
+    d: Vec,
+    half_ad: Vec,
+    beta: f32,
+}
+
 struct StallState {
-    anchor: vec3<f32>,
+    anchor: Vec,
     quiet_windows: u32,
 }
 
 struct FieldSample {
-    direction: vec3<f32>,
+    direction: Vec,
     log_norm: f32,
     log_phi: f32,
     free: u32,
@@ -78,23 +60,26 @@ struct FieldSample {
     _pad1: u32,
 }
 
-fn mat_vec(r0: vec3<f32>, r1: vec3<f32>, r2: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(r0, v), dot(r1, v), dot(r2, v));
-}
-
-fn beta0(x: vec3<f32>, w: World) -> f32 {
+fn beta0(x: Vec, w: World) -> f32 {
     let d = x - w.center0;
     return w.radius0_sq - dot(d, d);
 }
 
-fn beta_i(x: vec3<f32>, ob: Obstacle) -> f32 {
-    let d = x - ob.center;
-    return 0.5 * (dot(d, mat_vec(ob.a0, ob.a1, ob.a2, d)) - ob.r2);
+// With the 1/2 folded into the obstacle's record (dim2.wgsl, dim3.wgsl).
+fn beta_i(x: Vec, ob: Obstacle) -> f32 {
+    return obstacle_terms(x, ob).beta;
 }
 
-fn f0(x: vec3<f32>, w: World) -> f32 {
+// x - c_i, A_i (x - c_i) / 2 and beta_i of one obstacle: what its term of the field needs.
+fn obstacle_terms(x: Vec, ob: Obstacle) -> ObstacleTerms {
+    let d = x - ob.center;
+    let half_ad = mat_vec(ob.a, d);
+    return ObstacleTerms(d, half_ad, dot(d, half_ad) - ob.r2);
+}
+
+fn f0(x: Vec, w: World) -> f32 {
     let d = x - w.target_pos;
-    return dot(d, mat_vec(w.q0, w.q1, w.q2, d));
+    return dot(d, mat_vec(w.q, d));
 }
 
 // The mantissa's binary exponent moved into `exponent`: mantissa in [1, 2).
@@ -126,29 +111,30 @@ fn eps_over_p(eps: f32, inv_p: ScaledProduct) -> f32 {
 }
 
 // rep with the repulsive term of one obstacle added, q = 1 / beta_i: A_i (x - c_i) q for the
-// navigation field, (x - c_i) q for the corrected one.
-fn add_repulsion(rep: vec3<f32>, x: vec3<f32>, ob: Obstacle, q: f32, kind: u32) -> vec3<f32> {
+// navigation field (carried as half of it, doubled once in field_h), (x - c_i) q for the
+// corrected one.
+fn add_repulsion(rep: Vec, t: ObstacleTerms, q: f32, kind: u32) -> Vec {
     if kind == FIELD_NAVIGATION {
-        return rep + mat_vec(ob.a0, ob.a1, ob.a2, x - ob.center) * q;
+        return rep + t.half_ad * q;
     }
-    return rep + (x - ob.center) * q;
+    return rep + t.d * q;
 }
 
 // h and 1/P; the reciprocals in pairs of obstacles, 1/P normalized after every PAIR_GROUP
 // pairs, as src/field.rs takes them. Also the barrier values the outcome test needs (the
 // src/flow.rs oracle evaluates those apart, in outcome_at); outside the free space h and
 // 1/P are meaningless, and the flow stops there before using them.
-fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
+fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     let f = f0(x, w);
     var inv_p = ScaledProduct(1.0, 0);
-    var rep = vec3<f32>(0.0);
+    var rep = Vec(0.0);
     var hit = NO_OBSTACLE;
     let count = w.obstacle_count / 2u;
     for (var n = 0u; n < count; n++) {
-        let oa = obstacles[w.obstacle_start + 2u * n];
-        let ob = obstacles[w.obstacle_start + 2u * n + 1u];
-        let a = beta_i(x, oa);
-        let b = beta_i(x, ob);
+        let ta = obstacle_terms(x, obstacles[w.obstacle_start + 2u * n]);
+        let tb = obstacle_terms(x, obstacles[w.obstacle_start + 2u * n + 1u]);
+        let a = ta.beta;
+        let b = tb.beta;
         if hit == NO_OBSTACLE {
             hit = select(select(NO_OBSTACLE, 2u * n + 1u, b <= 0.0), 2u * n, a <= 0.0);
         }
@@ -167,47 +153,44 @@ fn field_h(x: vec3<f32>, w: World, job: Job) -> FactoredField {
         if n % PAIR_GROUP == PAIR_GROUP - 1u || n + 1u == count {
             inv_p = normalize(inv_p);
         }
-        rep = add_repulsion(rep, x, oa, qa, job.kind);
-        rep = add_repulsion(rep, x, ob, qb, job.kind);
+        rep = add_repulsion(rep, ta, qa, job.kind);
+        rep = add_repulsion(rep, tb, qb, job.kind);
     }
     if w.obstacle_count % 2u == 1u {
-        let ol = obstacles[w.obstacle_start + w.obstacle_count - 1u];
-        let bl = beta_i(x, ol);
-        if hit == NO_OBSTACLE && bl <= 0.0 {
+        let tl = obstacle_terms(x, obstacles[w.obstacle_start + w.obstacle_count - 1u]);
+        if hit == NO_OBSTACLE && tl.beta <= 0.0 {
             hit = w.obstacle_count - 1u;
         }
-        let q = 1.0 / bl;
+        let q = 1.0 / tl.beta;
         inv_p = scaled_mul(inv_p, q);
-        rep = add_repulsion(rep, x, ol, q, job.kind);
+        rep = add_repulsion(rep, tl, q, job.kind);
     }
     let b0 = beta0(x, w);
     if job.outer_barrier != 0u {
+        // grad beta0 / beta0 = -2 (x - c0) / beta0 for the navigation field (its half in
+        // rep), -(x - c0) / beta0 for the corrected one: the same vector.
         let q0 = 1.0 / b0;
-        if job.kind == FIELD_NAVIGATION {
-            // grad beta0 / beta0 = -2 (x - c0) / beta0
-            rep = rep + (-2.0 * (x - w.center0)) * q0;
-        } else {
-            rep = rep - (x - w.center0) * q0;
-        }
+        rep = rep - (x - w.center0) * q0;
         inv_p = scaled_mul(inv_p, q0);
     }
-    var h: vec3<f32>;
+    var h: Vec;
+    var coef = f * (1.0 / job.k);
     if job.kind == FIELD_NAVIGATION {
-        // -grad f0 = -2 Q (x - x*)
-        h = -2.0 * mat_vec(w.q0, w.q1, w.q2, x - w.target_pos);
+        // -grad f0 = -2 Q (x - x*); rep held half of the repulsive sum.
+        h = -2.0 * mat_vec(w.q, x - w.target_pos);
+        coef = 2.0 * coef;
     } else {
         h = -(x - w.target_pos);
     }
-    let coef = f * (1.0 / job.k);
     return FactoredField(h + coef * rep, inv_p, b0, hit);
 }
 
-fn normalized_step(x: vec3<f32>, h: vec3<f32>, eps_p: f32, eta: f32) -> vec3<f32> {
+fn normalized_step(x: Vec, h: Vec, eps_p: f32, eta: f32) -> Vec {
     let s = eta / (length(h) + eps_p);
     return x + s * h;
 }
 
-fn log_phi(x: vec3<f32>, w: World, job: Job) -> f32 {
+fn log_phi(x: Vec, w: World, job: Job) -> f32 {
     let lf = log(f0(x, w));
     var lb = 0.0;
     for (var i = 0u; i < w.obstacle_count; i++) {
@@ -226,7 +209,7 @@ fn log_phi(x: vec3<f32>, w: World, job: Job) -> f32 {
     return -softplus / job.k;
 }
 
-fn in_free_space(x: vec3<f32>, w: World) -> bool {
+fn in_free_space(x: Vec, w: World) -> bool {
     if beta0(x, w) <= 0.0 {
         return false;
     }
@@ -251,7 +234,7 @@ fn tolerance(tol: f32) -> Tolerance {
 
 // The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
 // The barriers come from field_h at the same x (`f`), evaluated there once for both.
-fn outcome_at(x: vec3<f32>, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
+fn outcome_at(x: Vec, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
     let d = (x - w.target_pos) * tol.scale;
     if dot(d, d) < tol.scaled_sq {
         return vec2<u32>(OUTCOME_CONVERGED, NO_OBSTACLE);
@@ -266,7 +249,7 @@ fn outcome_at(x: vec3<f32>, w: World, tol: Tolerance, f: FactoredField) -> vec2<
 }
 
 // Returns the updated state; `quiet_windows >= STALL_WINDOWS` means stalled.
-fn stall_update(s: StallState, t: u32, x: vec3<f32>, eta: f32) -> StallState {
+fn stall_update(s: StallState, t: u32, x: Vec, eta: f32) -> StallState {
     if t == 0u || t % STALL_WINDOW != 0u {
         return s;
     }
@@ -278,9 +261,9 @@ fn stall_update(s: StallState, t: u32, x: vec3<f32>, eta: f32) -> StallState {
     return StallState(x, 0u);
 }
 
-fn field_sample(x: vec3<f32>, w: World, job: Job) -> FieldSample {
+fn field_sample(x: Vec, w: World, job: Job) -> FieldSample {
     if !in_free_space(x, w) {
-        return FieldSample(vec3<f32>(0.0), 0.0, 0.0, 0u, 0u, 0u);
+        return FieldSample(Vec(0.0), 0.0, 0.0, 0u, 0u, 0u);
     }
     let f = field_h(x, w, job);
     let n = length(f.h);

@@ -2,7 +2,9 @@
 //! layout of the Rust twins, their functions have Rust twins of the same name, and their
 //! constants come from one place.
 
-use navfield::shaders::{ADVANCE, FIELD, RASTER, SCENE, advance_module, raster_module};
+use navfield::shaders::{
+    ADVANCE, DIM2, DIM3, Dimension, FIELD, RASTER, SCENE, advance_module, raster_module,
+};
 
 fn validated(source: &str) -> naga::Module {
     let module =
@@ -15,7 +17,12 @@ fn validated(source: &str) -> naga::Module {
 
 #[test]
 fn every_shader_module_parses_and_validates() {
-    for (name, source) in [("advance", advance_module()), ("raster", raster_module())] {
+    let modules = [
+        ("advance", advance_module(Dimension::Two)),
+        ("advance", advance_module(Dimension::Three)),
+        ("raster", raster_module()),
+    ];
+    for (name, source) in modules {
         let module = validated(&source);
         let entries: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
         match name {
@@ -38,24 +45,27 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
             (stringify!($t), size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*])
         };
     }
-    let twins = [
-        twin!(Obstacle { center, r2, a0, _pad0, a1, _pad1, a2, _pad2 }),
-        twin!(World {
+    let shared = vec![
+        twin!(Job { k, eta, eps, tol, max_steps, kind, outer_barrier, stall }),
+        twin!(AdvanceParams { count, steps, row_width, _pad0 }),
+    ];
+    // Each dimension file's records under their WGSL names, with the shared ones.
+    let mut three = vec![
+        twin!(Sym3 { r0, _pad0, r1, _pad1, r2, _pad2 }),
+        twin!(Obstacle3 { center, r2, a }),
+        twin!(World3 {
             center0,
             radius0_sq,
             target_pos,
             obstacle_start,
-            q0,
+            q,
             obstacle_count,
-            q1,
             _pad0,
-            q2,
-            _pad1
+            _pad1,
+            _pad2
         }),
-        twin!(Job { k, eta, eps, tol, max_steps, kind, outer_barrier, stall }),
+        twin!(AgentState3 { pos, steps, anchor, quiet_windows, world, job, outcome, obstacle }),
         twin!(FieldSample { direction, log_norm, log_phi, free, _pad0, _pad1 }),
-        twin!(AdvanceParams { count, steps, row_width, _pad0 }),
-        twin!(AgentState { pos, steps, anchor, quiet_windows, world, job, outcome, obstacle }),
         twin!(RasterParams {
             origin,
             width,
@@ -73,14 +83,32 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
             _pad0
         }),
     ];
-    let mut found = 0;
-    for source in [advance_module(), raster_module()] {
+    three.extend(shared.clone());
+    let mut two = vec![
+        twin!(Sym2 { xx, xy, yy }),
+        twin!(Obstacle2 { center, a, r2 }),
+        twin!(World2 { center0, target_pos, q, radius0_sq, obstacle_start, obstacle_count }),
+        twin!(AgentState2 { pos, anchor, steps, quiet_windows, world, job, outcome, obstacle }),
+    ];
+    two.extend(shared);
+    let modules = [
+        (advance_module(Dimension::Two), &two, 6),
+        (advance_module(Dimension::Three), &three, 7),
+        (raster_module(), &three, 6),
+    ];
+    for (source, twins, expected) in modules {
         let module = validated(&source);
+        let mut found = 0;
         for (_, ty) in module.types.iter() {
             let (Some(name), naga::TypeInner::Struct { members, span }) = (&ty.name, &ty.inner) else {
                 continue;
             };
-            let Some((_, size, fields)) = twins.iter().find(|t| t.0 == name) else { continue };
+            // The Rust twin of a dimension's record carries the dimension in its name.
+            let Some((_, size, fields)) =
+                twins.iter().find(|t| t.0 == name || t.0.strip_suffix(['2', '3']) == Some(name.as_str()))
+            else {
+                continue;
+            };
             assert_eq!(*span as usize, *size, "size of {name}");
             let wgsl: Vec<(String, usize)> =
                 members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect();
@@ -88,21 +116,20 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
             assert_eq!(wgsl, rust, "members of {name}");
             found += 1;
         }
+        assert!(found >= expected, "only {found} structs compared");
     }
-    // Shared structs appear in both modules.
-    assert!(found >= twins.len(), "only {found} structs compared");
 }
 
 #[test]
 fn every_field_function_has_a_rust_twin_of_the_same_name() {
     let rust = [include_str!("../../src/field.rs"), include_str!("../../src/flow.rs")].concat();
     let mut names = Vec::new();
-    for line in FIELD.lines() {
+    for line in [FIELD, DIM2, DIM3].iter().flat_map(|s| s.lines()) {
         if let Some(rest) = line.strip_prefix("fn ") {
             let name = rest.split('(').next().unwrap();
             assert!(
                 rust.contains(&format!("fn {name}(")) || rust.contains(&format!("fn {name}<")),
-                "shaders/field.wgsl fn {name} has no twin in src/field.rs or src/flow.rs"
+                "shaders/ fn {name} has no twin in src/field.rs or src/flow.rs"
             );
             names.push(name.to_string());
         }
@@ -112,7 +139,15 @@ fn every_field_function_has_a_rust_twin_of_the_same_name() {
 
 #[test]
 fn shader_constants_have_one_source() {
-    for (name, source) in [("field", FIELD), ("scene", SCENE), ("advance", ADVANCE), ("raster", RASTER)] {
+    let sources = [
+        ("field", FIELD),
+        ("dim2", DIM2),
+        ("dim3", DIM3),
+        ("scene", SCENE),
+        ("advance", ADVANCE),
+        ("raster", RASTER),
+    ];
+    for (name, source) in sources {
         assert!(
             !source.lines().any(|l| l.trim_start().starts_with("const ")),
             "shaders/{name}.wgsl declares its own constants; they belong in src/consts.rs"

@@ -1,13 +1,14 @@
 //! The GPU backend: `shaders/advance.wgsl` advances every agent of a batch (many worlds at
-//! once) up to K steps per dispatch; `shaders/raster.wgsl` samples the field. f32 throughout;
-//! the f64 CPU path is the reference it is tested against.
+//! once) up to K steps per dispatch, in a pipeline of the batch's dimension (2-D worlds in
+//! vec2 with compact records, `layout::Dim2`); `shaders/raster.wgsl` samples the field.
+//! f32 throughout; the f64 CPU path is the reference it is tested against.
 
 mod context;
 pub mod layout;
 
 use std::time::{Duration, Instant};
 
-use bytemuck::Zeroable;
+use bytemuck::{Pod, Zeroable};
 
 pub use context::{GpuContext, adapters};
 
@@ -17,7 +18,8 @@ use crate::consts::{NO_OBSTACLE, OUTCOME_LIVE};
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene};
 use crate::flow::{AgentResult, Outcome, TracedPath};
-use crate::shaders::{advance_module, raster_module};
+use crate::shaders::{Dimension, advance_module, raster_module};
+use layout::{AgentRecord, Dim2, Dim3, Records};
 
 /// One dispatch should take about this long: far below a display watchdog's 100 ms or more,
 /// long enough that the per-dispatch read-back costs little.
@@ -29,7 +31,9 @@ const MIN_COMPACT: usize = 4_096;
 
 pub struct GpuBackend {
     ctx: GpuContext,
-    advance: wgpu::ComputePipeline,
+    /// The advance pipelines for 3-D and 2-D worlds.
+    advance3: wgpu::ComputePipeline,
+    advance2: wgpu::ComputePipeline,
     raster: wgpu::ComputePipeline,
     sample: wgpu::ComputePipeline,
     /// Agents per tile; `None` fills one storage binding.
@@ -37,7 +41,8 @@ pub struct GpuBackend {
 }
 
 /// One tile's agent states, live counter, parameters and bindings.
-struct Tile {
+struct Tile<'a> {
+    pipeline: &'a wgpu::ComputePipeline,
     agents: wgpu::Buffer,
     live: wgpu::Buffer,
     params: wgpu::Buffer,
@@ -138,51 +143,37 @@ fn beyond_f32(s: &Scene) -> Option<String> {
         .map(|(what, v, _)| format!("{what} is {v:e}"))
 }
 
-fn pos_of(s: &layout::AgentState) -> [f64; 3] {
-    s.pos.map(f64::from)
-}
-
-fn initial_states(batch: &Batch, agents: &[super::Agent]) -> Vec<layout::AgentState> {
+fn initial_states<A: AgentRecord>(batch: &Batch, agents: &[super::Agent]) -> Vec<A> {
     agents
         .iter()
         .map(|a| {
-            let z = if batch.dim() == 3 { a.start[2] as f32 } else { 0.0 };
-            let pos = [a.start[0] as f32, a.start[1] as f32, z];
-            layout::AgentState {
-                pos,
-                steps: 0,
-                anchor: pos,
-                quiet_windows: 0,
-                world: a.scene,
-                job: a.job,
-                outcome: OUTCOME_LIVE,
-                obstacle: NO_OBSTACLE,
-            }
+            let z = if batch.dim() == 3 { a.start[2] } else { 0.0 };
+            A::start(&[a.start[0], a.start[1], z], a.scene, a.job)
         })
         .collect()
 }
 
-fn result_of(s: &layout::AgentState) -> Result<AgentResult> {
-    let outcome = Outcome::from_code(s.outcome)
-        .ok_or_else(|| Error::Gpu(format!("agent finished with unknown outcome code {}", s.outcome)))?;
+fn result_of<A: AgentRecord>(s: &A) -> Result<AgentResult> {
+    let outcome = Outcome::from_code(s.outcome())
+        .ok_or_else(|| Error::Gpu(format!("agent finished with unknown outcome code {}", s.outcome())))?;
     Ok(AgentResult {
         outcome,
-        steps: s.steps,
-        obstacle: (s.obstacle != NO_OBSTACLE).then_some(s.obstacle),
-        position: pos_of(s),
+        steps: s.steps(),
+        obstacle: (s.obstacle() != NO_OBSTACLE).then_some(s.obstacle()),
+        position: s.position(),
     })
 }
 
 impl GpuBackend {
     pub fn new() -> Result<GpuBackend> {
         let ctx = GpuContext::new()?;
-        let advance_src = advance_module();
         let raster_src = raster_module();
-        let advance = pipeline(&ctx, &advance_src, "advance");
+        let advance3 = pipeline(&ctx, &advance_module(Dimension::Three), "advance");
+        let advance2 = pipeline(&ctx, &advance_module(Dimension::Two), "advance");
         let raster = pipeline(&ctx, &raster_src, "raster");
         let sample = pipeline(&ctx, &raster_src, "sample");
         ctx.wait()?;
-        Ok(GpuBackend { ctx, advance, raster, sample, max_tile: None })
+        Ok(GpuBackend { ctx, advance3, advance2, raster, sample, max_tile: None })
     }
 
     pub fn context(&self) -> &GpuContext {
@@ -195,15 +186,15 @@ impl GpuBackend {
         self.ctx.timeout = timeout;
     }
 
-    fn batch_buffers(&self, batch: &Batch) -> Result<SceneBuffers> {
+    fn batch_buffers<R: Records>(&self, batch: &Batch) -> Result<SceneBuffers> {
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
         let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
-        self.scene_buffers(&scenes, &jobs)
+        self.scene_buffers::<R>(&scenes, &jobs)
     }
 
     /// Every job starts here: a device lost since the last one fails now, before any call
     /// that wgpu would answer with a panic.
-    fn scene_buffers(&self, scenes: &[&Scene], jobs: &[layout::Job]) -> Result<SceneBuffers> {
+    fn scene_buffers<R: Records>(&self, scenes: &[&Scene], jobs: &[layout::Job]) -> Result<SceneBuffers> {
         self.ctx.check()?;
         let mut worlds = Vec::with_capacity(scenes.len());
         let mut obstacles = Vec::new();
@@ -213,12 +204,12 @@ impl GpuBackend {
                     "world {i}: {problem}, beyond what the GPU's f32 arithmetic holds; run it with --backend cpu"
                 )));
             }
-            worlds.push(layout::World::new(s, obstacles.len() as u32));
-            obstacles.extend(s.obstacles.iter().map(layout::Obstacle::new));
+            worlds.push(R::world(s, obstacles.len() as u32));
+            obstacles.extend(s.obstacles.iter().map(R::obstacle));
         }
         for (what, n, size) in [
-            ("worlds", worlds.len(), size_of::<layout::World>()),
-            ("obstacles", obstacles.len(), size_of::<layout::Obstacle>()),
+            ("worlds", worlds.len(), size_of::<R::World>()),
+            ("obstacles", obstacles.len(), size_of::<R::Obstacle>()),
         ] {
             if n > self.ctx.max_binding_elems(size) {
                 return Err(Error::Input(format!("{n} {what} exceed one GPU storage binding")));
@@ -236,14 +227,23 @@ impl GpuBackend {
         self.max_tile.map_or(fit, |t| t.clamp(1, fit))
     }
 
+    /// The advance pipeline for `R`'s records.
+    fn advance_pipeline<R: Records>(&self) -> &wgpu::ComputePipeline {
+        match R::DIMENSION {
+            Dimension::Two => &self.advance2,
+            Dimension::Three => &self.advance3,
+        }
+    }
+
     /// The buffers and bind group that advance one tile of agents.
-    fn tile(&self, scenes: &SceneBuffers, states: &[layout::AgentState]) -> Tile {
+    fn tile<R: Records>(&self, scenes: &SceneBuffers, states: &[R::Agent]) -> Tile<'_> {
         let ctx = &self.ctx;
+        let pipeline = self.advance_pipeline::<R>();
         let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(states));
         let live = ctx.storage_buffer("live", &[0u8; 4]);
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
-        let group = scenes.bind(ctx, &self.advance, &params, &[(4, &agents), (5, &live)]);
-        Tile { agents, live, params, group }
+        let group = scenes.bind(ctx, pipeline, &params, &[(4, &agents), (5, &live)]);
+        Tile { pipeline, agents, live, params, group }
     }
 
     /// One dispatch of up to `steps` steps for the first `active` agents; returns how many
@@ -257,7 +257,7 @@ impl GpuBackend {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&self.advance);
+            pass.set_pipeline(tile.pipeline);
             pass.set_bind_group(0, &tile.group, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
@@ -265,23 +265,23 @@ impl GpuBackend {
         Ok(u32::from_le_bytes(bytes.try_into().map_err(|_| Error::Gpu("live counter".into()))?) as usize)
     }
 
-    fn read_states(&self, tile: &Tile, active: usize) -> Result<Vec<layout::AgentState>> {
-        let bytes = self.ctx.read_back(&tile.agents, (active * size_of::<layout::AgentState>()) as u64)?;
+    fn read_states<A: Pod>(&self, tile: &Tile, active: usize) -> Result<Vec<A>> {
+        let bytes = self.ctx.read_back(&tile.agents, (active * size_of::<A>()) as u64)?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 
     /// Runs one tile of agents to the end: dispatch, count the live ones, compact when fewer
     /// than half remain, and adapt K to the measured dispatch time.
-    fn run_tile(
+    fn run_tile<R: Records>(
         &self,
         scenes: &SceneBuffers,
-        states: Vec<layout::AgentState>,
+        states: Vec<R::Agent>,
         steps: &mut u32,
     ) -> Result<Vec<AgentResult>> {
         let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
         // `slots[j]` is the tile index of the agent in buffer slot j.
         let mut slots: Vec<usize> = (0..states.len()).collect();
-        let tile = self.tile(scenes, &states);
+        let tile = self.tile::<R>(scenes, &states);
         let mut active = states.len();
         loop {
             let started = Instant::now();
@@ -292,11 +292,11 @@ impl GpuBackend {
             *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH);
 
             if count == 0 || (count < active / 2 && active > MIN_COMPACT) {
-                let now = self.read_states(&tile, active)?;
+                let now: Vec<R::Agent> = self.read_states(&tile, active)?;
                 let mut keep = Vec::with_capacity(count);
                 let mut keep_slots = Vec::with_capacity(count);
                 for (j, s) in now.iter().enumerate() {
-                    if s.outcome == OUTCOME_LIVE {
+                    if s.outcome() == OUTCOME_LIVE {
                         keep.push(*s);
                         keep_slots.push(slots[j]);
                     } else {
@@ -324,7 +324,8 @@ impl GpuBackend {
     ) -> Result<Vec<FieldSample>> {
         let ctx = &self.ctx;
         let job = layout::Job::new(&super::Job { field: *field, flow: Default::default() });
-        let scenes = self.scene_buffers(&[scene], &[job])?;
+        // Pictures are few and cheap: every world through the 3-D records.
+        let scenes = self.scene_buffers::<Dim3>(&[scene], &[job])?;
         let elem = size_of::<layout::FieldSample>();
         let tile = self.tile_len(elem.max(16));
         let mut out = Vec::with_capacity(n);
@@ -405,47 +406,37 @@ impl GpuBackend {
     }
 }
 
-impl Backend for GpuBackend {
-    fn identity(&self) -> String {
-        format!("gpu: {} ({:?})", self.ctx.info.name, self.ctx.info.backend)
-    }
-
-    fn name(&self) -> String {
-        format!("gpu ({}, {:?})", self.ctx.info.name, self.ctx.info.backend)
-    }
-
-    fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        let buffers = self.batch_buffers(batch)?;
-        let tile = self.tile_len(size_of::<layout::AgentState>());
+impl GpuBackend {
+    fn run_in<R: Records>(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
+        let buffers = self.batch_buffers::<R>(batch)?;
+        let tile = self.tile_len(size_of::<R::Agent>());
         let mut steps = 64;
         let mut out = Vec::with_capacity(batch.agents().len());
         for chunk in batch.agents().chunks(tile) {
-            out.extend(self.run_tile(&buffers, initial_states(batch, chunk), &mut steps)?);
+            out.extend(self.run_tile::<R>(&buffers, initial_states(batch, chunk), &mut steps)?);
         }
         Ok(out)
     }
 
-    /// Dispatches of exactly `every` steps, every state read back after each: meant for a
-    /// few agents.
-    fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
+    fn trace_in<R: Records>(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
         let every = every.max(1);
-        let buffers = self.batch_buffers(batch)?;
+        let buffers = self.batch_buffers::<R>(batch)?;
         let mut out = Vec::with_capacity(batch.agents().len());
-        for chunk in batch.agents().chunks(self.tile_len(size_of::<layout::AgentState>())) {
-            let states = initial_states(batch, chunk);
-            let mut paths: Vec<TracedPath> = states.iter().map(|s| vec![(0, pos_of(s))]).collect();
+        for chunk in batch.agents().chunks(self.tile_len(size_of::<R::Agent>())) {
+            let states: Vec<R::Agent> = initial_states(batch, chunk);
+            let mut paths: Vec<TracedPath> = states.iter().map(|s| vec![(0, s.position())]).collect();
             let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
-            let tile = self.tile(&buffers, &states);
+            let tile = self.tile::<R>(&buffers, &states);
             loop {
                 let live = self.advance_once(&tile, states.len(), every)?;
-                for (j, s) in self.read_states(&tile, states.len())?.iter().enumerate() {
+                for (j, s) in self.read_states::<R::Agent>(&tile, states.len())?.iter().enumerate() {
                     if results[j].is_some() {
                         continue;
                     }
-                    if paths[j].last().is_none_or(|(t, _)| *t != s.steps) {
-                        paths[j].push((s.steps, pos_of(s)));
+                    if paths[j].last().is_none_or(|(t, _)| *t != s.steps()) {
+                        paths[j].push((s.steps(), s.position()));
                     }
-                    if s.outcome != OUTCOME_LIVE {
+                    if s.outcome() != OUTCOME_LIVE {
                         results[j] = Some(result_of(s)?);
                     }
                 }
@@ -458,6 +449,32 @@ impl Backend for GpuBackend {
             }
         }
         Ok(out)
+    }
+}
+
+impl Backend for GpuBackend {
+    fn identity(&self) -> String {
+        format!("gpu: {} ({:?})", self.ctx.info.name, self.ctx.info.backend)
+    }
+
+    fn name(&self) -> String {
+        format!("gpu ({}, {:?})", self.ctx.info.name, self.ctx.info.backend)
+    }
+
+    fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
+        match batch.dim() {
+            2 => self.run_in::<Dim2>(batch),
+            _ => self.run_in::<Dim3>(batch),
+        }
+    }
+
+    /// Dispatches of exactly `every` steps, every state read back after each: meant for a
+    /// few agents.
+    fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
+        match batch.dim() {
+            2 => self.trace_in::<Dim2>(batch, every),
+            _ => self.trace_in::<Dim3>(batch, every),
+        }
     }
 
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {

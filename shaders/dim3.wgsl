@@ -1,0 +1,50 @@
+// 3-D worlds: the vector type and the records of field.wgsl for n = 3. Each module takes
+// one dimension file (src/shaders.rs), so these names are shared with dim2.wgsl. 2-D worlds
+// also use this layout for pictures (z = 0, zero third rows and columns).
+alias Vec = vec3<f32>;
+
+// A symmetric matrix by rows.
+struct Sym {
+    r0: vec3<f32>,
+    _pad0: f32,
+    r1: vec3<f32>,
+    _pad1: f32,
+    r2: vec3<f32>,
+    _pad2: f32,
+}
+
+// An obstacle with the 1/2 of beta_i folded in (src/engine/gpu/layout.rs): `a` is A / 2 and
+// `r2` is r^2 / 2, so beta_i = d^T a d - r2 and A d = 2 a d. Halving is exact in binary.
+struct Obstacle {
+    center: vec3<f32>,
+    r2: f32,
+    a: Sym,
+}
+
+// One world: workspace, potential, and its obstacles as a range of `obstacles`.
+struct World {
+    center0: vec3<f32>,
+    radius0_sq: f32,
+    target_pos: vec3<f32>,
+    obstacle_start: u32,
+    q: Sym,
+    obstacle_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct AgentState {
+    pos: vec3<f32>,
+    steps: u32,
+    anchor: vec3<f32>,
+    quiet_windows: u32,
+    world: u32,
+    job: u32,
+    outcome: u32,
+    obstacle: u32,
+}
+
+fn mat_vec(m: Sym, v: Vec) -> Vec {
+    return Vec(dot(m.r0, v), dot(m.r1, v), dot(m.r2, v));
+}
