@@ -18,10 +18,10 @@ struct Obstacle {
     r2: f32,
 }
 
-// One world: workspace, potential, and its obstacles as a range of `obstacles`.
+// One world: workspace, potential, and its obstacles as a range of `obstacles`; the target
+// is the origin (field.wgsl).
 struct World {
     center0: vec2<f32>,
-    target_pos: vec2<f32>,
     q: Sym,
     radius0_sq: f32,
     obstacle_start: u32,

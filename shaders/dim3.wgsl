@@ -21,17 +21,16 @@ struct Obstacle {
     a: Sym,
 }
 
-// One world: workspace, potential, and its obstacles as a range of `obstacles`.
+// One world: workspace, potential, and its obstacles as a range of `obstacles`; the target
+// is the origin (field.wgsl).
 struct World {
     center0: vec3<f32>,
     radius0_sq: f32,
-    target_pos: vec3<f32>,
-    obstacle_start: u32,
     q: Sym,
+    obstacle_start: u32,
     obstacle_count: u32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 struct AgentState {

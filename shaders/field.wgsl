@@ -6,6 +6,9 @@
 // Written once for both dimensions: the vector type `Vec`, the records `Sym`, `Obstacle`,
 // `World` and `mat_vec` come from dim2.wgsl or dim3.wgsl, as Rust's `N` does.
 //
+// Every position is relative to the world's target, x - x* (src/engine/gpu converts in
+// f64), so x* = 0 here: f32 then resolves a step as finely at |x| = 1e4 as near the origin.
+//
 // The obstacle data is read from `obstacles`, the array<Obstacle> that scene.wgsl binds:
 // WGSL cannot pass a storage array to a function.
 
@@ -78,8 +81,7 @@ fn obstacle_terms(x: Vec, ob: Obstacle) -> ObstacleTerms {
 }
 
 fn f0(x: Vec, w: World) -> f32 {
-    let d = x - w.target_pos;
-    return dot(d, mat_vec(w.q, d));
+    return dot(x, mat_vec(w.q, x));
 }
 
 // The mantissa's binary exponent moved into `exponent`: mantissa in [1, 2).
@@ -177,10 +179,10 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     var coef = f * (1.0 / job.k);
     if job.kind == FIELD_NAVIGATION {
         // -grad f0 = -2 Q (x - x*); rep held half of the repulsive sum.
-        h = -2.0 * mat_vec(w.q, x - w.target_pos);
+        h = -2.0 * mat_vec(w.q, x);
         coef = 2.0 * coef;
     } else {
-        h = -(x - w.target_pos);
+        h = -x;
     }
     return FactoredField(h + coef * rep, inv_p, b0, hit);
 }
@@ -235,7 +237,7 @@ fn tolerance(tol: f32) -> Tolerance {
 // The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
 // The barriers come from field_h at the same x (`f`), evaluated there once for both.
 fn outcome_at(x: Vec, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
-    let d = (x - w.target_pos) * tol.scale;
+    let d = x * tol.scale;
     if dot(d, d) < tol.scaled_sq {
         return vec2<u32>(OUTCOME_CONVERGED, NO_OBSTACLE);
     }

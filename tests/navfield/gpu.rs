@@ -188,6 +188,59 @@ fn outcomes_on_a_grid_agree_with_the_f64_path() {
     }
 }
 
+/// `world` moved by `offset` (2-D): the same geometry far from the origin.
+fn translated(world: &World, offset: [f64; 2]) -> World {
+    let shift = |v: &mut nalgebra::DVector<f64>| {
+        v[0] += offset[0];
+        v[1] += offset[1];
+    };
+    let mut w = world.clone();
+    shift(&mut w.center0);
+    shift(&mut w.target);
+    for o in &mut w.obstacles {
+        shift(&mut o.center);
+    }
+    w
+}
+
+#[test]
+fn a_world_far_from_the_origin_agrees_with_the_f64_path_as_near_it() {
+    // At |x| of about 5000 an f32 ulp is 5e-4, a twentieth of a step: positions relative
+    // to the target keep the flow's f32 arithmetic as fine as near the origin.
+    let Some(gpu) = gpu() else { return };
+    let cpu = CpuBackend::default();
+    let worlds = [World::load(Path::new("worlds/eight.toml")).unwrap(), paper_world(5, 5, 1).unwrap().world];
+    for (w, world) in worlds.iter().enumerate() {
+        let far = translated(world, [3000.0, -4000.0]);
+        for kind in [FieldKind::Navigation, FieldKind::Corrected] {
+            let field = Field::new(kind, None, 20.0);
+            let near = grid_batch(world, field, 128, FlowParams::default());
+            let moved = grid_batch(&far, field, 128, FlowParams::default());
+            let want = cpu.run(&moved).unwrap();
+            // The f64 path itself barely notices the move.
+            agreement(&cpu.run(&near).unwrap(), &want)
+                .assert_close(&format!("world {w} {kind:?}, f64 moved"));
+            let got = gpu.run(&moved).unwrap();
+            let a = agreement(&want, &got);
+            if a.outcomes < 0.99 {
+                let picture = write_comparison(&format!("far-world{w}-{}", kind.name()), 128, &want, &got);
+                panic!("world {w} {kind:?} at (3000, -4000): {a:?}; both label maps: {picture}");
+            }
+            a.assert_close(&format!("world {w} {kind:?} at (3000, -4000)"));
+            // Final positions come back in world coordinates.
+            for (x, y) in want
+                .iter()
+                .zip(&got)
+                .filter(|(x, y)| x.outcome == Outcome::Converged && y.outcome == x.outcome)
+            {
+                let d = ((x.position[0] - y.position[0]).powi(2) + (x.position[1] - y.position[1]).powi(2))
+                    .sqrt();
+                assert!(d < 2.0 * 0.01, "{x:?} vs {y:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn a_batch_of_1000_worlds_equals_the_worlds_run_one_by_one() {
     let Some(gpu) = gpu() else { return };

@@ -53,17 +53,7 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
     let mut three = vec![
         twin!(Sym3 { r0, _pad0, r1, _pad1, r2, _pad2 }),
         twin!(Obstacle3 { center, r2, a }),
-        twin!(World3 {
-            center0,
-            radius0_sq,
-            target_pos,
-            obstacle_start,
-            q,
-            obstacle_count,
-            _pad0,
-            _pad1,
-            _pad2
-        }),
+        twin!(World3 { center0, radius0_sq, q, obstacle_start, obstacle_count, _pad0, _pad1 }),
         twin!(AgentState3 { pos, steps, anchor, quiet_windows, world, job, outcome, obstacle }),
         twin!(FieldSample { direction, log_norm, log_phi, free, _pad0, _pad1 }),
         twin!(RasterParams {
@@ -87,7 +77,7 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
     let mut two = vec![
         twin!(Sym2 { xx, xy, yy }),
         twin!(Obstacle2 { center, a, r2 }),
-        twin!(World2 { center0, target_pos, q, radius0_sq, obstacle_start, obstacle_count }),
+        twin!(World2 { center0, q, radius0_sq, obstacle_start, obstacle_count }),
         twin!(AgentState2 { pos, anchor, steps, quiet_windows, world, job, outcome, obstacle }),
     ];
     two.extend(shared);

@@ -1,6 +1,7 @@
 //! The `#[repr(C)]` twins of the WGSL structs, member for member with explicit padding.
 //! A test checks every offset and size against naga's layout of the shaders. The records
-//! of `shaders/dim3.wgsl` end in 3, those of `shaders/dim2.wgsl` in 2.
+//! of `shaders/dim3.wgsl` end in 3, those of `shaders/dim2.wgsl` in 2. Positions are
+//! relative to the world's target, taken in f64 before rounding to f32 (`relative`).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -15,6 +16,11 @@ fn v3(v: &[f64; 3]) -> [f32; 3] {
 
 fn v2(v: &[f64; 3]) -> [f32; 2] {
     [v[0] as f32, v[1] as f32]
+}
+
+/// `v - target`, in f64: the coordinates the shaders work in.
+pub fn relative(v: &[f64; 3], target: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|d| v[d] - target[d])
 }
 
 /// A symmetric 3x3 matrix by rows.
@@ -63,8 +69,12 @@ pub struct Obstacle3 {
 }
 
 impl Obstacle3 {
-    pub fn new(o: &ObstacleData) -> Self {
-        Obstacle3 { center: v3(&o.center), r2: (0.5 * o.r2) as f32, a: Sym3::new(&o.a, 0.5) }
+    pub fn new(o: &ObstacleData, target: &[f64; 3]) -> Self {
+        Obstacle3 {
+            center: v3(&relative(&o.center, target)),
+            r2: (0.5 * o.r2) as f32,
+            a: Sym3::new(&o.a, 0.5),
+        }
     }
 }
 
@@ -78,8 +88,12 @@ pub struct Obstacle2 {
 }
 
 impl Obstacle2 {
-    pub fn new(o: &ObstacleData) -> Self {
-        Obstacle2 { center: v2(&o.center), a: Sym2::new(&o.a, 0.5), r2: (0.5 * o.r2) as f32 }
+    pub fn new(o: &ObstacleData, target: &[f64; 3]) -> Self {
+        Obstacle2 {
+            center: v2(&relative(&o.center, target)),
+            a: Sym2::new(&o.a, 0.5),
+            r2: (0.5 * o.r2) as f32,
+        }
     }
 }
 
@@ -88,21 +102,18 @@ impl Obstacle2 {
 pub struct World3 {
     pub center0: [f32; 3],
     pub radius0_sq: f32,
-    pub target_pos: [f32; 3],
-    pub obstacle_start: u32,
     pub q: Sym3,
+    pub obstacle_start: u32,
     pub obstacle_count: u32,
     pub _pad0: u32,
     pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 impl World3 {
     pub fn new(s: &Scene, obstacle_start: u32) -> Self {
         World3 {
-            center0: v3(&s.center0),
+            center0: v3(&relative(&s.center0, &s.target)),
             radius0_sq: s.radius0_sq as f32,
-            target_pos: v3(&s.target),
             obstacle_start,
             q: Sym3::new(&s.q, 1.0),
             obstacle_count: s.obstacles.len() as u32,
@@ -115,7 +126,6 @@ impl World3 {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct World2 {
     pub center0: [f32; 2],
-    pub target_pos: [f32; 2],
     pub q: Sym2,
     pub radius0_sq: f32,
     pub obstacle_start: u32,
@@ -125,8 +135,7 @@ pub struct World2 {
 impl World2 {
     pub fn new(s: &Scene, obstacle_start: u32) -> Self {
         World2 {
-            center0: v2(&s.center0),
-            target_pos: v2(&s.target),
+            center0: v2(&relative(&s.center0, &s.target)),
             q: Sym2::new(&s.q, 1.0),
             radius0_sq: s.radius0_sq as f32,
             obstacle_start,
@@ -224,16 +233,18 @@ pub trait Records {
     type Obstacle: Pod;
     type Agent: Pod + AgentRecord;
     fn world(s: &Scene, obstacle_start: u32) -> Self::World;
-    fn obstacle(o: &ObstacleData) -> Self::Obstacle;
+    fn obstacle(o: &ObstacleData, target: &[f64; 3]) -> Self::Obstacle;
 }
 
 /// An agent's state as the advance shader keeps it.
 pub trait AgentRecord: Copy {
-    /// A live agent at `start` (padded to 3-D) in world `world` running job `job`.
+    /// A live agent at `start` (relative to the target, padded to 3-D) in world `world`
+    /// running job `job`.
     fn start(start: &[f64; 3], world: u32, job: u32) -> Self;
-    /// The position, padded to 3-D.
+    /// The position relative to the target, padded to 3-D.
     fn position(&self) -> [f64; 3];
     fn steps(&self) -> u32;
+    fn world(&self) -> u32;
     fn outcome(&self) -> u32;
     fn obstacle(&self) -> u32;
 }
@@ -249,8 +260,8 @@ impl Records for Dim3 {
     fn world(s: &Scene, obstacle_start: u32) -> World3 {
         World3::new(s, obstacle_start)
     }
-    fn obstacle(o: &ObstacleData) -> Obstacle3 {
-        Obstacle3::new(o)
+    fn obstacle(o: &ObstacleData, target: &[f64; 3]) -> Obstacle3 {
+        Obstacle3::new(o, target)
     }
 }
 
@@ -262,8 +273,8 @@ impl Records for Dim2 {
     fn world(s: &Scene, obstacle_start: u32) -> World2 {
         World2::new(s, obstacle_start)
     }
-    fn obstacle(o: &ObstacleData) -> Obstacle2 {
-        Obstacle2::new(o)
+    fn obstacle(o: &ObstacleData, target: &[f64; 3]) -> Obstacle2 {
+        Obstacle2::new(o, target)
     }
 }
 
@@ -286,6 +297,9 @@ impl AgentRecord for AgentState3 {
     }
     fn steps(&self) -> u32 {
         self.steps
+    }
+    fn world(&self) -> u32 {
+        self.world
     }
     fn outcome(&self) -> u32 {
         self.outcome
@@ -314,6 +328,9 @@ impl AgentRecord for AgentState2 {
     }
     fn steps(&self) -> u32 {
         self.steps
+    }
+    fn world(&self) -> u32 {
+        self.world
     }
     fn outcome(&self) -> u32 {
         self.outcome

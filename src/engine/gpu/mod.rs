@@ -49,11 +49,13 @@ struct Tile<'a> {
     group: wgpu::BindGroup,
 }
 
-/// The batch's worlds, obstacles and jobs, uploaded once.
+/// The batch's worlds, obstacles and jobs, uploaded once, and each world's target: the
+/// shaders' coordinates are relative to it.
 struct SceneBuffers {
     worlds: wgpu::Buffer,
     obstacles: wgpu::Buffer,
     jobs: wgpu::Buffer,
+    targets: Vec<[f64; 3]>,
 }
 
 impl SceneBuffers {
@@ -148,19 +150,27 @@ fn initial_states<A: AgentRecord>(batch: &Batch, agents: &[super::Agent]) -> Vec
         .iter()
         .map(|a| {
             let z = if batch.dim() == 3 { a.start[2] } else { 0.0 };
-            A::start(&[a.start[0], a.start[1], z], a.scene, a.job)
+            let target = &batch.scenes()[a.scene as usize].target;
+            A::start(&layout::relative(&[a.start[0], a.start[1], z], target), a.scene, a.job)
         })
         .collect()
 }
 
-fn result_of<A: AgentRecord>(s: &A) -> Result<AgentResult> {
+/// `s`'s position back in world coordinates, from its world's target (`targets` by world).
+fn position_of<A: AgentRecord>(s: &A, targets: &[[f64; 3]]) -> [f64; 3] {
+    let p = s.position();
+    let t = &targets[s.world() as usize];
+    std::array::from_fn(|d| p[d] + t[d])
+}
+
+fn result_of<A: AgentRecord>(s: &A, targets: &[[f64; 3]]) -> Result<AgentResult> {
     let outcome = Outcome::from_code(s.outcome())
         .ok_or_else(|| Error::Gpu(format!("agent finished with unknown outcome code {}", s.outcome())))?;
     Ok(AgentResult {
         outcome,
         steps: s.steps(),
         obstacle: (s.obstacle() != NO_OBSTACLE).then_some(s.obstacle()),
-        position: s.position(),
+        position: position_of(s, targets),
     })
 }
 
@@ -205,7 +215,7 @@ impl GpuBackend {
                 )));
             }
             worlds.push(R::world(s, obstacles.len() as u32));
-            obstacles.extend(s.obstacles.iter().map(R::obstacle));
+            obstacles.extend(s.obstacles.iter().map(|o| R::obstacle(o, &s.target)));
         }
         for (what, n, size) in [
             ("worlds", worlds.len(), size_of::<R::World>()),
@@ -219,6 +229,7 @@ impl GpuBackend {
             worlds: self.ctx.storage_buffer("worlds", bytemuck::cast_slice(&worlds)),
             obstacles: self.ctx.storage_buffer("obstacles", bytemuck::cast_slice(&obstacles)),
             jobs: self.ctx.storage_buffer("jobs", bytemuck::cast_slice(jobs)),
+            targets: scenes.iter().map(|s| s.target).collect(),
         })
     }
 
@@ -300,7 +311,7 @@ impl GpuBackend {
                         keep.push(*s);
                         keep_slots.push(slots[j]);
                     } else {
-                        results[slots[j]] = Some(result_of(s)?);
+                        results[slots[j]] = Some(result_of(s, &scenes.targets)?);
                     }
                 }
                 if keep.is_empty() {
@@ -339,13 +350,15 @@ impl GpuBackend {
                 ..Default::default()
             };
             if let Some(g) = raster {
-                p.origin = [g.origin[0] as f32, g.origin[1] as f32, g.origin[2] as f32];
+                let origin = layout::relative(&g.origin, &scene.target);
+                let (tu, tv) = (scene.target[g.axes.0], scene.target[g.axes.1]);
+                p.origin = [origin[0] as f32, origin[1] as f32, origin[2] as f32];
                 p.width = g.width;
                 p.height = g.height;
-                p.u_min = g.u_range.0 as f32;
-                p.u_max = g.u_range.1 as f32;
-                p.v_min = g.v_range.0 as f32;
-                p.v_max = g.v_range.1 as f32;
+                p.u_min = (g.u_range.0 - tu) as f32;
+                p.u_max = (g.u_range.1 - tu) as f32;
+                p.v_min = (g.v_range.0 - tv) as f32;
+                p.v_max = (g.v_range.1 - tv) as f32;
                 p.axis_u = g.axes.0 as u32;
                 p.axis_v = g.axes.1 as u32;
             }
@@ -364,7 +377,10 @@ impl GpuBackend {
                 None => {
                     let pts: Vec<[f32; 4]> = points[first..first + count]
                         .iter()
-                        .map(|x| [x[0] as f32, x[1] as f32, x[2] as f32, 0.0])
+                        .map(|x| {
+                            let r = layout::relative(x, &scene.target);
+                            [r[0] as f32, r[1] as f32, r[2] as f32, 0.0]
+                        })
                         .collect();
                     let pbuf = ctx.storage_buffer("points", bytemuck::cast_slice(&pts));
                     let g = scenes.bind(ctx, &self.sample, &params, &[(4, &pbuf), (5, &samples)]);
@@ -424,7 +440,8 @@ impl GpuBackend {
         let mut out = Vec::with_capacity(batch.agents().len());
         for chunk in batch.agents().chunks(self.tile_len(size_of::<R::Agent>())) {
             let states: Vec<R::Agent> = initial_states(batch, chunk);
-            let mut paths: Vec<TracedPath> = states.iter().map(|s| vec![(0, s.position())]).collect();
+            let mut paths: Vec<TracedPath> =
+                states.iter().map(|s| vec![(0, position_of(s, &buffers.targets))]).collect();
             let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
             let tile = self.tile::<R>(&buffers, &states);
             loop {
@@ -434,10 +451,10 @@ impl GpuBackend {
                         continue;
                     }
                     if paths[j].last().is_none_or(|(t, _)| *t != s.steps()) {
-                        paths[j].push((s.steps(), s.position()));
+                        paths[j].push((s.steps(), position_of(s, &buffers.targets)));
                     }
                     if s.outcome() != OUTCOME_LIVE {
-                        results[j] = Some(result_of(s)?);
+                        results[j] = Some(result_of(s, &buffers.targets)?);
                     }
                 }
                 if live == 0 {
