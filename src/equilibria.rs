@@ -17,7 +17,7 @@
 //! the free space (`1 - m` in 2-D, `1 + m` in 3-D, `m` obstacles), `u` the number of
 //! eigenvalues with positive real part. A different sum means an equilibrium was missed.
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 use rayon::prelude::*;
 use serde_json::{Value, json};
 
@@ -26,7 +26,7 @@ use crate::engine::Backend;
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
 use crate::flow::{FlowParams, in_free_space};
-use crate::jacobian::field_jacobian;
+use crate::jacobian::{field_jacobian, h_jacobian};
 use crate::world::World;
 
 /// The type of an equilibrium of `x' = g(x)`.
@@ -221,32 +221,58 @@ pub(crate) fn h_and_jacobian(
 /// Drives `x0` to a zero of `h` in free space, or `None` when the iteration leaves no way
 /// down (`|h|` has a local minimum that is no zero) or runs out of iterations.
 pub fn newton(x0: &[f64], scene: &Scene, field: &Field) -> Option<Vec<f64>> {
+    if x0.len() != scene.dim {
+        return None;
+    }
+    match *x0 {
+        [a, b] => newton_fixed([a, b], scene, field).map(|z| z.to_vec()),
+        [a, b, c] => newton_fixed([a, b, c], scene, field).map(|z| z.to_vec()),
+        _ => None,
+    }
+}
+
+/// `h` and `grad h` at `x` as fixed-size vector and matrix, `None` outside the free space.
+fn h_and_grad<const N: usize>(
+    x: &SVector<f64, N>,
+    scene: &Scene,
+    field: &Field,
+) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
+    let a: [f64; N] = (*x).into();
+    if !in_free_space(&a, scene) {
+        return None;
+    }
+    let (h, jh) = h_jacobian(&a, scene, field);
+    Some((SVector::from(h), SMatrix::from_fn(|i, k| jh[i][k])))
+}
+
+/// `newton` in `N` dimensions, on the stack: a search runs it for thousands of seeds at
+/// every k, and heap-allocated matrices took half of its time.
+fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> Option<[f64; N]> {
     let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
-    let mut x = DVector::from_column_slice(x0);
-    let (mut h, mut j, _) = h_and_jacobian(x0, scene, field)?;
+    let mut x = SVector::<f64, N>::from(x0);
+    let (mut h, mut j) = h_and_grad(&x, scene, field)?;
     let mut damping = 1e-3;
     for _ in 0..MAX_ITERATIONS {
-        if let Some(inv) = j.clone().try_inverse() {
-            let step = -(inv * &h);
+        if let Some(inv) = j.try_inverse() {
+            let step = -(inv * h);
             if step.norm() < tol {
-                let x1 = &x + step;
-                return is_free(x1.as_slice(), scene).then(|| x1.as_slice().to_vec());
+                let x1 = x + step;
+                return in_free_space(&x1.into(), scene).then(|| x1.into());
             }
         }
-        let jtj = j.transpose() * &j;
-        let grad = j.transpose() * &h;
+        let jtj = j.transpose() * j;
+        let grad = j.transpose() * h;
         let floor = 1e-12 * jtj.diagonal().max();
         let r = h.norm();
         loop {
-            let mut a = jtj.clone();
-            for i in 0..a.nrows() {
+            let mut a = jtj;
+            for i in 0..N {
                 a[(i, i)] += damping * jtj[(i, i)].max(floor);
             }
-            let step = a.cholesky().map(|c| -c.solve(&grad));
-            if let Some(step) = step {
-                let x1 = &x + step;
+            if let Some(c) = a.cholesky() {
+                let x1 = x - c.solve(&grad);
                 // Outside the free space there is no h: the step is too long.
-                if let Some((h1, j1, _)) = h_and_jacobian(x1.as_slice(), scene, field)
+                if let Some((h1, j1)) = h_and_grad(&x1, scene, field)
                     && h1.norm() < r
                 {
                     (x, h, j) = (x1, h1, j1);

@@ -57,6 +57,22 @@ impl<const N: usize> FactoredJacobian<N> {
 /// The field, `log P`, `grad log P` and `grad h` at a point of free space (outside it the
 /// numbers mean nothing: a factor of `P` is not positive).
 pub fn field_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> FactoredJacobian<N> {
+    factored::<N, true>(x, scene, field)
+}
+
+/// `h` and `grad h` alone, what Newton's method on `h = 0` needs: without `log P` and its
+/// gradient, which cost a logarithm per obstacle (an eighth of an equilibrium search's time).
+pub fn h_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([f64; N], [[f64; N]; N]) {
+    let f = factored::<N, false>(x, scene, field);
+    (f.h, f.jh)
+}
+
+/// `field_jacobian`, with `log P` and `grad log P` left at zero unless `LOG_P`.
+fn factored<const N: usize, const LOG_P: bool>(
+    x: &[f64; N],
+    scene: &Scene,
+    field: &Field,
+) -> FactoredJacobian<N> {
     let (h, _) = field_h(x, scene, field);
     let mut log_p = 0.0;
     let mut s = [0.0; N];
@@ -68,9 +84,11 @@ pub fn field_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field
         let ad: [f64; N] = std::array::from_fn(|i| (0..N).map(|j| ob.a[i][j] * d[j]).sum());
         let b = 0.5 * ((0..N).map(|i| d[i] * ad[i]).sum::<f64>() - ob.r2);
         let q = 1.0 / b;
-        log_p += b.ln();
-        for i in 0..N {
-            s[i] += ad[i] * q;
+        if LOG_P {
+            log_p += b.ln();
+            for i in 0..N {
+                s[i] += ad[i] * q;
+            }
         }
         // The repelling vector `v` (A d or d) and its own Jacobian `grad v` (A or I).
         let v = match field.kind {
@@ -91,7 +109,9 @@ pub fn field_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field
     if field.outer_barrier {
         let b0 = beta0(x, scene);
         let q0 = 1.0 / b0;
-        log_p += b0.ln();
+        if LOG_P {
+            log_p += b0.ln();
+        }
         let d0: [f64; N] = std::array::from_fn(|i| x[i] - scene.center0[i]);
         // The workspace term is `c d0 / beta0`, c = -2 (navigation) or -1 (corrected), and
         // grad beta0 = -2 d0.
@@ -100,7 +120,9 @@ pub fn field_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field
             FieldKind::Corrected => -1.0,
         };
         for i in 0..N {
-            s[i] += -2.0 * d0[i] * q0;
+            if LOG_P {
+                s[i] += -2.0 * d0[i] * q0;
+            }
             r[i] += c * d0[i] * q0;
             for k in 0..N {
                 let diag = if i == k { c * q0 } else { 0.0 };
