@@ -208,12 +208,9 @@ pub(crate) fn h_and_jacobian(
     fn pack<const N: usize>(fj: crate::jacobian::FactoredJacobian<N>) -> (DVector<f64>, DMatrix<f64>, f64) {
         (DVector::from_column_slice(&fj.h), DMatrix::from_fn(N, N, |i, k| fj.jh[i][k]), fj.log_p)
     }
-    if !is_free(x, scene) {
-        return None;
-    }
-    match *x {
-        [a, b] => Some(pack(field_jacobian(&[a, b], scene, field))),
-        [a, b, c] => Some(pack(field_jacobian(&[a, b, c], scene, field))),
+    match (scene.dim, x) {
+        (2, &[a, b]) => field_jacobian(&[a, b], scene, field).map(pack),
+        (3, &[a, b, c]) => field_jacobian(&[a, b, c], scene, field).map(pack),
         _ => None,
     }
 }
@@ -237,11 +234,7 @@ fn h_and_grad<const N: usize>(
     scene: &Scene,
     field: &Field,
 ) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
-    let a: [f64; N] = (*x).into();
-    if !in_free_space(&a, scene) {
-        return None;
-    }
-    let (h, jh) = h_jacobian(&a, scene, field);
+    let (h, jh) = h_jacobian(&(*x).into(), scene, field)?;
     Some((SVector::from(h), SMatrix::from_fn(|i, k| jh[i][k])))
 }
 

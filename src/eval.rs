@@ -6,7 +6,6 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldKind, Scene, log_phi, norm};
-use crate::flow::in_free_space;
 use crate::jacobian::field_jacobian;
 
 /// The field at one point, padded to 3-D. Outside the free space every number is NaN.
@@ -45,10 +44,9 @@ impl Evaluation {
 }
 
 fn evaluate_n<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> Evaluation {
-    if !in_free_space(x, scene) {
+    let Some(fj) = field_jacobian(x, scene, field) else {
         return Evaluation::OUTSIDE;
-    }
-    let fj = field_jacobian(x, scene, field);
+    };
     let mut e = Evaluation { free: true, log_p: fj.log_p, ..Evaluation::OUTSIDE };
     let n = norm(&fj.h);
     e.log10_norm_g = (n.ln() + fj.log_p) / std::f64::consts::LN_10;

@@ -54,26 +54,39 @@ impl<const N: usize> FactoredJacobian<N> {
     }
 }
 
-/// The field, `log P`, `grad log P` and `grad h` at a point of free space (outside it the
-/// numbers mean nothing: a factor of `P` is not positive).
-pub fn field_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> FactoredJacobian<N> {
+/// The field, `log P`, `grad log P` and `grad h` at a point of free space; `None` outside it
+/// (inside an obstacle or beyond the workspace boundary a factor of `P` is not positive and
+/// the numbers mean nothing).
+pub fn field_jacobian<const N: usize>(
+    x: &[f64; N],
+    scene: &Scene,
+    field: &Field,
+) -> Option<FactoredJacobian<N>> {
     factored::<N, true>(x, scene, field)
 }
 
 /// `h` and `grad h` alone, what Newton's method on `h = 0` needs: without `log P` and its
 /// gradient, which cost a logarithm per obstacle (an eighth of an equilibrium search's time).
-pub fn h_jacobian<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([f64; N], [[f64; N]; N]) {
-    let f = factored::<N, false>(x, scene, field);
-    (f.h, f.jh)
+pub fn h_jacobian<const N: usize>(
+    x: &[f64; N],
+    scene: &Scene,
+    field: &Field,
+) -> Option<([f64; N], [[f64; N]; N])> {
+    factored::<N, false>(x, scene, field).map(|f| (f.h, f.jh))
 }
 
-/// `field_jacobian`, with `log P` and `grad log P` left at zero unless `LOG_P`.
+/// `field_jacobian`, with `log P` and `grad log P` left at zero unless `LOG_P`. Free space is
+/// told by the very `beta_i` the Jacobian is made of (the same numbers as
+/// `flow::in_free_space`'s), so a point outside it costs no more than that test.
 fn factored<const N: usize, const LOG_P: bool>(
     x: &[f64; N],
     scene: &Scene,
     field: &Field,
-) -> FactoredJacobian<N> {
-    let (h, _) = field_h(x, scene, field);
+) -> Option<FactoredJacobian<N>> {
+    let b0 = beta0(x, scene);
+    if b0 <= 0.0 {
+        return None;
+    }
     let mut log_p = 0.0;
     let mut s = [0.0; N];
     // `r` is the repulsion in brackets (the factor of f0 / k), `jr` its Jacobian.
@@ -83,6 +96,9 @@ fn factored<const N: usize, const LOG_P: bool>(
         let d: [f64; N] = std::array::from_fn(|i| x[i] - ob.center[i]);
         let ad: [f64; N] = std::array::from_fn(|i| (0..N).map(|j| ob.a[i][j] * d[j]).sum());
         let b = 0.5 * ((0..N).map(|i| d[i] * ad[i]).sum::<f64>() - ob.r2);
+        if b <= 0.0 {
+            return None;
+        }
         let q = 1.0 / b;
         if LOG_P {
             log_p += b.ln();
@@ -107,7 +123,6 @@ fn factored<const N: usize, const LOG_P: bool>(
         }
     }
     if field.outer_barrier {
-        let b0 = beta0(x, scene);
         let q0 = 1.0 / b0;
         if LOG_P {
             log_p += b0.ln();
@@ -142,5 +157,6 @@ fn factored<const N: usize, const LOG_P: bool>(
             attraction + (r[i] * grad_f0[k] + f * jr[i][k]) / field.k
         })
     });
-    FactoredJacobian { h, log_p, grad_log_p: s, jh }
+    let (h, _) = field_h(x, scene, field);
+    Some(FactoredJacobian { h, log_p, grad_log_p: s, jh })
 }
