@@ -22,6 +22,9 @@ pub enum Error {
     /// The GPU failed while working.
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// The caller asked a running computation to stop (`engine::interrupt`).
+    #[error("interrupted")]
+    Interrupted,
     /// Something that should not happen whatever the input.
     #[error("internal error: {0}")]
     Internal(String),
@@ -34,7 +37,7 @@ impl Error {
 
     /// True when the user's input is at fault (exit status 2), false for internal failures.
     pub fn is_input(&self) -> bool {
-        !matches!(self, Error::Internal(_) | Error::Gpu(_))
+        !matches!(self, Error::Internal(_) | Error::Gpu(_) | Error::Interrupted)
     }
 }
 

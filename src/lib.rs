@@ -29,6 +29,7 @@ pub mod shaders;
 pub mod starts;
 pub mod sweep;
 pub mod tiles;
+pub mod view;
 pub mod world;
 
 pub use engine::{

@@ -57,30 +57,19 @@ pub struct FlowArgs {
 }
 
 impl FlowArgs {
+    /// The flags over the world's `[run]` table (`RunSpec::resolve`).
     pub fn resolve(&self, run: &RunSpec) -> Result<(Field, FlowParams)> {
-        let kind: FieldKind = match (self.field, run.field) {
-            (Some(f), _) => f.into(),
-            (None, Some(f)) => f,
-            (None, None) => return Err(Error::Input("no field: pass --field navigation|corrected".into())),
-        };
-        let k = self.k.or(run.k).ok_or_else(|| Error::Input("no k: pass --k K".into()))?;
-        if !(k.is_finite() && k > 0.0) {
-            return Err(Error::Input(format!("--k must be a positive number, found {k}")));
-        }
-        let outer = self.outer_barrier.map(|o| matches!(o, OnOff::On)).or(run.outer_barrier);
-        let defaults = FlowParams::default();
-        let eta = self.eta.or(run.eta).unwrap_or(defaults.eta);
-        let flow = FlowParams {
-            eta,
-            eps: self.eps.or(run.eps).unwrap_or(defaults.eps),
-            max_steps: self.max_steps.or(run.max_steps).unwrap_or(defaults.max_steps),
-            tol: self.tol.or(run.tol).unwrap_or(eta),
-            stall: !self.no_stall && run.stall.unwrap_or(true),
-        };
-        if let Some(problem) = flow.problem() {
-            return Err(Error::Input(problem));
-        }
-        Ok((Field::new(kind, outer, k), flow))
+        run.resolve(&RunSpec {
+            field: self.field.map(FieldKind::from),
+            outer_barrier: self.outer_barrier.map(|o| matches!(o, OnOff::On)),
+            k: self.k,
+            eta: self.eta,
+            eps: self.eps,
+            max_steps: self.max_steps,
+            tol: self.tol,
+            stall: self.no_stall.then_some(false),
+            start: None,
+        })
     }
 }
 

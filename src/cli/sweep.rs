@@ -15,7 +15,7 @@ use navfield::sweep::files::{write_summary, write_trials};
 use navfield::sweep::journal::{Journal, RunUnits, resumable_rows, run_sweep};
 use navfield::sweep::manifest::{SweepManifest, journal_path, manifest_path};
 use navfield::sweep::merge::{merge_parts, part_manifests};
-use navfield::sweep::plan::{SweepField, SweepPlan, parse_shard, parse_values};
+use navfield::sweep::plan::{SweepField, SweepPlan, obstacle_counts, parse_shard, parse_values};
 use navfield::sweep::plot::{Against, YRange, plot_success};
 use navfield::sweep::summary::{Cell, cells, smallest_k, summary_csv};
 use navfield::sweep::trials::{Row, TrialRow, run_units};
@@ -275,16 +275,7 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
 }
 
 pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
-    let ms: Vec<u32> = parse_values("m", &args.m)?
-        .into_iter()
-        .map(|v| {
-            if v >= 0.0 && v.fract() == 0.0 && v <= 1000.0 {
-                Ok(v as u32)
-            } else {
-                Err(Error::Input(format!("--m values are whole numbers from 0 to 1000, found {v}")))
-            }
-        })
-        .collect::<Result<_>>()?;
+    let ms = obstacle_counts(&parse_values("m", &args.m)?)?;
     let mut fields: Vec<SweepField> =
         args.fields.split(',').map(|f| SweepField::parse(f.trim())).collect::<Result<_>>()?;
     fields.sort();

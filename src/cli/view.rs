@@ -4,7 +4,8 @@
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use navfield::basin::Grid;
-use navfield::{Error, Result, World};
+use navfield::view::{MAX_RES, bad_res, view_grid};
+use navfield::{Result, World};
 
 #[derive(Args, Debug, Clone)]
 pub struct ViewArgs {
@@ -24,7 +25,7 @@ pub struct ViewArgs {
 }
 
 fn parse_res(s: &str) -> std::result::Result<(u32, u32), String> {
-    let bad = || format!("'{s}' is not a resolution: expected N or WxH with 1 <= N <= 8192");
+    let bad = || bad_res(s);
     let (w, h) = match s.split_once('x') {
         Some((w, h)) => (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?),
         None => {
@@ -32,7 +33,7 @@ fn parse_res(s: &str) -> std::result::Result<(u32, u32), String> {
             (n, n)
         }
     };
-    if (1..=8192).contains(&w) && (1..=8192).contains(&h) { Ok((w, h)) } else { Err(bad()) }
+    if (1..=MAX_RES).contains(&w) && (1..=MAX_RES).contains(&h) { Ok((w, h)) } else { Err(bad()) }
 }
 
 fn parse_box(s: &str) -> std::result::Result<[f64; 4], String> {
@@ -47,65 +48,9 @@ fn parse_box(s: &str) -> std::result::Result<[f64; 4], String> {
     }
 }
 
-fn axis(c: char) -> Option<usize> {
-    match c {
-        'x' => Some(0),
-        'y' => Some(1),
-        'z' => Some(2),
-        _ => None,
-    }
-}
-
 impl ViewArgs {
     pub fn grid(&self, world: &World) -> Result<Grid> {
-        let mut origin = [0.0; 3];
-        let axes = match (&self.slice, world.dim) {
-            (Some(_), 2) => return Err(Error::Input("--slice is for 3-D worlds".into())),
-            (None, 2) => (0, 1),
-            (None, _) => {
-                origin.copy_from_slice(world.target.as_slice());
-                (0, 1)
-            }
-            (Some(s), _) => {
-                let bad =
-                    || Error::Input(format!("--slice '{s}': expected two axes and a point, e.g. xy@0,0,2"));
-                let (ax, point) = s.split_once('@').ok_or_else(bad)?;
-                let mut chars = ax.chars();
-                let (Some(a), Some(b), None) =
-                    (chars.next().and_then(axis), chars.next().and_then(axis), chars.next())
-                else {
-                    return Err(bad());
-                };
-                if a == b {
-                    return Err(bad());
-                }
-                let p: Vec<f64> = point
-                    .split(',')
-                    .map(|v| v.trim().parse::<f64>())
-                    .collect::<std::result::Result<_, _>>()
-                    .map_err(|_| bad())?;
-                if p.len() != 3 || p.iter().any(|v| !v.is_finite()) {
-                    return Err(bad());
-                }
-                origin.copy_from_slice(&p);
-                (a, b)
-            }
-        };
-        let [u0, u1, v0, v1] = self.bbox.unwrap_or_else(|| {
-            let (r, c) = (world.radius0, &world.center0);
-            [c[axes.0] - r, c[axes.0] + r, c[axes.1] - r, c[axes.1] + r]
-        });
-        let g = Grid {
-            origin,
-            axes,
-            u_range: (u0, u1),
-            v_range: (v0, v1),
-            width: self.res.0,
-            height: self.res.1,
-        }
-        .with_square_pixels();
-        g.check()?;
-        Ok(g)
+        view_grid(world, self.res, self.bbox, self.slice.as_deref())
     }
 }
 

@@ -4,6 +4,7 @@
 pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+pub mod interrupt;
 mod select;
 pub mod simd;
 

@@ -200,6 +200,20 @@ impl SweepPlan {
     }
 }
 
+/// The obstacle counts of a sweep from the values given for m: whole numbers from 0 to 1000.
+pub fn obstacle_counts(values: &[f64]) -> Result<Vec<u32>> {
+    values
+        .iter()
+        .map(|&v| {
+            if v >= 0.0 && v.fract() == 0.0 && v <= 1000.0 {
+                Ok(v as u32)
+            } else {
+                Err(Error::Input(format!("--m values are whole numbers from 0 to 1000, found {v}")))
+            }
+        })
+        .collect()
+}
+
 /// Parses `I/N` with 0 <= I < N.
 pub fn parse_shard(s: &str) -> Result<(u32, u32)> {
     let bad = || Error::Input(format!("--shard '{s}': expected I/N with 0 <= I < N"));

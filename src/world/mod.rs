@@ -3,6 +3,7 @@
 
 pub mod embedded;
 mod parse;
+mod run;
 mod spec;
 mod validate;
 
