@@ -1,0 +1,221 @@
+//! `navfield.simulate`, `navfield.eval`, `navfield.equilibria` and `navfield.continuation`.
+
+use navfield::continuation::{continue_in_k, parse_k_range};
+use navfield::equilibria::{SearchOptions, basin_seed_map, find_equilibria, match_attractors};
+use navfield::eval::{columns, evaluate_points};
+use navfield::flow::TracedPath;
+use navfield::{Agent, AgentResult, Batch, Job, Scene};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::{RunArgs, backend_choice, from_json, points as to_points, py_err, value_error};
+use crate::long::{On, run};
+use crate::world::World;
+
+/// Runs the paper's discrete flow x <- x + eta g / (|g| + eps) from each row of ``starts`` (an
+/// (N, dim) array) in ``world`` until each agent's outcome: the same run as ``navfield
+/// simulate`` with the same flags (the keywords and their defaults are ``basin``'s).
+///
+/// Returns a dict of arrays in the order of ``starts``: ``outcome`` (uint8 codes, (N,); names in
+/// ``navfield.OUTCOMES``), ``steps`` (uint32), ``obstacle`` (int32, the obstacle entered, -1 for
+/// none) and ``final`` (float64 end points, (N, dim)). With ``trajectories=True`` also
+/// ``paths``: per agent a float64 (T, dim) array of its positions every ``every``-th step (the
+/// start and the end always) and ``path_steps``: the uint32 (T,) step numbers, from the same run.
+#[pyfunction]
+#[pyo3(signature = (world, starts, *, field = None, k = None, outer_barrier = None, eta = None,
+    eps = None, max_steps = None, tol = None, stall = None, backend = None, trajectories = false,
+    every = 10, progress = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    world: &World,
+    starts: &Bound<'py, PyAny>,
+    field: Option<String>,
+    k: Option<f64>,
+    outer_barrier: Option<bool>,
+    eta: Option<f64>,
+    eps: Option<f64>,
+    max_steps: Option<u32>,
+    tol: Option<f64>,
+    stall: Option<bool>,
+    backend: Option<String>,
+    trajectories: bool,
+    every: u32,
+    progress: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let w = &world.world;
+    let dim = w.dim;
+    let (field, flow) = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
+    let starts = to_points(starts, dim, "starts")?;
+    if every == 0 {
+        return Err(value_error("every must be at least 1"));
+    }
+    let choice = backend_choice(backend.as_deref())?;
+    let scene = Scene::from_world(w);
+    let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+    let batch = Batch::new(vec![scene], vec![Job { field, flow }], agents).map_err(py_err)?;
+    let n = starts.len();
+    let (results, paths): (Vec<AgentResult>, Vec<TracedPath>) =
+        run(py, On::Backend(choice), progress, "simulate", |backend, report| {
+            let out = if trajectories {
+                let traced = backend.trace(&batch, every)?;
+                (traced.iter().map(|(_, r)| *r).collect(), traced.into_iter().map(|(p, _)| p).collect())
+            } else {
+                (backend.run(&batch)?, Vec::new())
+            };
+            report(n, n);
+            Ok(out)
+        })?;
+    let d = PyDict::new(py);
+    let outcome: Vec<u8> = results.iter().map(|r| r.outcome.code() as u8).collect();
+    let steps: Vec<u32> = results.iter().map(|r| r.steps).collect();
+    let obstacle: Vec<i32> = results.iter().map(|r| r.obstacle.map_or(-1, |o| o as i32)).collect();
+    let finals: Vec<f64> = results.iter().flat_map(|r| r.position[..dim].to_vec()).collect();
+    d.set_item("outcome", PyArray1::from_vec(py, outcome))?;
+    d.set_item("steps", PyArray1::from_vec(py, steps))?;
+    d.set_item("obstacle", PyArray1::from_vec(py, obstacle))?;
+    d.set_item("final", PyArray1::from_vec(py, finals).reshape([n, dim])?)?;
+    if trajectories {
+        let (list, list_steps) = (PyList::empty(py), PyList::empty(py));
+        for p in &paths {
+            let xs: Vec<f64> = p.iter().flat_map(|(_, x)| x[..dim].to_vec()).collect();
+            list.append(PyArray1::from_vec(py, xs).reshape([p.len(), dim])?)?;
+            list_steps.append(PyArray1::from_vec(py, p.iter().map(|(t, _)| *t).collect::<Vec<u32>>()))?;
+        }
+        d.set_item("paths", list)?;
+        d.set_item("path_steps", list_steps)?;
+    }
+    Ok(d)
+}
+
+/// The field at each row of ``points`` (an (N, dim) array): the table ``navfield eval
+/// --points P.npy --out V.npy`` writes. Returns ``(columns, values)``: the column names
+/// (``free``, ``g_x``, ..., ``log_phi``, with ``jacobian=True`` also ``jg_*`` and ``jh_*``) and
+/// a float64 (N, len(columns)) array, one row per point (every column but ``free`` is NaN
+/// outside the free space). ``navfield.eval`` wraps them in an ``Evaluation``.
+#[pyfunction]
+#[pyo3(signature = (world, points, *, field = None, k = None, outer_barrier = None, jacobian = false))]
+pub fn eval<'py>(
+    py: Python<'py>,
+    world: &World,
+    points: &Bound<'py, PyAny>,
+    field: Option<String>,
+    k: Option<f64>,
+    outer_barrier: Option<bool>,
+    jacobian: bool,
+) -> PyResult<(Vec<String>, Bound<'py, PyAny>)> {
+    let w = &world.world;
+    let dim = w.dim;
+    let (field, _) = RunArgs { field, k, outer_barrier, ..RunArgs::default() }.resolve(w)?;
+    let pts: Vec<Vec<f64>> = to_points(points, dim, "points")?.iter().map(|p| p[..dim].to_vec()).collect();
+    let scene = Scene::from_world(w);
+    let values = run(py, On::Cpu, None, "eval", |_, _| evaluate_points(&pts, &scene, &field))?;
+    let names = columns(dim, jacobian);
+    let data: Vec<f64> = values.iter().flat_map(|v| v.row(dim, jacobian)).collect();
+    let table = PyArray1::from_vec(py, data).reshape([values.len(), names.len()])?;
+    Ok((names, table.into_any()))
+}
+
+/// Every equilibrium of the field in the free space, as ``navfield equilibria --json`` finds
+/// and reports them (without the provenance): a dict with ``equilibria`` (each with
+/// ``position``, ``target``, ``type``, ``unstable``, eigenvalues of grad g and grad h as
+/// [re, im] pairs, ``log_p``, ``residual_h``), ``counts``, ``poincare_hopf``, ``search``,
+/// ``grid``, ``basin_res`` and ``basin_clusters``. ``grid``: seed points per side (default 48
+/// in 2-D, 16 in 3-D); ``basin_res``: the resolution of the basin map whose stall clusters are
+/// also seeds (0 for none; the flow keywords and ``backend`` apply to it).
+#[pyfunction]
+#[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
+    max_steps = None, tol = None, stall = None, grid = None, basin_res = 64, backend = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn equilibria<'py>(
+    py: Python<'py>,
+    world: &World,
+    field: Option<String>,
+    k: Option<f64>,
+    outer_barrier: Option<bool>,
+    eta: Option<f64>,
+    eps: Option<f64>,
+    max_steps: Option<u32>,
+    tol: Option<f64>,
+    stall: Option<bool>,
+    grid: Option<usize>,
+    basin_res: u32,
+    backend: Option<String>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let w = &world.world;
+    let dim = w.dim;
+    let (field, flow) = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
+    let mut options = SearchOptions::for_dim(dim);
+    if let Some(g) = grid {
+        options.grid = g;
+    }
+    options.check(dim).map_err(py_err)?;
+    let choice = backend_choice(backend.as_deref())?;
+    let value = run(py, On::Backend(choice), None, "equilibria", |backend, _| {
+        let map =
+            if basin_res > 0 { Some(basin_seed_map(w, &field, flow, basin_res, backend)?) } else { None };
+        if let Some(map) = &map {
+            options.extra_seeds = map.attractors.iter().map(|a| a.position).collect();
+        }
+        let set = find_equilibria(w, &field, &options)?;
+        let matches = map.as_ref().map(|m| match_attractors(m, &set)).unwrap_or_default();
+        let clusters: Vec<serde_json::Value> = map
+            .iter()
+            .flat_map(|m| m.attractors.iter().zip(&matches))
+            .map(|(a, i)| {
+                serde_json::json!({ "id": a.id, "position": &a.position[..dim], "pixels": a.pixels, "equilibrium": i })
+            })
+            .collect();
+        let mut v = set.to_json();
+        if let Some(o) = v.as_object_mut() {
+            o.insert("grid".into(), options.grid.into());
+            o.insert("basin_res".into(), basin_res.into());
+            o.insert("basin_clusters".into(), clusters.into());
+        }
+        Ok(v)
+    })?;
+    from_json(py, &value)
+}
+
+/// Follows the equilibria of the field over the increasing values ``ks`` (a sequence, or the
+/// command line's form such as ``"1..100:1"``), as ``navfield continue --json`` reports them
+/// (without the provenance): a dict with ``ks``, ``branches`` (id, target, born, died, points
+/// with k, position, type, unstable, basin_fraction), ``critical_k`` and, with ``res`` (a basin
+/// map of res x res pixels per k, with the flow keywords and ``backend``), the boundary
+/// fractions. ``progress(done, total)`` counts values of k.
+#[pyfunction]
+#[pyo3(signature = (world, ks, *, field = None, outer_barrier = None, res = None, eta = None,
+    eps = None, max_steps = None, tol = None, stall = None, backend = None, progress = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn continuation<'py>(
+    py: Python<'py>,
+    world: &World,
+    ks: &Bound<'py, PyAny>,
+    field: Option<String>,
+    outer_barrier: Option<bool>,
+    res: Option<u32>,
+    eta: Option<f64>,
+    eps: Option<f64>,
+    max_steps: Option<u32>,
+    tol: Option<f64>,
+    stall: Option<bool>,
+    backend: Option<String>,
+    progress: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let w = &world.world;
+    let ks: Vec<f64> = match ks.extract::<String>() {
+        Ok(s) => parse_k_range(&s).map_err(value_error)?,
+        Err(_) => ks.extract()?,
+    };
+    let first = ks.first().copied();
+    let (field, flow) =
+        RunArgs { field, k: first, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
+    let choice = backend_choice(backend.as_deref())?;
+    let total = ks.len();
+    let value = run(py, On::Backend(choice), progress, "continue", |backend, report| {
+        let c = continue_in_k(w, &field, &ks, res.map(|r| (r, flow, backend)), &|i| report(i, total))?;
+        Ok(c.to_json())
+    })?;
+    from_json(py, &value)
+}

@@ -1,0 +1,242 @@
+//! `navfield.basin` and the map it returns.
+
+use std::path::PathBuf;
+
+use navfield::basin::BasinMap as CoreMap;
+use navfield::equilibria::name_attractors;
+use navfield::output::OutputSet;
+use navfield::provenance::{Provenance, world_record};
+use navfield::refine::RefineParams;
+use navfield::render::basin::basin_picture;
+use navfield::render::formats::{Format, write_figure};
+use navfield::render::picture_title;
+use navfield::view::view_grid;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::{RunArgs, backend_choice, from_json, py_err, value_error};
+use crate::long::{On, run};
+use crate::world::World;
+
+/// A basin-of-attraction map: where the flow from every pixel centre of a grid ends. Row 0
+/// is the top of the picture (the largest v); pixel (col, row) starts at
+/// u = umin + (col + 0.5)(umax - umin)/W, v = vmax - (row + 0.5)(vmax - vmin)/H.
+///
+/// The arrays are those ``navfield basin --npy`` writes, byte for byte: ``labels`` (uint8
+/// outcome codes, (H, W); names in ``navfield.OUTCOMES``), ``attractor`` (int32: 0 the target,
+/// 1.. spurious attractors, -1 none), ``steps`` (uint32), ``final`` (float32 end points, (H, W,
+/// dim)), ``computed`` (uint8: 1 where the pixel's flow was run); and ``obstacle`` (uint32,
+/// the obstacle entered, 4294967295 for none).
+#[pyclass(module = "navfield", name = "BasinMap", frozen)]
+pub struct BasinMap {
+    map: CoreMap,
+    world: navfield::World,
+    source: String,
+    /// How the attractors were named by exact equilibria, for the summary.
+    naming: serde_json::Value,
+    #[pyo3(get)]
+    labels: Py<PyAny>,
+    #[pyo3(get)]
+    attractor: Py<PyAny>,
+    #[pyo3(get)]
+    steps: Py<PyAny>,
+    #[pyo3(get, name = "final")]
+    finals: Py<PyAny>,
+    #[pyo3(get)]
+    computed: Py<PyAny>,
+    #[pyo3(get)]
+    obstacle: Py<PyAny>,
+}
+
+impl BasinMap {
+    fn summary_value(&self, output: &str) -> serde_json::Value {
+        let record = Provenance::new(output, None)
+            .with("world", world_record(&self.world, &self.source))
+            .with("attractor_positions", self.naming.clone());
+        self.map.summary(record)
+    }
+}
+
+#[pymethods]
+impl BasinMap {
+    /// The spurious attractors, largest basin first: dicts with ``id`` (as in ``attractor``),
+    /// ``position`` (tuple of dim floats: the exact equilibrium where one matched, else the
+    /// stalled agents' mean end point), ``pixels`` and ``fraction`` (of the free pixels).
+    #[getter]
+    fn attractors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for a in &self.map.attractors {
+            let d = PyDict::new(py);
+            d.set_item("id", a.id)?;
+            d.set_item("position", pyo3::types::PyTuple::new(py, &a.position[..self.map.dim])?)?;
+            d.set_item("pixels", a.pixels)?;
+            d.set_item("fraction", self.map.attractor_fraction(a))?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// Each outcome's share of the free pixels, by name (``invalid-start`` is always 0).
+    #[getter]
+    fn fractions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (o, f) in self.map.fractions() {
+            d.set_item(o.name(), f)?;
+        }
+        Ok(d)
+    }
+
+    /// ``(umin, umax, vmin, vmax)``: the box of the pixels' edges in the picture's axes, for
+    /// ``matplotlib.pyplot.imshow(map.labels, extent=map.extent)`` (origin "upper").
+    #[getter]
+    fn extent(&self) -> (f64, f64, f64, f64) {
+        let g = &self.map.grid;
+        (g.u_range.0, g.u_range.1, g.v_range.0, g.v_range.1)
+    }
+
+    /// ``(H, W)``.
+    #[getter]
+    fn shape(&self) -> (u32, u32) {
+        (self.map.grid.height, self.map.grid.width)
+    }
+
+    /// The backend that ran the flows, e.g. ``"cpu (2 threads)"``.
+    #[getter]
+    fn backend(&self) -> String {
+        self.map.backend.clone()
+    }
+
+    /// Seconds the map took.
+    #[getter]
+    fn wall_seconds(&self) -> f64 {
+        self.map.wall_seconds
+    }
+
+    /// The JSON summary ``navfield basin --json`` writes (grid, parameters, fractions,
+    /// attractors, timing), as a dict; its ``command`` is absent.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        from_json(py, &self.summary_value("basin summary"))
+    }
+
+    /// Writes the picture ``navfield basin --out`` draws to ``path`` (.png, .svg or .pdf by the
+    /// extension), with the summary as its provenance; written to a temporary file and renamed,
+    /// so a failure leaves no half-written file.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let title =
+            picture_title("basins", &self.map.field, Some(&self.map.flow), &self.world, &self.map.grid);
+        let summary = self.summary_value("basin picture");
+        let (map, world) = (&self.map, &self.world);
+        py.detach(|| {
+            let mut outputs = OutputSet::new();
+            Format::of("path", &path)?;
+            outputs.declare("path", &path)?;
+            let figure = basin_picture(world, map, &title).svg();
+            write_figure(&mut outputs, &path, &figure, &summary)?;
+            outputs.commit().map(|_| ())
+        })
+        .map_err(py_err)
+    }
+
+    fn __repr__(&self) -> String {
+        let g = &self.map.grid;
+        let converged = self.map.fractions().first().map_or(0.0, |(_, f)| *f);
+        format!(
+            "BasinMap({}x{} pixels, {} k={}, converged {:.1}% of free pixels, {} spurious attractor{}, {})",
+            g.width,
+            g.height,
+            self.map.field.kind.name(),
+            self.map.field.k,
+            100.0 * converged,
+            self.map.attractors.len(),
+            if self.map.attractors.len() == 1 { "" } else { "s" },
+            self.map.backend
+        )
+    }
+}
+
+/// `res=`: N or (W, H).
+fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
+    if let Ok(n) = res.extract::<u32>() {
+        return Ok((n, n));
+    }
+    res.extract::<(u32, u32)>().map_err(|_| {
+        value_error(navfield::view::bad_res(&res.str().map(|s| s.to_string()).unwrap_or_default()))
+    })
+}
+
+/// The basin map of ``world``: the flow from every pixel centre of a ``res`` = N or (W, H)
+/// grid over ``box`` = (umin, umax, vmin, vmax) (default: the workspace's bounding square,
+/// widened to square pixels), in 3-D on the plane ``slice`` (e.g. ``"xz@0,0,0"``; default the
+/// x-y plane through the target). The same map as ``navfield basin`` with the same flags:
+/// ``field`` ("navigation" or "corrected"), ``k``, ``outer_barrier``, ``eta``, ``eps``,
+/// ``max_steps``, ``tol`` and ``stall`` default to the world's ``[run]`` table, else to the
+/// command's defaults (the corrected field; eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta,
+/// stall detection on). ``refine=True`` is ``--refine`` with its default spacing and margin.
+/// ``backend``: "auto", "cpu" or "gpu" (default: ``NAVFIELD_BACKEND``, else auto).
+/// ``progress``: True for a tqdm bar, or ``progress(done, total)`` in pixels.
+///
+/// Runs with the GIL released; Ctrl-C raises ``KeyboardInterrupt`` within a fraction of a
+/// second. Raises ``ValueError`` for bad input, ``navfield.GpuError`` when the GPU fails.
+#[pyfunction]
+#[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
+    max_steps = None, tol = None, stall = None, res = None, r#box = None, slice = None, refine = false,
+    backend = None, progress = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn basin(
+    py: Python<'_>,
+    world: &World,
+    field: Option<String>,
+    k: Option<f64>,
+    outer_barrier: Option<bool>,
+    eta: Option<f64>,
+    eps: Option<f64>,
+    max_steps: Option<u32>,
+    tol: Option<f64>,
+    stall: Option<bool>,
+    res: Option<&Bound<'_, PyAny>>,
+    r#box: Option<[f64; 4]>,
+    slice: Option<String>,
+    refine: bool,
+    backend: Option<String>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<BasinMap> {
+    let args = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall };
+    let (field, flow) = args.resolve(&world.world)?;
+    let res = res.map(resolution).transpose()?.unwrap_or((256, 256));
+    let grid = view_grid(&world.world, res, r#box, slice.as_deref()).map_err(py_err)?;
+    let choice = backend_choice(backend.as_deref())?;
+    let refine = refine.then(RefineParams::default);
+    let w = &world.world;
+    let (map, naming) = run(py, On::Backend(choice), progress, "basin", |backend, report| {
+        let total = grid.len();
+        let progress = |done: usize| report(done, total);
+        let mut map = match &refine {
+            None => CoreMap::compute(w, field, flow, grid, backend, &progress)?,
+            Some(p) => CoreMap::refine(w, field, flow, grid, p, backend, &progress)?,
+        };
+        let naming = name_attractors(w, &mut map)?;
+        let record = naming.record(&map);
+        Ok((map, record))
+    })?;
+    let (h, wd, dim) = (map.grid.height as usize, map.grid.width as usize, map.dim);
+    let computed: Vec<u8> = map.computed_flags().collect();
+    let labels = PyArray1::from_slice(py, &map.labels).reshape([h, wd])?.into_any().unbind();
+    let attractor = PyArray1::from_slice(py, &map.attractor).reshape([h, wd])?.into_any().unbind();
+    let steps = PyArray1::from_slice(py, &map.steps).reshape([h, wd])?.into_any().unbind();
+    let finals = PyArray1::from_slice(py, &map.finals).reshape([h, wd, dim])?.into_any().unbind();
+    let computed = PyArray1::from_vec(py, computed).reshape([h, wd])?.into_any().unbind();
+    let obstacle = PyArray1::from_slice(py, &map.obstacle).reshape([h, wd])?.into_any().unbind();
+    Ok(BasinMap {
+        map,
+        world: world.world.clone(),
+        source: world.source.clone(),
+        naming,
+        labels,
+        attractor,
+        steps,
+        finals,
+        computed,
+        obstacle,
+    })
+}

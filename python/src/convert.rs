@@ -1,0 +1,157 @@
+//! Between Python values and the core's: errors, JSON-like values, point arrays, the run
+//! parameters and the backend choice.
+
+use navfield::world::RunSpec;
+use navfield::{BackendChoice, Error, Field, FieldKind, FlowParams, World};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+use crate::GpuError;
+
+/// A core error as the Python exception a caller expects, with the command line's message:
+/// `ValueError` for bad input, `OSError` for files, `GpuError` for the GPU, `RuntimeError`
+/// for what should not happen. `Interrupted` is re-raised by the caller (`long`).
+pub fn py_err(e: Error) -> PyErr {
+    let message = e.to_string();
+    match e {
+        Error::Gpu(_) | Error::NoGpu(_) => GpuError::new_err(message),
+        Error::Io { .. } => PyOSError::new_err(message),
+        Error::Internal(_) => PyRuntimeError::new_err(message),
+        Error::Interrupted => PyKeyboardInterrupt::new_err(message),
+        Error::World { .. } | Error::Input(_) => PyValueError::new_err(message),
+    }
+}
+
+pub fn value_error(message: impl Into<String>) -> PyErr {
+    PyValueError::new_err(message.into())
+}
+
+/// A Python value of plain data (dicts, lists, tuples, numbers, strings, booleans, None, and
+/// numpy arrays or scalars through `tolist`) as JSON.
+pub fn to_json(obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    use serde_json::Value;
+    if obj.is_none() {
+        return Ok(Value::Null);
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(Value::Bool(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return Ok(match obj.extract::<i64>() {
+            Ok(i) => Value::from(i),
+            Err(_) => Value::from(obj.extract::<f64>()?),
+        });
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        let v: f64 = obj.extract()?;
+        return serde_json::Number::from_f64(v)
+            .map(Value::Number)
+            .ok_or_else(|| value_error(format!("{v} is not a finite number")));
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Ok(Value::String(obj.extract()?));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut map = serde_json::Map::new();
+        for (k, v) in d.iter() {
+            let key: String =
+                k.extract().map_err(|_| value_error(format!("a key must be a string, found {k}")))?;
+            map.insert(key, to_json(&v)?);
+        }
+        return Ok(Value::Object(map));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = obj.try_iter()?.collect::<PyResult<_>>()?;
+        return items.iter().map(to_json).collect::<PyResult<Vec<_>>>().map(Value::Array);
+    }
+    if obj.hasattr("tolist")? {
+        return to_json(&obj.call_method0("tolist")?);
+    }
+    Err(value_error(format!("cannot use {} here: expected numbers, lists or dicts", obj.get_type().name()?)))
+}
+
+/// JSON as Python values (through the `json` module, so numbers and nesting are as
+/// `json.loads` gives them).
+pub fn from_json<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (value.to_string(),))
+}
+
+/// `obj` as N points of `dim` coordinates (an (N, dim) array or nested sequence), padded to
+/// 3-D as the core's batches take them. `what` names the argument in messages.
+pub fn points(obj: &Bound<'_, PyAny>, dim: usize, what: &str) -> PyResult<Vec<[f64; 3]>> {
+    let py = obj.py();
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    let arr = py.import("numpy")?.call_method("ascontiguousarray", (obj,), Some(&kwargs))?;
+    let arr = arr.cast::<numpy::PyUntypedArray>()?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 2 || shape[1] != dim {
+        return Err(value_error(format!(
+            "{what} must be an (N, {dim}) array for this {dim}-D world, found shape {shape:?}"
+        )));
+    }
+    let flat = arr.call_method0("ravel")?;
+    let flat = flat.cast::<PyArray1<f64>>()?;
+    let v = flat.to_vec().map_err(|e| value_error(e.to_string()))?;
+    Ok(v.chunks(dim)
+        .map(|c| {
+            let mut p = [0.0; 3];
+            p[..dim].copy_from_slice(c);
+            p
+        })
+        .collect())
+}
+
+/// The field and flow keywords every flow-running function takes; `None` is the world's
+/// `[run]` value, else the built-in default (`RunSpec::resolve`).
+#[derive(Clone, Debug, Default)]
+pub struct RunArgs {
+    pub field: Option<String>,
+    pub k: Option<f64>,
+    pub outer_barrier: Option<bool>,
+    pub eta: Option<f64>,
+    pub eps: Option<f64>,
+    pub max_steps: Option<u32>,
+    pub tol: Option<f64>,
+    pub stall: Option<bool>,
+}
+
+impl RunArgs {
+    /// The field and flow for `world`. Without a field here or in the world's `[run]`
+    /// table, the corrected field.
+    pub fn resolve(&self, world: &World) -> PyResult<(Field, FlowParams)> {
+        let run = world.run_defaults();
+        let field = match &self.field {
+            Some(f) => Some(parse_field(f)?),
+            None => Some(run.field.unwrap_or(FieldKind::Corrected)),
+        };
+        let given = RunSpec {
+            field,
+            outer_barrier: self.outer_barrier,
+            k: self.k,
+            eta: self.eta,
+            eps: self.eps,
+            max_steps: self.max_steps,
+            tol: self.tol,
+            stall: self.stall,
+            start: None,
+        };
+        run.resolve(&given).map_err(py_err)
+    }
+}
+
+pub fn parse_field(s: &str) -> PyResult<FieldKind> {
+    match s {
+        "navigation" => Ok(FieldKind::Navigation),
+        "corrected" => Ok(FieldKind::Corrected),
+        _ => Err(value_error(format!("unknown field '{s}' (expected navigation or corrected)"))),
+    }
+}
+
+/// `backend=`: "auto", "cpu" or "gpu"; `None` is `NAVFIELD_BACKEND`, else auto.
+pub fn backend_choice(backend: Option<&str>) -> PyResult<BackendChoice> {
+    let flag = backend.map(|b| b.parse::<BackendChoice>().map_err(value_error)).transpose()?;
+    BackendChoice::resolve(flag).map_err(py_err)
+}
