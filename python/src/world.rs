@@ -76,6 +76,8 @@ impl World {
 
     /// Parses and validates TOML text, as in a world file.
     #[staticmethod]
+    // Python's name for it; `World` is a Python class, not a Rust type to parse into.
+    #[allow(clippy::should_implement_trait)]
     fn from_str(text: &str) -> PyResult<World> {
         let world = navfield::World::from_toml(text)
             .map_err(|error| py_err(Error::World { file: "<string>".into(), error }))?;
