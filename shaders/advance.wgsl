@@ -50,6 +50,10 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
             s.obstacle = o.y;
             break;
         }
+        if at_known_equilibrium(s.pos, s.job, tol) {
+            s.outcome = OUTCOME_STALLED;
+            break;
+        }
         if s.steps == job.max_steps {
             s.outcome = OUTCOME_STEP_LIMIT;
             break;

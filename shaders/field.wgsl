@@ -45,6 +45,12 @@ struct Job {
     stall: u32,
 }
 
+// A job's known equilibria to stop at: stop_points[start .. start + count].
+struct StopRange {
+    start: u32,
+    count: u32,
+}
+
 struct Tolerance {
     scale: f32,
     scaled_sq: f32,
@@ -249,6 +255,19 @@ fn outcome_at(x: vec3<f32>, w: World, tol: Tolerance) -> vec2<u32> {
         }
     }
     return vec2<u32>(OUTCOME_LIVE, NO_OBSTACLE);
+}
+
+// Whether x lies within the success radius of one of job's known stable spurious equilibria
+// (the points of stop_ranges[job] in stop_points): the target's test of outcome_at for each.
+fn at_known_equilibrium(x: vec3<f32>, job: u32, tol: Tolerance) -> bool {
+    let range = stop_ranges[job];
+    for (var i = 0u; i < range.count; i++) {
+        let d = (x - stop_points[range.start + i].xyz) * tol.scale;
+        if dot(d, d) < tol.scaled_sq {
+            return true;
+        }
+    }
+    return false;
 }
 
 // Returns the updated state; `quiet_windows >= STALL_WINDOWS` means stalled.

@@ -8,6 +8,7 @@ use crate::field::{Field, Scene};
 use crate::flow::{FlowParams, Outcome};
 use crate::output::OutputSet;
 use crate::provenance::{Provenance, field_record, flow_record};
+use crate::stops::StopPoints;
 use crate::world::World;
 
 /// `width x height` pixel centres on the plane through `origin` spanned by coordinate axes
@@ -178,6 +179,8 @@ pub struct BasinMap {
     pub wall_seconds: f64,
     /// How the map was refined (`BasinMap::refine`); `None` when every pixel was computed.
     pub refinement: Option<crate::refine::Refinement>,
+    /// The known equilibria its agents stopped at (`stops`); `None`: the paper's flow.
+    pub stops: Option<StopPoints>,
 }
 
 /// What the flow did from a run of consecutive pixels of a grid, in pixel order.
@@ -190,12 +193,26 @@ pub(crate) struct Pixels {
     pub finals: Vec<f32>,
 }
 
+/// A batch of agents in one scene on one job, stopping at `stops` where given.
+pub(crate) fn one_job_batch(
+    scene: &Scene,
+    job: Job,
+    stops: Option<&StopPoints>,
+    agents: Vec<Agent>,
+) -> Result<Batch> {
+    let batch = Batch::new(vec![scene.clone()], vec![job], agents)?;
+    match stops {
+        None => Ok(batch),
+        Some(s) => batch.with_stops(vec![s.points.clone()]),
+    }
+}
+
 /// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of `BLOCK`;
 /// `progress(done)` after each block. A pixel's result depends on its centre alone, so a
 /// band of rows run on its own gives the same numbers as the whole grid (tiles rely on it).
 pub(crate) fn run_pixels(
     scene: &Scene,
-    (field, flow): (Field, FlowParams),
+    (field, flow, stops): (Field, FlowParams, Option<&StopPoints>),
     grid: &Grid,
     dim: usize,
     pixels: std::ops::Range<usize>,
@@ -213,7 +230,7 @@ pub(crate) fn run_pixels(
         let count = BLOCK.min(pixels.end - first);
         let agents =
             (first..first + count).map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
-        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+        let batch = one_job_batch(scene, Job { field, flow }, stops, agents)?;
         for r in backend.run(&batch)? {
             out.labels.push(r.outcome.code() as u8);
             out.steps.push(r.steps);
@@ -241,15 +258,37 @@ impl BasinMap {
         backend: &dyn Backend,
         progress: &dyn Fn(usize),
     ) -> Result<BasinMap> {
+        BasinMap::compute_with(world, field, flow, grid, None, backend, progress)
+    }
+
+    /// `compute`, every agent stopping at `stops` where given (`stops`; `StopPoints::find`
+    /// locates them). The map's `wall_seconds` include the search's.
+    pub fn compute_with(
+        world: &World,
+        field: Field,
+        flow: FlowParams,
+        grid: Grid,
+        stops: Option<StopPoints>,
+        backend: &dyn Backend,
+        progress: &dyn Fn(usize),
+    ) -> Result<BasinMap> {
         let started = std::time::Instant::now();
         let scene = Scene::from_world(world);
         let mut map = BasinMap::empty(world, field, flow, grid, backend)?;
-        let run = run_pixels(&scene, (field, flow), &grid, map.dim, 0..grid.len(), backend, progress)?;
+        map.stops = stops;
+        let pixels = 0..grid.len();
+        let run =
+            run_pixels(&scene, (field, flow, map.stops.as_ref()), &grid, map.dim, pixels, backend, progress)?;
         map.attractor = run.labels.iter().map(|&l| initial_attractor(l)).collect();
         (map.labels, map.steps, map.obstacle, map.finals) = (run.labels, run.steps, run.obstacle, run.finals);
         map.find_attractors(&scene, backend)?;
-        map.wall_seconds = started.elapsed().as_secs_f64();
+        map.wall_seconds = started.elapsed().as_secs_f64() + map.search_seconds();
         Ok(map)
+    }
+
+    /// How long locating the known equilibria took, where the map stops at them.
+    pub(crate) fn search_seconds(&self) -> f64 {
+        self.stops.as_ref().map_or(0.0, |s| s.search_seconds)
     }
 
     /// A map of `grid` with no pixels yet, once the grid is checked against the world.
@@ -281,6 +320,7 @@ impl BasinMap {
             backend_identity: backend.identity(),
             wall_seconds: 0.0,
             refinement: None,
+            stops: None,
         })
     }
 
@@ -372,9 +412,8 @@ impl BasinMap {
                 }
             }
         }
-        let batch =
-            Batch::new(vec![scene.clone()], vec![Job { field: self.field, flow: self.flow }], agents)?;
-        let results = backend.run(&batch)?;
+        let job = Job { field: self.field, flow: self.flow };
+        let results = backend.run(&one_job_batch(scene, job, self.stops.as_ref(), agents)?)?;
         let radius = CLUSTER_RADIUS_ETAS * self.flow.eta;
         let mut tried = vec![0usize; self.attractors.len()];
         let mut back = vec![0usize; self.attractors.len()];
@@ -516,8 +555,9 @@ impl BasinMap {
     }
 
     /// The JSON summary: `record` (version, command, world: see `provenance`), the field and
-    /// flow parameters, the backend, the grid, timing, fractions and attractors, and how the
-    /// map was refined (`null` when every pixel was computed).
+    /// flow parameters, the backend, the grid, timing, fractions and attractors, how the
+    /// map was refined (`null` when every pixel was computed) and the known equilibria its
+    /// agents stopped at (`null` for none).
     pub fn summary(&self, record: Provenance) -> serde_json::Value {
         let g = &self.grid;
         let fractions: serde_json::Map<String, serde_json::Value> =
@@ -548,6 +588,7 @@ impl BasinMap {
                 "fractions": fractions,
                 "attractors": attractors,
                 "refinement": self.refinement.as_ref().map(|r| r.record()),
+                "stop_at_equilibria": self.stops.as_ref().map(|s| s.record(self.dim, self.flow.tol)),
             }))
             .value()
     }

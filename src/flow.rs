@@ -174,6 +174,22 @@ pub fn outcome_at<const N: usize>(
     None
 }
 
+/// Whether `x` lies within the success radius of one of `points`, known stable spurious
+/// equilibria (padded to 3-D): the target's test of `outcome_at`, `|x - p| < tol` in the same
+/// scaled squares, for each point in turn. An extension off the paper's path
+/// (`--stop-at-equilibria`, `stops`): such an agent is `stalled` at once, where the stall
+/// detector would take at least `STALL_WINDOWS` windows to say so.
+pub fn at_known_equilibrium<const N: usize>(x: &[f64; N], points: &[[f64; 3]], tol: Tolerance) -> bool {
+    points.iter().any(|p| {
+        let mut r2 = 0.0;
+        for d in 0..N {
+            let v = (x[d] - p[d]) * tol.scale;
+            r2 += v * v;
+        }
+        r2 < tol.scaled_sq
+    })
+}
+
 /// True when `x` lies in the free space (strictly inside the workspace, outside every obstacle).
 pub fn in_free_space<const N: usize>(x: &[f64; N], scene: &Scene) -> bool {
     beta0(x, scene) > 0.0 && scene.obstacles.iter().all(|ob| beta_i(x, ob) > 0.0)
@@ -217,6 +233,20 @@ pub fn run_agent_with<const N: usize>(
     field: &Field,
     params: &FlowParams,
     start: [f64; N],
+    visit: impl FnMut(u32, &[f64; N]),
+) -> AgentResult {
+    run_agent_stopping_with(scene, field, params, &[], start, visit)
+}
+
+/// `run_agent_with`, stopping as `stalled` at once where the agent comes within `tol` of one
+/// of `stops` (`at_known_equilibrium`; none: the paper's flow). The test follows the
+/// outcome test, before the step limit and the stall detector.
+pub fn run_agent_stopping_with<const N: usize>(
+    scene: &Scene,
+    field: &Field,
+    params: &FlowParams,
+    stops: &[[f64; 3]],
+    start: [f64; N],
     mut visit: impl FnMut(u32, &[f64; N]),
 ) -> AgentResult {
     let finish = |outcome, steps, obstacle, x: &[f64; N]| {
@@ -235,6 +265,9 @@ pub fn run_agent_with<const N: usize>(
     loop {
         if let Some((outcome, obstacle)) = outcome_at(&x, scene, tol) {
             return finish(outcome, t, obstacle, &x);
+        }
+        if at_known_equilibrium(&x, stops, tol) {
+            return finish(Outcome::Stalled, t, None, &x);
         }
         if t == params.max_steps {
             return finish(Outcome::StepLimit, t, None, &x);
@@ -271,6 +304,18 @@ pub fn trace_agent(
     start: [f64; 3],
     every: u32,
 ) -> (TracedPath, AgentResult) {
+    trace_agent_stopping(scene, field, params, &[], start, every)
+}
+
+/// `trace_agent`, stopping at `stops` as `run_agent_stopping_with` does.
+pub fn trace_agent_stopping(
+    scene: &Scene,
+    field: &Field,
+    params: &FlowParams,
+    stops: &[[f64; 3]],
+    start: [f64; 3],
+    every: u32,
+) -> (TracedPath, AgentResult) {
     let mut path = Vec::new();
     let every = every.max(1);
     let mut keep = |t: u32, x: &[f64]| {
@@ -281,8 +326,10 @@ pub fn trace_agent(
         }
     };
     let result = match scene.dim {
-        2 => run_agent_with::<2>(scene, field, params, [start[0], start[1]], |t, x| keep(t, x)),
-        _ => run_agent_with::<3>(scene, field, params, start, |t, x| keep(t, x)),
+        2 => run_agent_stopping_with::<2>(scene, field, params, stops, [start[0], start[1]], |t, x| {
+            keep(t, x)
+        }),
+        _ => run_agent_stopping_with::<3>(scene, field, params, stops, start, |t, x| keep(t, x)),
     };
     if path.last().is_none_or(|(t, _)| *t != result.steps) {
         path.push((result.steps, result.position));

@@ -27,6 +27,7 @@ pub mod refine;
 pub mod render;
 pub mod shaders;
 pub mod starts;
+pub mod stops;
 pub mod sweep;
 pub mod tiles;
 pub mod world;

@@ -26,11 +26,12 @@
 
 use std::borrow::Cow;
 
-use crate::basin::{BLOCK, BasinMap, Grid};
-use crate::engine::{Agent, Backend, Batch, Job};
+use crate::basin::{BLOCK, BasinMap, Grid, one_job_batch};
+use crate::engine::{Agent, Backend, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
 use crate::flow::{FlowParams, Outcome, in_free_space};
+use crate::stops::StopPoints;
 use crate::world::World;
 
 /// End points of stalled agents closer than this many step sizes share a provisional label,
@@ -110,13 +111,43 @@ pub struct Refinement {
     pub params: RefineParams,
     pub levels: Vec<Level>,
     pub audit: Audit,
-    /// Per pixel, the computed pixel whose label it carries (itself where it was computed).
-    source: Vec<u32>,
+    /// The grid's width, to find a pixel's source.
+    width: usize,
+    /// Per pixel, where the computed pixel whose label it carries lies (`Sources`).
+    sources: Sources,
+}
+
+/// Each pixel's source, one byte a pixel: an inherited pixel's label comes from the corner
+/// of the block it was inherited in, and that corner's from the corner of a block around it
+/// at a coarser level, so a pixel's source is always the top-left corner of the aligned
+/// block of side `2^level` that holds it, `level` 0 where the pixel was computed (a u32
+/// index per pixel would take 268 MB more at 8192²).
+#[derive(Clone, Debug)]
+struct Sources(Vec<u8>);
+
+/// Not yet labelled, in `Sources`.
+const UNKNOWN: u8 = u8::MAX;
+
+impl Sources {
+    fn computed(&self, i: usize) -> bool {
+        self.0[i] == 0
+    }
+
+    /// The computed pixel pixel `i` of a grid `w` wide carries the label of.
+    fn of(&self, i: usize, w: usize) -> usize {
+        let mask = !((1usize << self.0[i]) - 1);
+        (i / w & mask) * w + (i % w & mask)
+    }
 }
 
 impl Refinement {
     pub fn computed_pixels(&self) -> usize {
-        self.source.iter().enumerate().filter(|&(i, &s)| s as usize == i).count()
+        self.sources.0.iter().filter(|&&l| l == 0).count()
+    }
+
+    /// The computed pixel whose label pixel `i` carries (itself where it was computed).
+    pub fn source_of(&self, i: usize) -> usize {
+        self.sources.of(i, self.width)
     }
 
     /// The record summaries carry.
@@ -133,7 +164,7 @@ impl Refinement {
             "margin": self.params.margin,
             "levels": levels,
             "computed_pixels": computed,
-            "inherited_pixels": self.source.len() - computed,
+            "inherited_pixels": self.sources.0.len() - computed,
             "inherited_pixels_rule": "steps 0, final NaN, computed 0; label, attractor and obstacle those of the computed pixel they inherited from; the picture shades an inherited target-basin pixel by that pixel's steps",
             "audit": {
                 "share": self.params.audit_share,
@@ -156,8 +187,8 @@ impl BasinMap {
 
     /// `computed_mask`, pixel by pixel.
     pub fn computed_flags(&self) -> impl Iterator<Item = u8> + '_ {
-        let source = self.refinement.as_ref().map(|r| &r.source);
-        (0..self.labels.len()).map(move |i| source.map_or(1, |s| u8::from(s[i] as usize == i)))
+        let sources = self.refinement.as_ref().map(|r| &r.sources);
+        (0..self.labels.len()).map(move |i| sources.map_or(1, |s| u8::from(s.computed(i))))
     }
 
     /// The step count a picture shades each pixel by: its own where it was computed; an
@@ -165,7 +196,7 @@ impl BasinMap {
     pub fn picture_steps(&self) -> Cow<'_, [u32]> {
         match &self.refinement {
             None => Cow::Borrowed(&self.steps),
-            Some(r) => Cow::Owned(r.source.iter().map(|&s| self.steps[s as usize]).collect()),
+            Some(r) => Cow::Owned((0..self.steps.len()).map(|i| self.steps[r.source_of(i)]).collect()),
         }
     }
 
@@ -180,9 +211,24 @@ impl BasinMap {
         backend: &dyn Backend,
         progress: &dyn Fn(usize),
     ) -> Result<BasinMap> {
+        BasinMap::refine_with(world, (field, flow), grid, params, None, backend, progress)
+    }
+
+    /// `refine`, every agent (of every level, the audit and the attractors' probes) stopping
+    /// at `stops` where given, as `compute_with`.
+    pub fn refine_with(
+        world: &World,
+        (field, flow): (Field, FlowParams),
+        grid: Grid,
+        params: &RefineParams,
+        stops: Option<StopPoints>,
+        backend: &dyn Backend,
+        progress: &dyn Fn(usize),
+    ) -> Result<BasinMap> {
         params.check()?;
         let started = std::time::Instant::now();
-        let map = BasinMap::empty(world, field, flow, grid, backend)?;
+        let mut map = BasinMap::empty(world, field, flow, grid, backend)?;
+        map.stops = stops;
         let mut work = Work::new(map, Scene::from_world(world), backend);
         let (w, h) = (grid.width as usize, grid.height as usize);
         let known_at = |s: usize| h.div_ceil(s) * w.div_ceil(s);
@@ -203,22 +249,18 @@ impl BasinMap {
         }
         let audit = work.audit(params)?;
         let mut map = work.finish(*params, levels, audit)?;
-        map.wall_seconds = started.elapsed().as_secs_f64();
+        map.wall_seconds = started.elapsed().as_secs_f64() + map.search_seconds();
         Ok(map)
     }
 }
 
-/// Not yet labelled, in `Work::source`.
-const UNKNOWN: u32 = u32::MAX;
-
-/// A refinement in progress: the map's arrays at full size, filled where computed.
+/// A refinement in progress: the map's arrays at full size, filled where computed; a stalled
+/// computed pixel's `attractor` holds its provisional attractor until `finish`.
 struct Work<'a> {
     map: BasinMap,
     scene: Scene,
     backend: &'a dyn Backend,
-    /// Per pixel, the label compared across blocks (see `Work::key_of`).
-    key: Vec<u32>,
-    source: Vec<u32>,
+    sources: Sources,
     /// Provisional attractors: the first end point of each group of stalled agents.
     stalls: Vec<[f64; 3]>,
 }
@@ -231,32 +273,38 @@ impl<'a> Work<'a> {
         map.steps = vec![0; n];
         map.obstacle = vec![u32::MAX; n];
         map.finals = vec![f32::NAN; n * map.dim];
-        Work { map, scene, backend, key: vec![0; n], source: vec![UNKNOWN; n], stalls: Vec::new() }
+        Work { map, scene, backend, sources: Sources(vec![UNKNOWN; n]), stalls: Vec::new() }
     }
 
     fn computed(&self, i: usize) -> bool {
-        self.source[i] as usize == i
+        self.sources.computed(i)
     }
 
-    /// The outcome code in the top 3 bits, and below it the attractor of a stalled end point
-    /// or the obstacle entered: two pixels with different keys end differently.
-    fn key_of(&mut self, outcome: Outcome, obstacle: Option<u32>, end: [f64; 3]) -> u32 {
-        let detail = match outcome {
-            Outcome::Obstacle => obstacle.unwrap_or(0),
-            Outcome::Stalled => {
-                let r2 = (CLUSTER_RADIUS_ETAS * self.map.flow.eta).powi(2);
-                let near = self
-                    .stalls
-                    .iter()
-                    .position(|p| (0..3).map(|d| (p[d] - end[d]).powi(2)).sum::<f64>() < r2);
-                near.unwrap_or_else(|| {
-                    self.stalls.push(end);
-                    self.stalls.len() - 1
-                }) as u32
-            }
-            _ => 0,
+    /// The label compared across blocks, that of pixel `i`'s source: the outcome code in the
+    /// top 3 bits, and below it the provisional attractor of a stalled end point or the
+    /// obstacle entered, so two pixels with different keys end differently.
+    fn key(&self, i: usize) -> u32 {
+        let s = self.sources.of(i, self.map.grid.width as usize);
+        let label = u32::from(self.map.labels[s]);
+        let detail = if label == Outcome::Obstacle.code() {
+            self.map.obstacle[s]
+        } else if label == Outcome::Stalled.code() {
+            self.map.attractor[s] as u32
+        } else {
+            0
         };
-        (outcome.code() << 29) | (detail & ((1 << 29) - 1))
+        (label << 29) | (detail & ((1 << 29) - 1))
+    }
+
+    /// The provisional attractor of a stalled end point: the first group within the
+    /// clustering radius, or a new one.
+    fn stall_group(&mut self, end: [f64; 3]) -> i32 {
+        let r2 = (CLUSTER_RADIUS_ETAS * self.map.flow.eta).powi(2);
+        let near = self.stalls.iter().position(|p| (0..3).map(|d| (p[d] - end[d]).powi(2)).sum::<f64>() < r2);
+        near.unwrap_or_else(|| {
+            self.stalls.push(end);
+            self.stalls.len() - 1
+        }) as i32
     }
 
     /// Runs the flow from the given pixels, in blocks of the backend's usual size.
@@ -268,7 +316,7 @@ impl<'a> Work<'a> {
                 .iter()
                 .map(|&i| Agent { scene: 0, job: 0, start: self.map.grid.pixel_centre(i) })
                 .collect();
-            let batch = Batch::new(vec![self.scene.clone()], vec![job], agents)?;
+            let batch = one_job_batch(&self.scene, job, self.map.stops.as_ref(), agents)?;
             for (&i, r) in chunk.iter().zip(self.backend.run(&batch)?) {
                 self.map.labels[i] = r.outcome.code() as u8;
                 self.map.steps[i] = r.steps;
@@ -276,8 +324,10 @@ impl<'a> Work<'a> {
                 for d in 0..dim {
                     self.map.finals[i * dim + d] = r.position[d] as f32;
                 }
-                self.key[i] = self.key_of(r.outcome, r.obstacle, r.position);
-                self.source[i] = i as u32;
+                if r.outcome == Outcome::Stalled {
+                    self.map.attractor[i] = self.stall_group(r.position);
+                }
+                self.sources.0[i] = 0;
             }
         }
         Ok(())
@@ -293,13 +343,14 @@ impl<'a> Work<'a> {
         let refine: Vec<bool> = (0..rows * cols)
             .map(|b| {
                 let (bi, bj) = (b / cols, b % cols);
-                let k = self.key[corner(bi, bj)];
+                let k = self.key(corner(bi, bj));
                 let (i0, i1) = (bi.saturating_sub(margin), (bi + margin).min(rows - 1));
                 let (j0, j1) = (bj.saturating_sub(margin), (bj + margin).min(cols - 1));
-                (i0..=i1).any(|i| (j0..=j1).any(|j| mixed[i * cols + j] || self.key[corner(i, j)] != k))
+                (i0..=i1).any(|i| (j0..=j1).any(|j| mixed[i * cols + j] || self.key(corner(i, j)) != k))
             })
             .collect();
         let half = s / 2;
+        let level = s.trailing_zeros() as u8;
         let mut todo = Vec::new();
         for b in 0..rows * cols {
             let (r, c) = (b / cols * s, b % cols * s);
@@ -316,8 +367,8 @@ impl<'a> Work<'a> {
                         todo.push(i);
                     }
                 } else if i != from {
-                    self.key[i] = self.key[from];
-                    self.source[i] = self.source[from];
+                    // The corner's own source, or the corner itself: the block of side s.
+                    self.sources.0[i] = if self.computed(from) { level } else { self.sources.0[from] };
                 }
             }
         }
@@ -327,7 +378,7 @@ impl<'a> Work<'a> {
     /// Runs a seeded random share of the inherited pixels; around each disagreement, every
     /// pixel within one coarse spacing, and so on until no new disagreement turns up.
     fn audit(&mut self, params: &RefineParams) -> Result<Audit> {
-        let n = self.source.len();
+        let n = self.sources.0.len();
         let sample: Vec<usize> = (0..n)
             .filter(|&i| !self.computed(i) && chosen(params.audit_seed, i, params.audit_share))
             .collect();
@@ -336,7 +387,8 @@ impl<'a> Work<'a> {
         let (mut around, mut corrected) = (0, 0);
         let (w, h) = (self.map.grid.width as usize, self.map.grid.height as usize);
         let reach = params.spacing as usize;
-        let mut queued = vec![false; n];
+        // Allocated only where there is a disagreement to follow.
+        let mut queued = if wrong.is_empty() { Vec::new() } else { vec![false; n] };
         while !wrong.is_empty() {
             let mut todo = Vec::new();
             for &i in &wrong {
@@ -360,22 +412,24 @@ impl<'a> Work<'a> {
 
     /// Runs inherited pixels; returns those whose label was not the one inherited.
     fn run_checked(&mut self, pixels: &[usize]) -> Result<Vec<usize>> {
-        let before: Vec<u32> = pixels.iter().map(|&i| self.key[i]).collect();
+        let before: Vec<u32> = pixels.iter().map(|&i| self.key(i)).collect();
         self.run(pixels)?;
-        Ok(pixels.iter().zip(before).filter(|&(&i, k)| self.key[i] != k).map(|(&i, _)| i).collect())
+        Ok(pixels.iter().zip(before).filter(|&(&i, k)| self.key(i) != k).map(|(&i, _)| i).collect())
     }
 
     /// Copies every inherited pixel's outcome from its source, clusters the attractors over
     /// all pixels (an inherited pixel at its source's end point, so it joins its source's
     /// attractor), then clears the inherited end points.
     fn finish(self, params: RefineParams, levels: Vec<Level>, audit: Audit) -> Result<BasinMap> {
-        let Work { mut map, scene, backend, source, .. } = self;
-        let dim = map.dim;
-        if source.contains(&UNKNOWN) {
+        let Work { mut map, scene, backend, sources, .. } = self;
+        let (dim, width) = (map.dim, map.grid.width as usize);
+        if sources.0.contains(&UNKNOWN) {
             return Err(Error::Internal("a refined map left pixels unlabelled".into()));
         }
-        for (i, &s) in source.iter().enumerate() {
-            let s = s as usize;
+        // Sources lie above and left of their pixels and are computed: this pass in pixel
+        // order reads only values it never writes.
+        for i in 0..sources.0.len() {
+            let s = sources.of(i, width);
             if s != i {
                 map.labels[i] = map.labels[s];
                 map.obstacle[i] = map.obstacle[s];
@@ -386,12 +440,12 @@ impl<'a> Work<'a> {
             map.attractor[i] = crate::basin::initial_attractor(map.labels[i]);
         }
         map.find_attractors(&scene, backend)?;
-        for (i, &s) in source.iter().enumerate() {
-            if s as usize != i {
+        for i in 0..sources.0.len() {
+            if !sources.computed(i) {
                 map.finals[i * dim..(i + 1) * dim].fill(f32::NAN);
             }
         }
-        map.refinement = Some(Refinement { params, levels, audit, source });
+        map.refinement = Some(Refinement { params, levels, audit, width, sources });
         Ok(map)
     }
 }
@@ -407,41 +461,54 @@ fn chosen(seed: u64, i: usize, share: f64) -> bool {
     ((z >> 11) as f64 / (1u64 << 53) as f64) < share
 }
 
-/// Counts of pixel centres outside the free space over any rectangle of the grid and the
-/// ring of pixels just outside it (a summed-area table), to find the blocks an edge crosses.
-/// The ring matters where the edge runs just beyond the grid: the workspace touching the
-/// default box, whose agents next to it leave the workspace.
+/// Which pixel centres of the grid and of the ring of pixels just outside it lie outside the
+/// free space, one bit each, to find the blocks an edge crosses (a bit a pixel: a table of
+/// counts would take 4 bytes). The ring matters where the edge runs just beyond the grid: the
+/// workspace touching the default box, whose agents next to it leave the workspace.
 struct EdgeCounts {
     w: usize,
     h: usize,
-    /// `(h + 3) x (w + 3)`: entry (r, c) counts the blocked pixels of the ringed grid above
-    /// and left of it; the grid's pixel (r, c) is the ringed grid's (r + 1, c + 1).
-    table: Vec<u32>,
+    /// `h + 2` rows of `words` u64: bit c of the ringed grid's row r is its pixel (r, c); the
+    /// grid's pixel (r, c) is the ringed grid's (r + 1, c + 1).
+    words: usize,
+    bits: Vec<u64>,
 }
 
 impl EdgeCounts {
     fn new(scene: &Scene, grid: &Grid, dim: usize) -> EdgeCounts {
         use rayon::prelude::*;
         let (w, h) = (grid.width as usize, grid.height as usize);
-        let (rw, rh) = (w + 2, h + 2);
-        let blocked: Vec<u32> = (0..rw * rh)
+        let words = (w + 2).div_ceil(64);
+        let bits: Vec<u64> = (0..(h + 2) * words)
             .into_par_iter()
-            .map(|i| {
-                let p = grid.centre_at((i % rw) as f64 - 1.0, (i / rw) as f64 - 1.0);
-                let free =
-                    if dim == 2 { in_free_space(&[p[0], p[1]], scene) } else { in_free_space(&p, scene) };
-                u32::from(!free)
+            .map(|k| {
+                let (r, first) = (k / words, k % words * 64);
+                let mut word = 0u64;
+                for c in first..(first + 64).min(w + 2) {
+                    let p = grid.centre_at(c as f64 - 1.0, r as f64 - 1.0);
+                    let free =
+                        if dim == 2 { in_free_space(&[p[0], p[1]], scene) } else { in_free_space(&p, scene) };
+                    word |= u64::from(!free) << (c - first);
+                }
+                word
             })
             .collect();
-        let mut table = vec![0u32; (rw + 1) * (rh + 1)];
-        for r in 0..rh {
-            let mut row = 0;
-            for c in 0..rw {
-                row += blocked[r * rw + c];
-                table[(r + 1) * (rw + 1) + c + 1] = table[r * (rw + 1) + c + 1] + row;
-            }
+        EdgeCounts { w, h, words, bits }
+    }
+
+    /// Blocked pixel centres among columns `c0..c1` of the ringed grid's row `r`.
+    fn row_count(&self, r: usize, c0: usize, c1: usize) -> usize {
+        let row = &self.bits[r * self.words..(r + 1) * self.words];
+        let mut n = 0;
+        let mut c = c0;
+        while c < c1 {
+            let (k, b) = (c / 64, c % 64);
+            let take = (64 - b).min(c1 - c);
+            let mask = if take == 64 { !0 } else { ((1u64 << take) - 1) << b };
+            n += (row[k] & mask).count_ones() as usize;
+            c += take;
         }
-        EdgeCounts { w, h, table }
+        n
     }
 
     /// Whether the `s x s` block at (r, c), cut by the grid's edge and widened by the ring
@@ -452,8 +519,7 @@ impl EdgeCounts {
         let (r1, c1) = ((r + s).min(self.h), (c + s).min(self.w));
         let (r1, c1) =
             (if r1 == self.h { r1 + 2 } else { r1 + 1 }, if c1 == self.w { c1 + 2 } else { c1 + 1 });
-        let t = |r: usize, c: usize| self.table[r * (self.w + 3) + c];
-        let blocked = t(r1, c1) + t(r0, c0) - t(r0, c1) - t(r1, c0);
-        blocked > 0 && (blocked as usize) < (r1 - r0) * (c1 - c0)
+        let blocked: usize = (r0..r1).map(|row| self.row_count(row, c0, c1)).sum();
+        blocked > 0 && blocked < (r1 - r0) * (c1 - c0)
     }
 }

@@ -26,6 +26,7 @@ use crate::field::{Field, FieldKind, Scene};
 use crate::flow::FlowParams;
 use crate::output::{OutputSet, file_sha256};
 use crate::provenance::{Provenance, VERSION, field_record, flow_record, sha256_hex, world_record};
+use crate::stops::StopPoints;
 use crate::world::World;
 
 /// What a tile's manifest says it is; a merge takes only these.
@@ -95,6 +96,8 @@ pub struct BasinTile {
     pub flow: FlowParams,
     pub tile: Tile,
     pub rows: Range<u32>,
+    /// The known equilibria its agents stopped at, as `BasinMap::stops`.
+    pub stops: Option<StopPoints>,
     /// The band's pixels, row-major, as in `BasinMap`.
     pub labels: Vec<u8>,
     pub steps: Vec<u32>,
@@ -116,6 +119,18 @@ impl BasinTile {
         backend: &dyn Backend,
         progress: &dyn Fn(usize),
     ) -> Result<BasinTile> {
+        BasinTile::compute_with(world, (field, flow, None), grid, tile, backend, progress)
+    }
+
+    /// `compute`, every agent stopping at `stops` where given, as `BasinMap::compute_with`.
+    pub fn compute_with(
+        world: &World,
+        (field, flow, stops): (Field, FlowParams, Option<StopPoints>),
+        grid: Grid,
+        tile: Tile,
+        backend: &dyn Backend,
+        progress: &dyn Fn(usize),
+    ) -> Result<BasinTile> {
         let started = std::time::Instant::now();
         // The same checks as the whole map's, against the same grid.
         let dim = BasinMap::empty(world, field, flow, grid, backend)?.dim;
@@ -123,8 +138,9 @@ impl BasinTile {
         let rows = tile.rows(grid.height);
         let w = grid.width as usize;
         let pixels = rows.start as usize * w..rows.end as usize * w;
-        let run =
-            run_pixels(&Scene::from_world(world), (field, flow), &grid, dim, pixels, backend, progress)?;
+        let scene = Scene::from_world(world);
+        let run = run_pixels(&scene, (field, flow, stops.as_ref()), &grid, dim, pixels, backend, progress)?;
+        let search = stops.as_ref().map_or(0.0, |s| s.search_seconds);
         Ok(BasinTile {
             grid,
             dim,
@@ -132,13 +148,14 @@ impl BasinTile {
             flow,
             tile,
             rows,
+            stops,
             labels: run.labels,
             steps: run.steps,
             obstacle: run.obstacle,
             finals: run.finals,
             backend: backend.name(),
             backend_identity: backend.identity(),
-            wall_seconds: started.elapsed().as_secs_f64(),
+            wall_seconds: started.elapsed().as_secs_f64() + search,
         })
     }
 
@@ -185,6 +202,7 @@ impl BasinTile {
                 "backend_identity": self.backend_identity,
                 "grid": self.grid.record(self.dim),
                 "tile": { "index": self.tile.index, "count": self.tile.count, "rows": [self.rows.start, self.rows.end] },
+                "stop_at_equilibria": self.stops.as_ref().map(|s| s.record(self.dim, self.flow.tol)),
                 "wall_seconds": self.wall_seconds,
                 "agent_steps": self.steps.iter().map(|&s| u64::from(s)).sum::<u64>(),
                 "arrays": arrays,
@@ -236,6 +254,9 @@ struct TileManifest {
     max_steps: u32,
     tol: f64,
     stall_detection: bool,
+    /// `StopPoints::record`; absent or null: none.
+    #[serde(default)]
+    stop_at_equilibria: serde_json::Value,
     backend_identity: String,
     grid: GridRef,
     tile: TileRef,
@@ -284,6 +305,7 @@ impl TileManifest {
         cmp("max-steps", self.max_steps.to_string(), other.max_steps.to_string());
         cmp("tol", format!("{:?}", self.tol), format!("{:?}", other.tol));
         cmp("stall detection", self.stall_detection.to_string(), other.stall_detection.to_string());
+        cmp("stop at equilibria", self.stop_at_equilibria.to_string(), other.stop_at_equilibria.to_string());
         cmp("backend", format!("'{}'", self.backend_identity), format!("'{}'", other.backend_identity));
         cmp("box", format!("{:?}", self.grid.bounds), format!("{:?}", other.grid.bounds));
         cmp("resolution", format!("{:?}", self.grid.resolution), format!("{:?}", other.grid.resolution));
@@ -434,6 +456,8 @@ pub fn merge_tiles(prefixes: &[String], backend: &dyn Backend) -> Result<MergedB
         stall: first.stall_detection,
     };
     let mut map = BasinMap::empty(&world, field, flow, grid, backend)?;
+    map.stops = StopPoints::from_record(&first.stop_at_equilibria, map.dim)
+        .map_err(|e| Error::Input(format!("{}: {e}", prefixes[0])))?;
     let (w, dim) = (u64::from(grid.width), map.dim as u64);
     let mut parts = Vec::with_capacity(prefixes.len());
     let mut wall = 0.0;

@@ -4,6 +4,7 @@
 use clap::{Args, ValueEnum};
 use navfield::basin::{BasinMap, Grid};
 use navfield::refine::RefineParams;
+use navfield::stops::StopPoints;
 use navfield::world::RunSpec;
 use navfield::{Backend, BackendChoice, Error, Field, FieldKind, FlowParams, Result, World, select_backend};
 
@@ -99,6 +100,10 @@ pub struct RefineArgs {
     /// another label or an edge
     #[arg(long, requires = "refine", default_value_t = RefineParams::default().margin)]
     pub refine_margin: u32,
+    /// Locate the stable spurious equilibria first (as navfield equilibria does) and stop an
+    /// agent as stalled once it comes within tol of one [default: on with --refine, else off]
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on", value_name = "on|off")]
+    pub stop_at_equilibria: Option<OnOff>,
 }
 
 impl RefineArgs {
@@ -115,20 +120,30 @@ impl RefineArgs {
         p.check().map_err(|e| Error::Input(format!("--refine: {e}")))?;
         Ok(Some(p))
     }
+
+    /// Whether agents stop at the known equilibria: as asked, else with `--refine` only.
+    pub fn stop_at_equilibria(&self) -> bool {
+        self.stop_at_equilibria.map_or(self.refine, |o| matches!(o, OnOff::On))
+    }
+
+    /// The known equilibria of `field` in `world` to stop at, where asked for.
+    pub fn stops(&self, world: &World, field: &Field) -> Result<Option<StopPoints>> {
+        self.stop_at_equilibria().then(|| StopPoints::find(world, field)).transpose()
+    }
 }
 
-/// An exact basin map, or a refined one.
+/// An exact basin map, or a refined one, stopping at `stops` where given.
 pub fn basin_map(
     world: &World,
-    (field, flow): (Field, FlowParams),
+    (field, flow, stops): (Field, FlowParams, Option<StopPoints>),
     grid: Grid,
     refine: Option<&RefineParams>,
     backend: &dyn Backend,
     progress: &dyn Fn(usize),
 ) -> Result<BasinMap> {
     match refine {
-        None => BasinMap::compute(world, field, flow, grid, backend, progress),
-        Some(p) => BasinMap::refine(world, field, flow, grid, p, backend, progress),
+        None => BasinMap::compute_with(world, field, flow, grid, stops, backend, progress),
+        Some(p) => BasinMap::refine_with(world, (field, flow), grid, p, stops, backend, progress),
     }
 }
 

@@ -114,6 +114,14 @@ pub fn summary_text(title: &str, map: &BasinMap) -> String {
             r.audit.corrected,
         ));
     }
+    if let Some(s) = &map.stops {
+        lines.push(format!(
+            "  stopped at {} known stable spurious equilibri{} (within tol {})",
+            s.points.len(),
+            if s.points.len() == 1 { "um" } else { "a" },
+            map.flow.tol
+        ));
+    }
     if map.attractors.is_empty() {
         lines.push("  spurious minima: none".to_string());
     }
@@ -148,6 +156,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
+    let stops = args.refine.stops(&world, &field)?;
     let command = command_line();
     let source = args.world.display().to_string();
     let record =
@@ -155,7 +164,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     if let (Some(t), Some(prefix)) = (tile, &args.npy) {
         let rows = t.rows(grid.height);
         let bar = progress(args.view.quiet, (rows.end - rows.start) as usize * grid.width as usize, "tile");
-        let band = BasinTile::compute(&world, (field, flow), grid, t, backend, &|done| {
+        let band = BasinTile::compute_with(&world, (field, flow, stops), grid, t, backend, &|done| {
             bar.set_position(done as u64)
         })?;
         bar.finish_and_clear();
@@ -176,7 +185,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let bar = progress(args.view.quiet, grid.len(), "basin");
-    let mut map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
+    let mut map = basin_map(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|done| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();

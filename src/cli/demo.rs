@@ -126,15 +126,17 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let field = Field::new(kind, None, k);
         let title = picture_title("field", &field, Some(&flow), &world, &grid);
         let basin_title = picture_title("basins", &field, Some(&flow), &world, &grid);
+        let stops = args.refine.stops(&world, &field)?;
         let bar = progress(args.quiet, grid.len(), kind.name());
-        let mut map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|d| {
+        let mut map = basin_map(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|d| {
             bar.set_position(d as u64)
         })?;
         let naming = name_attractors(&world, &mut map)?;
         bar.finish_and_clear();
         let samples = backend.raster(&scene, &field, &grid)?;
         let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
-        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?;
+        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)?
+            .with_stops(vec![map.stops.as_ref().map_or_else(Vec::new, |s| s.points.clone())])?;
         let paths: Vec<(Vec<[f64; 3]>, AgentResult)> = backend
             .trace(&batch, 5)?
             .into_iter()

@@ -9,7 +9,7 @@ use super::{Agent, Backend, Batch};
 use crate::basin::Grid;
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene, field_sample};
-use crate::flow::{AgentResult, TracedPath, run_agent, trace_agent};
+use crate::flow::{AgentResult, TracedPath, run_agent_stopping_with, trace_agent_stopping};
 
 /// How the CPU backend runs the flow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,9 +51,17 @@ impl CpuBackend {
         let one = |a: &Agent| {
             let scene = &batch.scenes()[a.scene as usize];
             let job = &batch.jobs()[a.job as usize];
+            let stops = batch.stops(a.job);
             match batch.dim() {
-                2 => run_agent::<2>(scene, &job.field, &job.flow, [a.start[0], a.start[1]]),
-                _ => run_agent::<3>(scene, &job.field, &job.flow, a.start),
+                2 => run_agent_stopping_with::<2>(
+                    scene,
+                    &job.field,
+                    &job.flow,
+                    stops,
+                    [a.start[0], a.start[1]],
+                    |_, _| {},
+                ),
+                _ => run_agent_stopping_with::<3>(scene, &job.field, &job.flow, stops, a.start, |_, _| {}),
             }
         };
         // Trapped agents cost up to max_steps while others stop early: small chunks keep
@@ -108,7 +116,8 @@ impl Backend for CpuBackend {
     fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
         let one = |a: &Agent| {
             let job = &batch.jobs()[a.job as usize];
-            trace_agent(&batch.scenes()[a.scene as usize], &job.field, &job.flow, a.start, every)
+            let scene = &batch.scenes()[a.scene as usize];
+            trace_agent_stopping(scene, &job.field, &job.flow, batch.stops(a.job), a.start, every)
         };
         self.install(|| batch.agents().par_iter().map(one).collect())
     }

@@ -37,6 +37,8 @@ pub struct Batch {
     scenes: Vec<Scene>,
     jobs: Vec<Job>,
     agents: Vec<Agent>,
+    /// Per job, the known equilibria its agents stop at (`Batch::with_stops`); empty for none.
+    stops: Vec<Vec<[f64; 3]>>,
 }
 
 impl Batch {
@@ -60,7 +62,65 @@ impl Batch {
                 return Err(Error::Input(format!("agent {i} names a world or job that is not in the batch")));
             }
         }
-        Ok(Batch { dim, scenes, jobs, agents })
+        let stops = vec![Vec::new(); jobs.len()];
+        Ok(Batch { dim, scenes, jobs, agents, stops })
+    }
+
+    /// The batch with known equilibria to stop at, one list per job (padded to 3-D; see
+    /// `flow::at_known_equilibrium`): an agent of job `j` that comes within the job's `tol`
+    /// of a point of `stops[j]` is `stalled` at once. The points are those of the job's field
+    /// in one world, so the agents of a job with points must all run in one scene, and every
+    /// point must lie in its free space.
+    pub fn with_stops(mut self, stops: Vec<Vec<[f64; 3]>>) -> Result<Batch> {
+        if stops.len() != self.jobs.len() {
+            return Err(Error::Input(format!(
+                "{} lists of equilibria to stop at for a batch of {} jobs",
+                stops.len(),
+                self.jobs.len()
+            )));
+        }
+        let mut scene_of: Vec<Option<u32>> = vec![None; self.jobs.len()];
+        for a in &self.agents {
+            if stops[a.job as usize].is_empty() {
+                continue;
+            }
+            match scene_of[a.job as usize] {
+                None => scene_of[a.job as usize] = Some(a.scene),
+                Some(s) if s != a.scene => {
+                    return Err(Error::Input(format!(
+                        "job {} stops at the equilibria of one world, but its agents run in worlds {s} and {}",
+                        a.job, a.scene
+                    )));
+                }
+                Some(_) => {}
+            }
+        }
+        for (j, points) in stops.iter().enumerate() {
+            for p in points {
+                let x = &p[..self.dim];
+                if !(x.iter().all(|v| v.is_finite()) && p[self.dim..].iter().all(|&v| v == 0.0)) {
+                    return Err(Error::Input(format!(
+                        "job {j}: the equilibrium to stop at {p:?} is not a finite {}-D point",
+                        self.dim
+                    )));
+                }
+                if let Some(s) = scene_of[j] {
+                    let scene = &self.scenes[s as usize];
+                    let free = match self.dim {
+                        2 => crate::flow::in_free_space(&[p[0], p[1]], scene),
+                        _ => crate::flow::in_free_space(p, scene),
+                    };
+                    if !free {
+                        return Err(Error::Input(format!(
+                            "job {j}: the equilibrium to stop at {:?} is not in the free space of world {s}",
+                            x
+                        )));
+                    }
+                }
+            }
+        }
+        self.stops = stops;
+        Ok(self)
     }
 
     pub fn dim(&self) -> usize {
@@ -74,6 +134,10 @@ impl Batch {
     }
     pub fn agents(&self) -> &[Agent] {
         &self.agents
+    }
+    /// The known equilibria job `job`'s agents stop at (empty for none).
+    pub fn stops(&self, job: u32) -> &[[f64; 3]] {
+        &self.stops[job as usize]
     }
 }
 

@@ -461,3 +461,38 @@ fn worlds_beyond_f32_are_refused_on_the_gpu_not_run_to_nan() {
         assert!(CpuBackend::default().run(&batch).is_ok());
     }
 }
+
+#[test]
+fn the_gpu_stops_at_known_equilibria_as_the_oracle_does() {
+    // Grids of eight.toml and a generated world, each field with its own points: outcomes
+    // (stalled and step-limit apart here) agree with the oracle's, and the agents the oracle
+    // stops at a point early the GPU stops early too.
+    let Some(gpu) = gpu() else { return };
+    let oracle = CpuBackend::reference();
+    let worlds = [World::load(Path::new("worlds/eight.toml")).unwrap(), paper_world(1, 6, 0).unwrap().world];
+    let mut early = 0;
+    for (w, world) in worlds.iter().enumerate() {
+        for kind in [FieldKind::Navigation, FieldKind::Corrected] {
+            let field = Field::new(kind, None, 15.0);
+            let points = navfield::stops::StopPoints::find(world, &field).unwrap().points;
+            let batch = grid_batch(world, field, 96, FlowParams::default()).with_stops(vec![points]).unwrap();
+            let want = oracle.run(&batch).unwrap();
+            let got = gpu.run(&batch).unwrap();
+            let same = want.iter().zip(&got).filter(|(a, b)| a.outcome == b.outcome).count();
+            let what = format!("world {w} {kind:?}");
+            if (same as f64) < 0.99 * want.len() as f64 {
+                let picture = write_comparison(&what.replace(' ', "-"), 96, &want, &got);
+                panic!("{what}: {same} of {} outcomes agree; both label maps: {picture}", want.len());
+            }
+            let limit = navfield::consts::STALL_WINDOW * navfield::consts::STALL_WINDOWS;
+            for (a, b) in want.iter().zip(&got) {
+                if a.outcome == Outcome::Stalled && a.steps < limit && b.outcome == Outcome::Stalled {
+                    assert!(b.steps < limit, "{what}: oracle stopped at {}, gpu at {}", a.steps, b.steps);
+                    early += 1;
+                }
+            }
+            agreement(&want, &got).assert_close(&what);
+        }
+    }
+    assert!(early >= 100, "only {early} agents stopped early");
+}

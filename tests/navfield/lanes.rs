@@ -221,3 +221,38 @@ fn lanes_decide_convergence_like_the_oracle_for_tiny_and_huge_tol() {
         }
     }
 }
+
+#[test]
+fn lanes_equal_the_oracle_stopping_at_known_equilibria() {
+    // The shipped world and generated ones, each field with its own points to stop at (a
+    // job per world and field), and one job without: chunks with and without points, and
+    // lanes of one chunk stopping at different points.
+    let mut rng = Draws::new(65);
+    let (mut scenes, mut jobs, mut stops, mut agents) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (world, field, _) in crate::stops::stop_worlds() {
+        let points = navfield::stops::StopPoints::find(&world, &field).unwrap().points;
+        for (job_stops, steps) in [(points, 20_000), (Vec::new(), 6_000)] {
+            let (s, j) = (scenes.len() as u32, jobs.len() as u32);
+            for start in starts(&world, &mut rng, 60) {
+                agents.push(Agent { scene: s, job: j, start });
+            }
+            jobs.push(Job { field, flow: FlowParams { max_steps: steps, ..FlowParams::default() } });
+            stops.push(job_stops);
+        }
+        scenes.push(Scene::from_world(&world));
+        scenes.push(Scene::from_world(&world));
+    }
+    let batch = Batch::new(scenes, jobs, agents).unwrap().with_stops(stops.clone()).unwrap();
+    let results = assert_lanes_match_oracle(&batch);
+    // Some agents stopped at a point, before the stall detector could have said so.
+    let early = results
+        .iter()
+        .zip(batch.agents())
+        .filter(|(r, a)| {
+            r.outcome == Outcome::Stalled
+                && !stops[a.job as usize].is_empty()
+                && r.steps < navfield::consts::STALL_WINDOW * navfield::consts::STALL_WINDOWS
+        })
+        .count();
+    assert!(early >= 20, "{early} agents stopped at known equilibria");
+}

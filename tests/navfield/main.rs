@@ -21,6 +21,7 @@ mod pictures;
 mod refine;
 mod robustness;
 mod shaders;
+mod stops;
 mod sweep;
 mod tiles;
 mod trust;

@@ -281,6 +281,7 @@ fn bad_refinement_flags_are_refused_in_one_line() {
         (vec!["--refine", "--refine-margin", "9"], "margin"),
         (vec!["--refine", "--refine-margin", "-1"], "--refine-margin"),
         (vec!["--refine-spacing", "8"], "--refine"),
+        (vec!["--stop-at-equilibria", "maybe"], "--stop-at-equilibria"),
     ] {
         let mut args = vec!["basin", "worlds/eight.toml", "--field", "corrected", "--k", "15", "--res", "16"];
         args.extend(["--backend", "cpu", "--out", out]);

@@ -53,6 +53,7 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
             _pad1
         }),
         twin!(Job { k, eta, eps, tol, max_steps, kind, outer_barrier, stall }),
+        twin!(StopRange { start, count }),
         twin!(FieldSample { direction, log_norm, log_phi, free, _pad0, _pad1 }),
         twin!(AdvanceParams { count, steps, row_width, _pad0 }),
         twin!(AgentState { pos, steps, anchor, quiet_windows, world, job, outcome, obstacle }),

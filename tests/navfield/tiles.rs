@@ -157,3 +157,32 @@ fn basin_refuses_tiles_of_what_belongs_to_the_whole_map() {
         assert!(!Path::new(&format!("{prefix}.manifest.json")).exists());
     }
 }
+
+#[test]
+fn tiles_stopping_at_equilibria_merge_into_that_map_and_never_with_tiles_that_do_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let arrays = |run: &str| {
+        std::fs::create_dir_all(dir.path().join(run)).unwrap();
+        p(&format!("{run}/map"))
+    };
+    let stop = "--stop-at-equilibria";
+    let full = arrays("full");
+    ok(basin(&["--npy", &full, "--json", &p("full.json"), stop]));
+    assert!(json(&p("full.json"))["stop_at_equilibria"]["points"].as_array().unwrap().len() >= 3);
+    ok(basin(&["--tile", "0/2", "--npy", &p("s0"), stop]));
+    ok(basin(&["--tile", "1/2", "--npy", &p("s1"), stop]));
+    ok(basin(&["--tile", "1/2", "--npy", &p("plain1")]));
+    assert_refused(
+        &navfield(&["merge-basin", &p("s0"), &p("plain1"), "--npy", &p("m"), "--backend", "cpu"]),
+        "stop at equilibria",
+    );
+    assert!(!Path::new(&format!("{}.labels.npy", p("m"))).exists());
+    let out = arrays("merged");
+    ok(navfield(&["merge-basin", &p("s0"), &p("s1"), "--npy", &out, "--json", &p("m.json"), "--backend", "cpu"]));
+    for a in ARRAYS {
+        let (want, got) = (format!("{full}.{a}.npy"), format!("{out}.{a}.npy"));
+        assert!(std::fs::read(&want).unwrap() == std::fs::read(&got).unwrap(), "{a} differs");
+    }
+    assert_eq!(without_run(json(&p("m.json"))), without_run(json(&p("full.json"))));
+}

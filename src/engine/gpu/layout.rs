@@ -101,6 +101,14 @@ impl Job {
     }
 }
 
+/// A job's known equilibria to stop at: `count` points of the points buffer from `start`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct StopRange {
+    pub start: u32,
+    pub count: u32,
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct FieldSample {

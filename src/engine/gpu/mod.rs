@@ -44,6 +44,13 @@ struct Tile {
     group: wgpu::BindGroup,
 }
 
+/// Each job's known equilibria to stop at (`Batch::stops`), uploaded once: a range per job
+/// and the points, each buffer with at least one entry (a binding may not be empty).
+struct StopBuffers {
+    ranges: wgpu::Buffer,
+    points: wgpu::Buffer,
+}
+
 /// The batch's worlds, obstacles and jobs, uploaded once.
 struct SceneBuffers {
     worlds: wgpu::Buffer,
@@ -195,10 +202,31 @@ impl GpuBackend {
         self.ctx.timeout = timeout;
     }
 
-    fn batch_buffers(&self, batch: &Batch) -> Result<SceneBuffers> {
+    fn batch_buffers(&self, batch: &Batch) -> Result<(SceneBuffers, StopBuffers)> {
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
         let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
-        self.scene_buffers(&scenes, &jobs)
+        let buffers = self.scene_buffers(&scenes, &jobs)?;
+        let mut ranges = Vec::with_capacity(jobs.len());
+        let mut points: Vec<[f32; 4]> = Vec::new();
+        for j in 0..jobs.len() as u32 {
+            let stops = batch.stops(j);
+            ranges.push(layout::StopRange { start: points.len() as u32, count: stops.len() as u32 });
+            points.extend(stops.iter().map(|p| [p[0] as f32, p[1] as f32, p[2] as f32, 0.0]));
+        }
+        if points.len() > self.ctx.max_binding_elems(size_of::<[f32; 4]>()) {
+            return Err(Error::Input(format!(
+                "{} equilibria to stop at exceed one GPU storage binding",
+                points.len()
+            )));
+        }
+        if points.is_empty() {
+            points.push([0.0; 4]);
+        }
+        let stops = StopBuffers {
+            ranges: self.ctx.storage_buffer("stop ranges", bytemuck::cast_slice(&ranges)),
+            points: self.ctx.storage_buffer("stop points", bytemuck::cast_slice(&points)),
+        };
+        Ok((buffers, stops))
     }
 
     /// Every job starts here: a device lost since the last one fails now, before any call
@@ -237,12 +265,13 @@ impl GpuBackend {
     }
 
     /// The buffers and bind group that advance one tile of agents.
-    fn tile(&self, scenes: &SceneBuffers, states: &[layout::AgentState]) -> Tile {
+    fn tile(&self, (scenes, stops): &(SceneBuffers, StopBuffers), states: &[layout::AgentState]) -> Tile {
         let ctx = &self.ctx;
         let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(states));
         let live = ctx.storage_buffer("live", &[0u8; 4]);
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
-        let group = scenes.bind(ctx, &self.advance, &params, &[(4, &agents), (5, &live)]);
+        let own = [(4, &agents), (5, &live), (6, &stops.ranges), (7, &stops.points)];
+        let group = scenes.bind(ctx, &self.advance, &params, &own);
         Tile { agents, live, params, group }
     }
 
@@ -274,7 +303,7 @@ impl GpuBackend {
     /// than half remain, and adapt K to the measured dispatch time.
     fn run_tile(
         &self,
-        scenes: &SceneBuffers,
+        scenes: &(SceneBuffers, StopBuffers),
         states: Vec<layout::AgentState>,
         steps: &mut u32,
     ) -> Result<Vec<AgentResult>> {

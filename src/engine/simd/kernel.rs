@@ -13,7 +13,8 @@ use crate::consts::{EXPONENT_CLAMP, PAIR_GROUP, STALL_WINDOW};
 use crate::engine::Batch;
 use crate::field::{self, PAIR_MAX, PAIR_MIN, ScaledProduct};
 use crate::flow::{
-    AgentResult, FlowParams, Outcome, StallState, in_free_space, outcome_at, stall_update, tolerance,
+    AgentResult, FlowParams, Outcome, StallState, at_known_equilibrium, in_free_space, outcome_at,
+    stall_update, tolerance,
 };
 
 /// The moving part of a chunk: positions, step counters and who runs in which lane.
@@ -72,7 +73,7 @@ impl<const N: usize> Chunk<'_, N> {
                 self.results[slot] = Some(finish(Outcome::InvalidStart, 0, None, &x));
                 continue;
             }
-            self.world.load(l, scene, job);
+            self.world.load(l, scene, job, self.batch.stops(agent.job));
             for d in 0..N {
                 self.lanes.x[d].0[l] = x[d];
             }
@@ -96,8 +97,11 @@ impl<const N: usize> Chunk<'_, N> {
         let flow = &self.batch.jobs()[agent.job as usize].flow;
         let x = self.lane_x(l);
         let t = self.lanes.t.0[l] as u32;
-        let verdict = if let Some((outcome, obstacle)) = outcome_at(&x, scene, tolerance(flow.tol)) {
+        let tol = tolerance(flow.tol);
+        let verdict = if let Some((outcome, obstacle)) = outcome_at(&x, scene, tol) {
             Some((outcome, obstacle))
+        } else if at_known_equilibrium(&x, self.batch.stops(agent.job), tol) {
+            Some((Outcome::Stalled, None))
         } else if t == flow.max_steps {
             Some((Outcome::StepLimit, None))
         } else if flow.stall && stall_update(&mut self.lanes.stall[l], t, &x, flow.eta) {
@@ -266,22 +270,23 @@ fn obstacle_sums<const N: usize, const NAV: bool, const UNPAIRED: bool>(
 }
 
 /// Runs the agents `agents` (indices into the batch, all with the same dimension `N`,
-/// obstacle count, field kind `NAV` and barrier choice `OUTER`); results in the same order.
+/// obstacle count, number of equilibria to stop at, field kind `NAV` and barrier choice
+/// `OUTER`); results in the same order.
 #[inline(always)]
 pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
     batch: &Batch,
     agents: &[u32],
 ) -> Vec<AgentResult> {
-    let m = agents
-        .first()
-        .map_or(0, |&a| batch.scenes()[batch.agents()[a as usize].scene as usize].obstacles.len());
+    let first = agents.first().map(|&a| &batch.agents()[a as usize]);
+    let m = first.map_or(0, |a| batch.scenes()[a.scene as usize].obstacles.len());
+    let stops = first.map_or(0, |a| batch.stops(a.job).len());
     let zero = F64s::splat(0.0);
     let mut c = Chunk {
         batch,
         agents,
         queued: 0,
         results: vec![None; agents.len()],
-        world: LaneWorld::new(m),
+        world: LaneWorld::new(m, stops),
         lanes: Lanes {
             x: [zero; N],
             t: zero,
@@ -308,6 +313,16 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
             r2 = r2 + v * v;
         }
         let converged = r2.lt(w.tol_scaled_sq);
+        // `at_known_equilibrium`: the same test against each point to stop at.
+        let mut near = Mask::none();
+        for p in &w.stops {
+            let mut r2 = zero;
+            for d in 0..N {
+                let v = (x[d] - p[d]) * w.tol_scale;
+                r2 = r2 + v * v;
+            }
+            near = near | r2.lt(w.tol_scaled_sq);
+        }
         let mut d0 = [zero; N];
         let mut s0 = zero;
         for d in 0..N {
@@ -360,7 +375,7 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
             moved[i] = x[i] + s * h[i];
         }
 
-        let event = c.lanes.active & (converged | outside | c.lanes.t.eq(c.lanes.next_event));
+        let event = c.lanes.active & (converged | near | outside | c.lanes.t.eq(c.lanes.next_event));
         let mut step = c.lanes.active & !event;
         if event.any() {
             for l in 0..W {

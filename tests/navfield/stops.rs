@@ -1,0 +1,198 @@
+//! Termination at known equilibria (`navfield::stops`): against the exact run on the test
+//! worlds it changes no outcome and no attractor, only the steps of stalled agents; the
+//! lanes kernel takes the oracle's steps bit for bit (lanes.rs) and the GPU agrees with the
+//! oracle (gpu.rs); bad points are refused; the outputs record the points.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use navfield::basin::{BasinMap, Grid};
+use navfield::consts::{STALL_WINDOW, STALL_WINDOWS};
+use navfield::refine::RefineParams;
+use navfield::stops::StopPoints;
+use navfield::sweep::paper_world;
+use navfield::{Agent, Batch, CpuBackend, Field, FieldKind, FlowParams, Job, Outcome, Scene, World};
+
+fn grid(world: &World, res: u32) -> Grid {
+    let (r, c) = (world.radius0, &world.center0);
+    Grid::planar(c[0] - r, c[0] + r, c[1] - r, c[1] + r, res, res).unwrap()
+}
+
+/// The shipped eight-obstacle world with both fields, and the paper's generator's worlds with
+/// 4, 6 and 8 obstacles (`navfield random --m M --seed S`), both fields, all at k = 15. The
+/// seeds are chosen so that most of them have stable spurious equilibria: eight.toml's
+/// navigation field 5, seed 6 of m = 4 one for each field, seed 4 of m = 6 one for
+/// navigation, seed 2 of m = 8 two for navigation and one for corrected.
+pub fn stop_worlds() -> Vec<(World, Field, String)> {
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let mut v = Vec::new();
+    for kind in [FieldKind::Navigation, FieldKind::Corrected] {
+        v.push((eight.clone(), Field::new(kind, None, 15.0), format!("eight, {}", kind.name())));
+        for (m, seed) in [(4, 6), (6, 4), (8, 2)] {
+            let w = paper_world(seed, m, 0).unwrap().world;
+            v.push((w, Field::new(kind, None, 15.0), format!("paper world m={m} seed {seed}, {}", kind.name())));
+        }
+    }
+    v
+}
+
+/// Every pixel's outcome and attractor equal; steps equal but for stalled pixels, which take
+/// at most as many. Returns the stalled pixels' steps without and with termination.
+fn assert_same_map(plain: &BasinMap, stopped: &BasinMap, what: &str) -> (u64, u64) {
+    let (mut before, mut after) = (0, 0);
+    for i in 0..plain.labels.len() {
+        assert_eq!(
+            (plain.labels[i], plain.attractor[i]),
+            (stopped.labels[i], stopped.attractor[i]),
+            "{what}: pixel {i}"
+        );
+        if u32::from(plain.labels[i]) == Outcome::Stalled.code() {
+            assert!(stopped.steps[i] <= plain.steps[i], "{what}: pixel {i} stalled later");
+            before += u64::from(plain.steps[i]);
+            after += u64::from(stopped.steps[i]);
+        } else {
+            assert_eq!(plain.steps[i], stopped.steps[i], "{what}: pixel {i} steps");
+        }
+    }
+    assert_eq!(plain.attractors.len(), stopped.attractors.len(), "{what}: attractors");
+    (before, after)
+}
+
+#[test]
+fn termination_changes_no_outcome_of_exact_maps_on_the_test_worlds() {
+    let cpu = CpuBackend::default();
+    let (mut worlds_with_points, mut saved) = (0, 0);
+    for (world, field, what) in stop_worlds() {
+        let g = grid(&world, 64);
+        let flow = FlowParams::default();
+        let plain = BasinMap::compute(&world, field, flow, g, &cpu, &|_| {}).unwrap();
+        let stops = StopPoints::find(&world, &field).unwrap();
+        let n = stops.points.len();
+        let stopped = BasinMap::compute_with(&world, field, flow, g, Some(stops), &cpu, &|_| {}).unwrap();
+        let (before, after) = assert_same_map(&plain, &stopped, &what);
+        if n > 0 && before > 0 {
+            worlds_with_points += 1;
+            assert!(after < before, "{what}: {n} points, no stalled agent stopped earlier");
+            saved += before - after;
+        }
+    }
+    // The comparison means something only where agents stall at known points.
+    assert!(worlds_with_points >= 3 && saved > 0, "{worlds_with_points} worlds with stalled agents at points");
+}
+
+#[test]
+fn refined_maps_with_termination_equal_refined_maps_without() {
+    let cpu = CpuBackend::default();
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let (g, flow, params) = (grid(&eight, 96), FlowParams::default(), RefineParams::default());
+    let plain = BasinMap::refine(&eight, field, flow, g, &params, &cpu, &|_| {}).unwrap();
+    let stops = StopPoints::find(&eight, &field).unwrap();
+    assert!(stops.points.len() >= 3, "{stops:?}");
+    let stopped = BasinMap::refine_with(&eight, (field, flow), g, &params, Some(stops), &cpu, &|_| {}).unwrap();
+    let (before, after) = assert_same_map(&plain, &stopped, "eight, navigation, refined");
+    assert!(after < before);
+    assert_eq!(plain.computed_mask(), stopped.computed_mask());
+}
+
+#[test]
+fn an_agent_within_tol_of_a_known_point_stalls_at_once_and_only_there() {
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let stops = StopPoints::find(&eight, &field).unwrap();
+    let p = stops.points[0];
+    let flow = FlowParams::default();
+    let scene = Scene::from_world(&eight);
+    // Just inside tol of the point, just outside it, and at the point.
+    let starts = [[p[0] + 0.99 * flow.tol, p[1], 0.0], [p[0] + 1.01 * flow.tol, p[1], 0.0], p];
+    let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+    let batch = Batch::new(vec![scene], vec![Job { field, flow }], agents)
+        .unwrap()
+        .with_stops(vec![stops.points.clone()])
+        .unwrap();
+    let r = navfield::Backend::run(&CpuBackend::reference(), &batch).unwrap();
+    assert_eq!((r[0].outcome, r[0].steps), (Outcome::Stalled, 0));
+    assert_eq!((r[2].outcome, r[2].steps), (Outcome::Stalled, 0));
+    // Outside tol it takes steps, and stops long before the stall detector would.
+    assert_eq!(r[1].outcome, Outcome::Stalled);
+    assert!(r[1].steps > 0 && r[1].steps < STALL_WINDOW * STALL_WINDOWS, "{:?}", r[1]);
+}
+
+#[test]
+fn bad_points_to_stop_at_are_refused() {
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let scene = Scene::from_world(&eight);
+    let ob = eight.obstacles[0].center.clone();
+    let job = Job { field, flow: FlowParams::default() };
+    let agents = vec![Agent { scene: 0, job: 0, start: [0.0, 10.0, 0.0] }];
+    let batch = Batch::new(vec![scene.clone()], vec![job], agents.clone()).unwrap();
+    for (stops, mention) in [
+        (vec![vec![[f64::NAN, 1.0, 0.0]]], "not a finite 2-D point"),
+        (vec![vec![[1.0, f64::INFINITY, 0.0]]], "not a finite 2-D point"),
+        (vec![vec![[1.0, 1.0, 0.5]]], "not a finite 2-D point"),
+        (vec![vec![[ob[0], ob[1], 0.0]]], "not in the free space"),
+        (vec![vec![[100.0, 0.0, 0.0]]], "not in the free space"),
+        (vec![], "1 jobs"),
+        (vec![vec![], vec![]], "1 jobs"),
+    ] {
+        let e = batch.clone().with_stops(stops).unwrap_err().to_string();
+        assert!(e.contains(mention), "{e}");
+    }
+    // A job's points are one world's: its agents may not run in two.
+    let two = Batch::new(
+        vec![scene.clone(), scene],
+        vec![job],
+        vec![agents[0], Agent { scene: 1, ..agents[0] }],
+    )
+    .unwrap();
+    let e = two.with_stops(vec![vec![[0.0, 10.0, 0.0]]]).unwrap_err().to_string();
+    assert!(e.contains("one world"), "{e}");
+}
+
+fn navfield(args: &[&str]) -> Output {
+    Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
+}
+
+fn summary(args: &[&str], dir: &Path, name: &str) -> serde_json::Value {
+    let json = dir.join(format!("{name}.json"));
+    let out = dir.join(format!("{name}.png"));
+    let base = ["basin", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--res", "32", "--quiet"];
+    let mut all: Vec<&str> = base.to_vec();
+    all.extend(["--backend", "cpu", "--out", out.to_str().unwrap(), "--json", json.to_str().unwrap()]);
+    all.extend(args);
+    let o = navfield(&all);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap()
+}
+
+#[test]
+fn the_summary_records_the_points_and_tol_and_the_default_follows_refine() {
+    let dir = tempfile::tempdir().unwrap();
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let want = StopPoints::find(&eight, &Field::new(FieldKind::Navigation, None, 15.0)).unwrap();
+    let want: Vec<Vec<f64>> = want.points.iter().map(|p| p[..2].to_vec()).collect();
+    for (args, on) in [
+        (vec![], false),
+        (vec!["--stop-at-equilibria"], true),
+        (vec!["--stop-at-equilibria", "off"], false),
+        (vec!["--refine"], true),
+        (vec!["--refine", "--stop-at-equilibria", "off"], false),
+        (vec!["--refine", "--stop-at-equilibria", "on"], true),
+    ] {
+        let s = summary(&args, dir.path(), "m");
+        let r = &s["stop_at_equilibria"];
+        if on {
+            let points: Vec<Vec<f64>> = serde_json::from_value(r["points"].clone()).unwrap();
+            assert_eq!(points, want, "{args:?}");
+            assert_eq!(r["tol"], s["tol"], "{args:?}");
+        } else {
+            assert!(r.is_null(), "{args:?}: {r}");
+        }
+    }
+    let o = navfield(&["basin", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--res", "16",
+        "--stop-at-equilibria", "sometimes", "--out", dir.path().join("x.png").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error: ") && err.lines().count() == 1 && err.contains("sometimes"), "{err}");
+}
