@@ -46,6 +46,11 @@ the inherited pixels exactly, and around each disagreement every pixel within on
 spacing, until no new one turns up; the JSON's refinement.audit records the sample and its
 mismatches.
 
+Termination at known equilibria (--stop-at-equilibria [on|off], on by default with --refine):
+the stable spurious equilibria of the field are located first (as navfield equilibria does),
+and an agent that comes within tol of one is stalled at once instead of after the stall
+detector's 5 000 steps; the JSON's stop_at_equilibria records the rule, tol and the points.
+
 Tiles (--tile I/N, 0-based as sweep's --shard): tile I runs rows [I*H/N, (I+1)*H/N) of the
 full grid and writes only arrays: PREFIX.labels.npy, PREFIX.steps.npy, PREFIX.obstacle.npy
 (u32, 4294967295 for none), PREFIX.final.npy and PREFIX.manifest.json (the world, field,
