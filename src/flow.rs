@@ -326,9 +326,9 @@ pub fn trace_agent_stopping(
         }
     };
     let result = match scene.dim {
-        2 => run_agent_stopping_with::<2>(scene, field, params, stops, [start[0], start[1]], |t, x| {
-            keep(t, x)
-        }),
+        2 => {
+            run_agent_stopping_with::<2>(scene, field, params, stops, [start[0], start[1]], |t, x| keep(t, x))
+        }
         _ => run_agent_stopping_with::<3>(scene, field, params, stops, start, |t, x| keep(t, x)),
     };
     if path.last().is_none_or(|(t, _)| *t != result.steps) {

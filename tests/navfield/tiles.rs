@@ -168,7 +168,7 @@ fn tiles_stopping_at_equilibria_merge_into_that_map_and_never_with_tiles_that_do
     };
     let stop = "--stop-at-equilibria";
     let full = arrays("full");
-    ok(basin(&["--npy", &full, "--json", &p("full.json"), stop]));
+    ok(basin(&["--out", &p("full.png"), "--npy", &full, "--json", &p("full.json"), stop]));
     assert!(json(&p("full.json"))["stop_at_equilibria"]["points"].as_array().unwrap().len() >= 3);
     ok(basin(&["--tile", "0/2", "--npy", &p("s0"), stop]));
     ok(basin(&["--tile", "1/2", "--npy", &p("s1"), stop]));
@@ -179,7 +179,17 @@ fn tiles_stopping_at_equilibria_merge_into_that_map_and_never_with_tiles_that_do
     );
     assert!(!Path::new(&format!("{}.labels.npy", p("m"))).exists());
     let out = arrays("merged");
-    ok(navfield(&["merge-basin", &p("s0"), &p("s1"), "--npy", &out, "--json", &p("m.json"), "--backend", "cpu"]));
+    ok(navfield(&[
+        "merge-basin",
+        &p("s0"),
+        &p("s1"),
+        "--npy",
+        &out,
+        "--json",
+        &p("m.json"),
+        "--backend",
+        "cpu",
+    ]));
     for a in ARRAYS {
         let (want, got) = (format!("{full}.{a}.npy"), format!("{out}.{a}.npy"));
         assert!(std::fs::read(&want).unwrap() == std::fs::read(&got).unwrap(), "{a} differs");
