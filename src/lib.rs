@@ -27,8 +27,10 @@ pub mod refine;
 pub mod render;
 pub mod shaders;
 pub mod starts;
+pub mod stops;
 pub mod sweep;
 pub mod tiles;
+pub mod view;
 pub mod world;
 
 pub use engine::{

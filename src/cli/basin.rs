@@ -46,6 +46,11 @@ the inherited pixels exactly, and around each disagreement every pixel within on
 spacing, until no new one turns up; the JSON's refinement.audit records the sample and its
 mismatches.
 
+Termination at known equilibria (--stop-at-equilibria [on|off], on by default with --refine):
+the stable spurious equilibria of the field are located first (as navfield equilibria does),
+and an agent that comes within tol of one is stalled at once instead of after the stall
+detector's 5 000 steps; the JSON's stop_at_equilibria records the rule, tol and the points.
+
 Tiles (--tile I/N, 0-based as sweep's --shard): tile I runs rows [I*H/N, (I+1)*H/N) of the
 full grid and writes only arrays: PREFIX.labels.npy, PREFIX.steps.npy, PREFIX.obstacle.npy
 (u32, 4294967295 for none), PREFIX.final.npy and PREFIX.manifest.json (the world, field,
@@ -114,6 +119,14 @@ pub fn summary_text(title: &str, map: &BasinMap) -> String {
             r.audit.corrected,
         ));
     }
+    if let Some(s) = &map.stops {
+        lines.push(format!(
+            "  stopped at {} known stable spurious equilibri{} (within tol {})",
+            s.points.len(),
+            if s.points.len() == 1 { "um" } else { "a" },
+            map.flow.tol
+        ));
+    }
     if map.attractors.is_empty() {
         lines.push("  spurious minima: none".to_string());
     }
@@ -148,6 +161,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
+    let stops = args.refine.stops(&world, &field)?;
     let command = command_line();
     let source = args.world.display().to_string();
     let record =
@@ -155,7 +169,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     if let (Some(t), Some(prefix)) = (tile, &args.npy) {
         let rows = t.rows(grid.height);
         let bar = progress(args.view.quiet, (rows.end - rows.start) as usize * grid.width as usize, "tile");
-        let band = BasinTile::compute(&world, (field, flow), grid, t, backend, &|done| {
+        let band = BasinTile::compute_with(&world, (field, flow, stops), grid, t, backend, &|done| {
             bar.set_position(done as u64)
         })?;
         bar.finish_and_clear();
@@ -176,7 +190,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let bar = progress(args.view.quiet, grid.len(), "basin");
-    let mut map = basin_map(&world, (field, flow), grid, refine.as_ref(), backend, &|done| {
+    let mut map = basin_map(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|done| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();

@@ -47,6 +47,7 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
     }
     let shared = vec![
         twin!(Job { k, eta, eps, tol, max_steps, kind, outer_barrier, stall }),
+        twin!(StopRange { start, count }),
         twin!(AdvanceParams { count, steps, row_width, _pad0 }),
     ];
     // Each dimension file's records under their WGSL names, with the shared ones.

@@ -49,6 +49,14 @@ struct Tile<'a> {
     group: wgpu::BindGroup,
 }
 
+/// Each job's known equilibria to stop at (`Batch::stops`), uploaded once, relative to the
+/// target of the world the job's agents run in (the shaders' coordinates): a range per job
+/// and the points, each buffer with at least one entry (a binding may not be empty).
+struct StopBuffers {
+    ranges: wgpu::Buffer,
+    points: wgpu::Buffer,
+}
+
 /// The batch's worlds, obstacles and jobs, uploaded once, and each world's target: the
 /// shaders' coordinates are relative to it.
 struct SceneBuffers {
@@ -196,10 +204,40 @@ impl GpuBackend {
         self.ctx.timeout = timeout;
     }
 
-    fn batch_buffers<R: Records>(&self, batch: &Batch) -> Result<SceneBuffers> {
+    fn batch_buffers<R: Records>(&self, batch: &Batch) -> Result<(SceneBuffers, StopBuffers)> {
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
         let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
-        self.scene_buffers::<R>(&scenes, &jobs)
+        let buffers = self.scene_buffers::<R>(&scenes, &jobs)?;
+        // `Batch::with_stops` holds a job with points to one world.
+        let mut world_of: Vec<Option<u32>> = vec![None; jobs.len()];
+        for a in batch.agents() {
+            world_of[a.job as usize].get_or_insert(a.scene);
+        }
+        let mut ranges = Vec::with_capacity(jobs.len());
+        let mut points: Vec<[f32; 4]> = Vec::new();
+        for j in 0..jobs.len() as u32 {
+            let stops = batch.stops(j);
+            ranges.push(layout::StopRange { start: points.len() as u32, count: stops.len() as u32 });
+            let target = world_of[j as usize].map_or([0.0; 3], |w| buffers.targets[w as usize]);
+            points.extend(stops.iter().map(|p| {
+                let r = layout::relative(p, &target);
+                [r[0] as f32, r[1] as f32, r[2] as f32, 0.0]
+            }));
+        }
+        if points.len() > self.ctx.max_binding_elems(size_of::<[f32; 4]>()) {
+            return Err(Error::Input(format!(
+                "{} equilibria to stop at exceed one GPU storage binding",
+                points.len()
+            )));
+        }
+        if points.is_empty() {
+            points.push([0.0; 4]);
+        }
+        let stops = StopBuffers {
+            ranges: self.ctx.storage_buffer("stop ranges", bytemuck::cast_slice(&ranges)),
+            points: self.ctx.storage_buffer("stop points", bytemuck::cast_slice(&points)),
+        };
+        Ok((buffers, stops))
     }
 
     /// Every job starts here: a device lost since the last one fails now, before any call
@@ -247,13 +285,18 @@ impl GpuBackend {
     }
 
     /// The buffers and bind group that advance one tile of agents.
-    fn tile<R: Records>(&self, scenes: &SceneBuffers, states: &[R::Agent]) -> Tile<'_> {
+    fn tile<R: Records>(
+        &self,
+        (scenes, stops): &(SceneBuffers, StopBuffers),
+        states: &[R::Agent],
+    ) -> Tile<'_> {
         let ctx = &self.ctx;
         let pipeline = self.advance_pipeline::<R>();
         let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(states));
         let live = ctx.storage_buffer("live", &[0u8; 4]);
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
-        let group = scenes.bind(ctx, pipeline, &params, &[(4, &agents), (5, &live)]);
+        let own = [(4, &agents), (5, &live), (6, &stops.ranges), (7, &stops.points)];
+        let group = scenes.bind(ctx, pipeline, &params, &own);
         Tile { pipeline, agents, live, params, group }
     }
 
@@ -285,7 +328,7 @@ impl GpuBackend {
     /// than half remain, and adapt K to the measured dispatch time.
     fn run_tile<R: Records>(
         &self,
-        scenes: &SceneBuffers,
+        scenes: &(SceneBuffers, StopBuffers),
         states: Vec<R::Agent>,
         steps: &mut u32,
     ) -> Result<Vec<AgentResult>> {
@@ -311,7 +354,7 @@ impl GpuBackend {
                         keep.push(*s);
                         keep_slots.push(slots[j]);
                     } else {
-                        results[slots[j]] = Some(result_of(s, &scenes.targets)?);
+                        results[slots[j]] = Some(result_of(s, &scenes.0.targets)?);
                     }
                 }
                 if keep.is_empty() {
@@ -441,7 +484,7 @@ impl GpuBackend {
         for chunk in batch.agents().chunks(self.tile_len(size_of::<R::Agent>())) {
             let states: Vec<R::Agent> = initial_states(batch, chunk);
             let mut paths: Vec<TracedPath> =
-                states.iter().map(|s| vec![(0, position_of(s, &buffers.targets))]).collect();
+                states.iter().map(|s| vec![(0, position_of(s, &buffers.0.targets))]).collect();
             let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
             let tile = self.tile::<R>(&buffers, &states);
             loop {
@@ -451,10 +494,10 @@ impl GpuBackend {
                         continue;
                     }
                     if paths[j].last().is_none_or(|(t, _)| *t != s.steps()) {
-                        paths[j].push((s.steps(), position_of(s, &buffers.targets)));
+                        paths[j].push((s.steps(), position_of(s, &buffers.0.targets)));
                     }
                     if s.outcome() != OUTCOME_LIVE {
-                        results[j] = Some(result_of(s, &buffers.targets)?);
+                        results[j] = Some(result_of(s, &buffers.0.targets)?);
                     }
                 }
                 if live == 0 {
