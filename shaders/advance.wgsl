@@ -1,7 +1,12 @@
 // One invocation per agent: up to `params.steps` steps of the discrete flow per dispatch,
-// the same sequence of tests as src/flow.rs `run_agent_with`. An agent that is still moving
-// at the end of the dispatch counts itself in `live`. One entry for both dimensions: the
-// module's dimension file defines `AgentState` (src/shaders.rs).
+// the same sequence of tests as src/flow.rs `run_agent_with`. One entry for both
+// dimensions: the module's dimension file defines `AgentState` (src/shaders.rs).
+//
+// Compaction happens here, on the GPU: a dispatch reads the moving agents from `agents`
+// and writes those still moving, packed, to `next_agents` (the host swaps the two for the
+// next dispatch), each with its index in the tile; an agent that ends writes its final
+// state to `finals` at that index, read back once when the tile is done. `live` counts the
+// agents still moving and hands out their places, one atomic per workgroup.
 
 struct AdvanceParams {
     count: u32,
@@ -11,20 +16,19 @@ struct AdvanceParams {
 }
 
 @group(0) @binding(0) var<uniform> params: AdvanceParams;
-@group(0) @binding(4) var<storage, read_write> agents: array<AgentState>;
+@group(0) @binding(4) var<storage, read> agents: array<AgentState>;
 @group(0) @binding(5) var<storage, read_write> live: atomic<u32>;
+@group(0) @binding(8) var<storage, read> ids: array<u32>;
+@group(0) @binding(9) var<storage, read_write> next_agents: array<AgentState>;
+@group(0) @binding(10) var<storage, read_write> next_ids: array<u32>;
+@group(0) @binding(11) var<storage, read_write> finals: array<AgentState>;
 
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
-    // Dispatches wider than the per-dimension limit are laid out in rows.
-    let i = gid.x + gid.y * params.row_width;
-    if i >= params.count {
-        return;
-    }
-    var s = agents[i];
-    if s.outcome != OUTCOME_LIVE {
-        return;
-    }
+var<workgroup> group_live: atomic<u32>;
+var<workgroup> group_base: u32;
+
+// Up to `params.steps` steps of one agent.
+fn advance_agent(start: AgentState) -> AgentState {
+    var s = start;
     let w = worlds[s.world];
     let job = jobs[s.job];
     var stall = StallState(s.anchor, s.quiet_windows);
@@ -61,8 +65,33 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     s.anchor = stall.anchor;
     s.quiet_windows = stall.quiet_windows;
-    agents[i] = s;
-    if s.outcome == OUTCOME_LIVE {
-        atomicAdd(&live, 1u);
+    return s;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn advance(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    // Dispatches wider than the per-dimension limit are laid out in rows. No early return:
+    // the barriers below need every invocation of the workgroup.
+    let i = gid.x + gid.y * params.row_width;
+    var s: AgentState;
+    var moving = false;
+    var place = 0u;
+    if i < params.count {
+        s = advance_agent(agents[i]);
+        moving = s.outcome == OUTCOME_LIVE;
+        if moving {
+            place = atomicAdd(&group_live, 1u);
+        } else {
+            finals[ids[i]] = s;
+        }
+    }
+    workgroupBarrier();
+    if lid == 0u {
+        group_base = atomicAdd(&live, atomicLoad(&group_live));
+    }
+    let base = workgroupUniformLoad(&group_base);
+    if moving {
+        next_agents[base + place] = s;
+        next_ids[base + place] = ids[i];
     }
 }

@@ -42,8 +42,3 @@ struct AgentState {
 fn mat_vec(m: Sym, v: Vec) -> Vec {
     return Vec(m.xx * v.x + m.xy * v.y, m.xy * v.x + m.yy * v.y);
 }
-
-// Known equilibrium i to stop at (stop_points, padded to vec4, relative to the target).
-fn stop_point(i: u32) -> Vec {
-    return stop_points[i].xy;
-}

@@ -47,8 +47,3 @@ struct AgentState {
 fn mat_vec(m: Sym, v: Vec) -> Vec {
     return Vec(dot(m.r0, v), dot(m.r1, v), dot(m.r2, v));
 }
-
-// Known equilibrium i to stop at (stop_points, padded to vec4, relative to the target).
-fn stop_point(i: u32) -> Vec {
-    return stop_points[i].xyz;
-}

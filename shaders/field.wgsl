@@ -261,7 +261,7 @@ fn outcome_at(x: Vec, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
 fn at_known_equilibrium(x: Vec, job: u32, tol: Tolerance) -> bool {
     let range = stop_ranges[job];
     for (var i = 0u; i < range.count; i++) {
-        let d = (x - stop_point(range.start + i)) * tol.scale;
+        let d = (x - stop_points[range.start + i]) * tol.scale;
         if dot(d, d) < tol.scaled_sq {
             return true;
         }

@@ -7,4 +7,4 @@
 @group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
 @group(0) @binding(3) var<storage, read> jobs: array<Job>;
 @group(0) @binding(6) var<storage, read> stop_ranges: array<StopRange>;
-@group(0) @binding(7) var<storage, read> stop_points: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> stop_points: array<Vec>;

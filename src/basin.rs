@@ -101,10 +101,6 @@ impl Grid {
     }
 }
 
-/// Pixels per call of the backend: large enough to fill a GPU, small enough for steady
-/// progress reports and bounded memory per call.
-pub(crate) const BLOCK: usize = 1 << 18;
-
 /// End points of stalled agents closer than this many step sizes belong to one attractor:
 /// a trapped agent oscillates within a few steps of its minimum.
 const CLUSTER_RADIUS_ETAS: f64 = 25.0;
@@ -207,7 +203,8 @@ pub(crate) fn one_job_batch(
     }
 }
 
-/// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of `BLOCK`;
+/// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of the backend's
+/// `batch_len`;
 /// `progress(done)` after each block. A pixel's result depends on its centre alone, so a
 /// band of rows run on its own gives the same numbers as the whole grid (tiles rely on it).
 pub(crate) fn run_pixels(
@@ -226,8 +223,9 @@ pub(crate) fn run_pixels(
         obstacle: Vec::with_capacity(n),
         finals: Vec::with_capacity(n * dim),
     };
-    for first in pixels.clone().step_by(BLOCK) {
-        let count = BLOCK.min(pixels.end - first);
+    let block = backend.batch_len();
+    for first in pixels.clone().step_by(block) {
+        let count = block.min(pixels.end - first);
         let agents =
             (first..first + count).map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
         let batch = one_job_batch(scene, Job { field, flow }, stops, agents)?;

@@ -26,7 +26,7 @@
 
 use std::borrow::Cow;
 
-use crate::basin::{BLOCK, BasinMap, Grid, one_job_batch};
+use crate::basin::{BasinMap, Grid, one_job_batch};
 use crate::engine::{Agent, Backend, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
@@ -136,7 +136,7 @@ impl Sources {
     /// The computed pixel pixel `i` of a grid `w` wide carries the label of.
     fn of(&self, i: usize, w: usize) -> usize {
         let mask = !((1usize << self.0[i]) - 1);
-        (i / w & mask) * w + (i % w & mask)
+        ((i / w) & mask) * w + ((i % w) & mask)
     }
 }
 
@@ -311,7 +311,7 @@ impl<'a> Work<'a> {
     fn run(&mut self, pixels: &[usize]) -> Result<()> {
         let dim = self.map.dim;
         let job = Job { field: self.map.field, flow: self.map.flow };
-        for chunk in pixels.chunks(BLOCK) {
+        for chunk in pixels.chunks(self.backend.batch_len()) {
             let agents = chunk
                 .iter()
                 .map(|&i| Agent { scene: 0, job: 0, start: self.map.grid.pixel_centre(i) })

@@ -21,6 +21,14 @@ pub enum Dimension {
 impl Dimension {
     pub const ALL: [Dimension; 2] = [Dimension::Two, Dimension::Three];
 
+    /// The f32s an element of an `array<Vec>` takes: a vec3 is aligned to 16 bytes.
+    pub fn point_stride(self) -> usize {
+        match self {
+            Dimension::Two => 2,
+            Dimension::Three => 4,
+        }
+    }
+
     fn source(self) -> &'static str {
         match self {
             Dimension::Two => DIM2,

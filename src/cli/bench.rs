@@ -157,6 +157,12 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             steps,
             steps as f64 / wall
         );
+        let phases = b.phases();
+        if !phases.is_empty() {
+            let parts: Vec<String> =
+                phases.iter().map(|(name, t)| format!("{name} {:.3} s", t.as_secs_f64())).collect();
+            println!("  phases: {}", parts.join(", "));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

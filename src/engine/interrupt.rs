@@ -41,11 +41,11 @@ impl Backend for Interruptible<'_> {
             self.check()?;
             return self.inner.run(batch);
         }
-        let mut out = Vec::with_capacity(batch.agents().len());
-        for agents in batch.agents().chunks(self.chunk) {
+        let n = batch.agents().len();
+        let mut out = Vec::with_capacity(n);
+        for first in (0..n).step_by(self.chunk) {
             self.check()?;
-            let part = Batch::new(batch.scenes().to_vec(), batch.jobs().to_vec(), agents.to_vec())?;
-            out.extend(self.inner.run(&part)?);
+            out.extend(self.inner.run(&batch.part(first..n.min(first + self.chunk)))?);
         }
         Ok(out)
     }
@@ -63,5 +63,13 @@ impl Backend for Interruptible<'_> {
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
         self.check()?;
         self.inner.raster(scene, field, grid)
+    }
+
+    fn batch_len(&self) -> usize {
+        self.inner.batch_len()
+    }
+
+    fn phases(&self) -> Vec<(&'static str, std::time::Duration)> {
+        self.inner.phases()
     }
 }

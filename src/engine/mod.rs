@@ -140,7 +140,21 @@ impl Batch {
     pub fn stops(&self, job: u32) -> &[[f64; 3]] {
         &self.stops[job as usize]
     }
+
+    /// The agents `range` of this batch, with its worlds, jobs and equilibria to stop at.
+    pub fn part(&self, range: std::ops::Range<usize>) -> Batch {
+        Batch {
+            dim: self.dim,
+            scenes: self.scenes.clone(),
+            jobs: self.jobs.clone(),
+            agents: self.agents[range].to_vec(),
+            stops: self.stops.clone(),
+        }
+    }
 }
+
+/// Agents per call of a backend that names no other size (`Backend::batch_len`).
+pub const BATCH_LEN: usize = 1 << 18;
 
 /// Something that runs a batch to the end (every agent to its outcome) and samples fields.
 pub trait Backend {
@@ -159,4 +173,14 @@ pub trait Backend {
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>>;
     /// The field at every pixel centre of `grid`, row-major.
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>>;
+    /// How many agents a caller that splits a large job (a basin map) should hand one `run`:
+    /// enough to keep the backend busy, few enough for steady progress reports.
+    fn batch_len(&self) -> usize {
+        BATCH_LEN
+    }
+    /// Where the time of every `run` so far went, phase by phase, for a backend that times
+    /// its phases (the GPU's); empty otherwise.
+    fn phases(&self) -> Vec<(&'static str, std::time::Duration)> {
+        Vec::new()
+    }
 }

@@ -119,6 +119,7 @@ fn field_values_agree_with_the_f64_path() {
     let cpu = CpuBackend::default();
     let mut rng = Draws::new(40);
     let mut worst = (0.0f64, 0.0f64);
+    let mut worst_at = String::new();
     for world in random_worlds() {
         let scene = Scene::from_world(&world);
         let points: Vec<[f64; 3]> = (0..10_000).map(|_| to3(&free_point(&world, &mut rng, 0.0))).collect();
@@ -128,13 +129,20 @@ fn field_values_agree_with_the_f64_path() {
             for (w, g) in want.iter().zip(&got) {
                 assert!(w.free && g.free);
                 let dir: f64 = (0..3).map(|d| (w.direction[d] - g.direction[d]).powi(2)).sum::<f64>().sqrt();
-                let norm = (w.log_norm - g.log_norm).abs();
+                // log|g| holds k log beta_i terms: f32 rounding of beta_i enters times k.
+                let norm = (w.log_norm - g.log_norm).abs() / field.k.max(1.0);
+                if norm > worst.1 {
+                    worst_at = format!("{} k {} log|g| {}", field.kind.name(), field.k, w.log_norm);
+                }
                 worst = (worst.0.max(dir), worst.1.max(norm));
             }
         }
     }
-    eprintln!("worst direction error {:e}, worst log|g| error {:e}", worst.0, worst.1);
-    assert!(worst.0 < 1e-4 && worst.1 < 1e-4, "{worst:?}");
+    eprintln!(
+        "worst direction error {:e}, worst log|g| error per unit of k {:e} ({worst_at})",
+        worst.0, worst.1
+    );
+    assert!(worst.0 < 1e-4 && worst.1 < 2e-5, "{worst:?}");
 }
 
 #[test]

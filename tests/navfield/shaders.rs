@@ -156,3 +156,27 @@ fn shader_constants_have_one_source() {
         prelude.contains(&format!("const EXPONENT_CLAMP: i32 = {}i;", navfield::consts::EXPONENT_CLAMP_F32))
     );
 }
+
+/// The GPU backend builds its modules without naga's forced loop bounding, which is sound
+/// only when no loop can run forever: every loop must count a `u32` up by one to a bound.
+#[test]
+fn every_shader_loop_counts_up_to_a_bound() {
+    let mut loops = 0;
+    for source in [FIELD, DIM2, DIM3, SCENE, ADVANCE, RASTER] {
+        for line in source.lines().map(str::trim_start).filter(|l| !l.starts_with("//")) {
+            let words: Vec<&str> = line.split(|c: char| !(c.is_alphanumeric() || c == '_')).collect();
+            assert!(!words.contains(&"loop") && !words.contains(&"while"), "an uncounted loop: {line}");
+            if let Some(rest) = line.strip_prefix("for (") {
+                let var = rest.strip_prefix("var ").and_then(|r| r.split(' ').next()).unwrap_or("");
+                assert!(
+                    !var.is_empty()
+                        && rest.starts_with(&format!("var {var} = 0u; {var} < "))
+                        && rest.contains(&format!("; {var}++) {{")),
+                    "a loop that does not count up to a bound: {line}"
+                );
+                loops += 1;
+            }
+        }
+    }
+    assert!(loops >= 5, "only {loops} loops found");
+}

@@ -190,6 +190,16 @@ impl GpuContext {
         self.buffer_with(label, bytes, usage)
     }
 
+    /// A zeroed storage buffer of `size` bytes, for a shader to write.
+    pub fn storage_empty(&self, label: &str, size: u64) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
     /// A buffer holding `bytes`, written through the queue rather than mapped at creation:
     /// wgpu panics when it cannot map a new buffer (on a lost device), while a failed write
     /// is reported as a device error, which `check` turns into `Error::Gpu`.

@@ -6,6 +6,7 @@
 mod context;
 pub mod layout;
 
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use bytemuck::{Pod, Zeroable};
@@ -26,8 +27,8 @@ use layout::{AgentRecord, Dim2, Dim3, Records};
 const DISPATCH_TARGET: Duration = Duration::from_millis(20);
 const MIN_STEPS_PER_DISPATCH: u32 = 1;
 const MAX_STEPS_PER_DISPATCH: u32 = 16_384;
-/// Below this many live agents compaction is not worth a read-back.
-const MIN_COMPACT: usize = 4_096;
+/// Agents per `run` for basin maps (`Backend::batch_len`).
+const GPU_BATCH_LEN: usize = 1 << 22;
 
 pub struct GpuBackend {
     ctx: GpuContext,
@@ -38,15 +39,55 @@ pub struct GpuBackend {
     sample: wgpu::ComputePipeline,
     /// Agents per tile; `None` fills one storage binding.
     pub max_tile: Option<usize>,
+    /// Where the time of `run` went, summed over every call (`Backend::phases`).
+    phases: Mutex<Phases>,
 }
 
-/// One tile's agent states, live counter, parameters and bindings.
+/// The phases of `GpuBackend::run`, timed on the host. `upload` creates the buffers and
+/// queues their contents, which travel with the first dispatch; `dispatch` is the kernel
+/// with the wait for its 4-byte live count; `readback` the final states; `host` building
+/// the initial states and converting the results.
+#[derive(Clone, Copy, Debug, Default)]
+struct Phases {
+    upload: Duration,
+    dispatch: Duration,
+    readback: Duration,
+    host: Duration,
+}
+
+impl GpuBackend {
+    /// Runs `f`, adding its time to the phase `pick` chooses.
+    fn timed<T>(&self, pick: fn(&mut Phases) -> &mut Duration, f: impl FnOnce() -> T) -> T {
+        let started = Instant::now();
+        let out = f();
+        let took = started.elapsed();
+        // A poisoned lock only loses a timing.
+        if let Ok(mut p) = self.phases.lock() {
+            *pick(&mut p) += took;
+        }
+        out
+    }
+}
+
+/// One tile of agents on the GPU. `shaders/advance.wgsl` reads the moving agents from one
+/// set of buffers and writes those still moving, packed, with their tile indices, to the
+/// other; an agent that ends writes its final state to `finals` at its tile index. So
+/// compaction costs no transfer, and only the live count crosses to the host per dispatch.
 struct Tile<'a> {
     pipeline: &'a wgpu::ComputePipeline,
-    agents: wgpu::Buffer,
+    /// Two sets of agent states and their tile indices.
+    agents: [wgpu::Buffer; 2],
+    ids: [wgpu::Buffer; 2],
+    /// Each agent's final state, by tile index; the initial (live) state until it ends.
+    finals: wgpu::Buffer,
     live: wgpu::Buffer,
     params: wgpu::Buffer,
-    group: wgpu::BindGroup,
+    /// `groups[c]` reads set `c` and writes set `1 - c`.
+    groups: [wgpu::BindGroup; 2],
+    /// The set that holds the moving agents, and how many they are.
+    current: usize,
+    active: usize,
+    len: usize,
 }
 
 /// Each job's known equilibria to stop at (`Batch::stops`), uploaded once, relative to the
@@ -83,10 +124,17 @@ impl SceneBuffers {
 }
 
 fn pipeline(ctx: &GpuContext, source: &str, entry: &str) -> wgpu::ComputePipeline {
-    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(entry),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
+    let desc =
+        wgpu::ShaderModuleDescriptor { label: Some(entry), source: wgpu::ShaderSource::Wgsl(source.into()) };
+    // Every loop in shaders/ counts up to a bound read from data (steps, obstacles, stop
+    // points; tests/navfield/shaders.rs checks their form), so none runs forever, and the
+    // forced loop bounding would only add a 64-bit counter to every iteration of the hot
+    // loops. Bounds checks stay on.
+    let checks =
+        wgpu::ShaderRuntimeChecks { force_loop_bounding: false, ..wgpu::ShaderRuntimeChecks::checked() };
+    // SAFETY: the one requirement of `force_loop_bounding: false` is that no loop is
+    // infinite, which holds as above; wgpu still validates the module.
+    let module = unsafe { ctx.device.create_shader_module_trusted(desc, checks) };
     ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(entry),
         layout: None,
@@ -191,7 +239,7 @@ impl GpuBackend {
         let raster = pipeline(&ctx, &raster_src, "raster");
         let sample = pipeline(&ctx, &raster_src, "sample");
         ctx.wait()?;
-        Ok(GpuBackend { ctx, advance3, advance2, raster, sample, max_tile: None })
+        Ok(GpuBackend { ctx, advance3, advance2, raster, sample, max_tile: None, phases: Mutex::default() })
     }
 
     pub fn context(&self) -> &GpuContext {
@@ -214,24 +262,27 @@ impl GpuBackend {
             world_of[a.job as usize].get_or_insert(a.scene);
         }
         let mut ranges = Vec::with_capacity(jobs.len());
-        let mut points: Vec<[f32; 4]> = Vec::new();
+        // `array<Vec>` of the module's dimension (shaders/scene.wgsl).
+        let stride = R::DIMENSION.point_stride();
+        let mut points: Vec<f32> = Vec::new();
         for j in 0..jobs.len() as u32 {
             let stops = batch.stops(j);
-            ranges.push(layout::StopRange { start: points.len() as u32, count: stops.len() as u32 });
+            ranges
+                .push(layout::StopRange { start: (points.len() / stride) as u32, count: stops.len() as u32 });
             let target = world_of[j as usize].map_or([0.0; 3], |w| buffers.targets[w as usize]);
-            points.extend(stops.iter().map(|p| {
+            for p in stops {
                 let r = layout::relative(p, &target);
-                [r[0] as f32, r[1] as f32, r[2] as f32, 0.0]
-            }));
+                points.extend((0..stride).map(|d| r.get(d).map_or(0.0, |&v| v as f32)));
+            }
         }
-        if points.len() > self.ctx.max_binding_elems(size_of::<[f32; 4]>()) {
+        if points.len() / stride > self.ctx.max_binding_elems(stride * size_of::<f32>()) {
             return Err(Error::Input(format!(
                 "{} equilibria to stop at exceed one GPU storage binding",
-                points.len()
+                points.len() / stride
             )));
         }
         if points.is_empty() {
-            points.push([0.0; 4]);
+            points.resize(stride, 0.0);
         }
         let stops = StopBuffers {
             ranges: self.ctx.storage_buffer("stop ranges", bytemuck::cast_slice(&ranges)),
@@ -284,7 +335,7 @@ impl GpuBackend {
         }
     }
 
-    /// The buffers and bind group that advance one tile of agents.
+    /// The buffers and bind groups that advance one tile of agents.
     fn tile<R: Records>(
         &self,
         (scenes, stops): &(SceneBuffers, StopBuffers),
@@ -292,80 +343,113 @@ impl GpuBackend {
     ) -> Tile<'_> {
         let ctx = &self.ctx;
         let pipeline = self.advance_pipeline::<R>();
-        let agents = ctx.storage_buffer("agents", bytemuck::cast_slice(states));
+        let bytes = std::mem::size_of_val(states) as u64;
+        let ids: Vec<u32> = (0..states.len() as u32).collect();
+        let agents =
+            [ctx.storage_buffer("agents", bytemuck::cast_slice(states)), ctx.storage_empty("agents", bytes)];
+        let ids = [
+            ctx.storage_buffer("agent ids", bytemuck::cast_slice(&ids)),
+            ctx.storage_empty("agent ids", (ids.len() * 4) as u64),
+        ];
+        let finals = ctx.storage_buffer("final states", bytemuck::cast_slice(states));
         let live = ctx.storage_buffer("live", &[0u8; 4]);
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
-        let own = [(4, &agents), (5, &live), (6, &stops.ranges), (7, &stops.points)];
-        let group = scenes.bind(ctx, pipeline, &params, &own);
-        Tile { pipeline, agents, live, params, group }
+        let group = |c: usize| {
+            let own = [
+                (4, &agents[c]),
+                (5, &live),
+                (6, &stops.ranges),
+                (7, &stops.points),
+                (8, &ids[c]),
+                (9, &agents[1 - c]),
+                (10, &ids[1 - c]),
+                (11, &finals),
+            ];
+            scenes.bind(ctx, pipeline, &params, &own)
+        };
+        let groups = [group(0), group(1)];
+        Tile {
+            pipeline,
+            agents,
+            ids,
+            finals,
+            live,
+            params,
+            groups,
+            current: 0,
+            active: states.len(),
+            len: states.len(),
+        }
     }
 
-    /// One dispatch of up to `steps` steps for the first `active` agents; returns how many
-    /// are still live.
-    fn advance_once(&self, tile: &Tile, active: usize, steps: u32) -> Result<usize> {
+    /// One dispatch of up to `steps` steps for the moving agents; returns how many are
+    /// still moving, packed into the other set of buffers.
+    fn advance_once(&self, tile: &mut Tile, steps: u32) -> Result<usize> {
         let ctx = &self.ctx;
-        let (gx, gy, row_width) = ctx.dispatch_size(active);
-        let p = layout::AdvanceParams { count: active as u32, steps, row_width, _pad0: 0 };
+        let (gx, gy, row_width) = ctx.dispatch_size(tile.active);
+        let p = layout::AdvanceParams { count: tile.active as u32, steps, row_width, _pad0: 0 };
         ctx.queue.write_buffer(&tile.params, 0, bytemuck::bytes_of(&p));
         ctx.queue.write_buffer(&tile.live, 0, &[0u8; 4]);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(tile.pipeline);
-            pass.set_bind_group(0, &tile.group, &[]);
+            pass.set_bind_group(0, &tile.groups[tile.current], &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
         let bytes = ctx.submit_and_read(enc, &tile.live, 4)?;
-        Ok(u32::from_le_bytes(bytes.try_into().map_err(|_| Error::Gpu("live counter".into()))?) as usize)
+        let live =
+            u32::from_le_bytes(bytes.try_into().map_err(|_| Error::Gpu("live counter".into()))?) as usize;
+        if live > tile.active {
+            return Err(Error::Gpu(format!("{live} agents live after a dispatch of {}", tile.active)));
+        }
+        tile.current = 1 - tile.current;
+        tile.active = live;
+        Ok(live)
     }
 
-    fn read_states<A: Pod>(&self, tile: &Tile, active: usize) -> Result<Vec<A>> {
-        let bytes = self.ctx.read_back(&tile.agents, (active * size_of::<A>()) as u64)?;
+    fn read_states<A: Pod>(&self, buffer: &wgpu::Buffer, count: usize) -> Result<Vec<A>> {
+        let bytes = self.ctx.read_back(buffer, (count * size_of::<A>()) as u64)?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 
-    /// Runs one tile of agents to the end: dispatch, count the live ones, compact when fewer
-    /// than half remain, and adapt K to the measured dispatch time.
+    /// The moving agents' states and their tile indices.
+    fn read_moving<A: Pod>(&self, tile: &Tile) -> Result<Vec<(usize, A)>> {
+        if tile.active == 0 {
+            return Ok(Vec::new());
+        }
+        let states: Vec<A> = self.read_states(&tile.agents[tile.current], tile.active)?;
+        let ids: Vec<u32> = self.read_states(&tile.ids[tile.current], tile.active)?;
+        Ok(ids.into_iter().map(|i| i as usize).zip(states).collect())
+    }
+
+    /// The tile's final states, read back once, when all have ended.
+    fn read_finals<A: Pod + AgentRecord>(&self, tile: &Tile) -> Result<Vec<A>> {
+        let finals: Vec<A> = self.read_states(&tile.finals, tile.len)?;
+        match finals.iter().any(|s| s.outcome() == OUTCOME_LIVE) {
+            true => Err(Error::Gpu("an agent was lost".into())),
+            false => Ok(finals),
+        }
+    }
+
+    /// Runs one tile of agents to the end, adapting K to the measured dispatch time.
     fn run_tile<R: Records>(
         &self,
         scenes: &(SceneBuffers, StopBuffers),
         states: Vec<R::Agent>,
         steps: &mut u32,
     ) -> Result<Vec<AgentResult>> {
-        let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
-        // `slots[j]` is the tile index of the agent in buffer slot j.
-        let mut slots: Vec<usize> = (0..states.len()).collect();
-        let tile = self.tile::<R>(scenes, &states);
-        let mut active = states.len();
-        loop {
+        let mut tile = self.timed(|p| &mut p.upload, || self.tile::<R>(scenes, &states));
+        while tile.active > 0 {
             let started = Instant::now();
-            let count = self.advance_once(&tile, active, *steps)?;
+            self.timed(|p| &mut p.dispatch, || self.advance_once(&mut tile, *steps))?;
             let took = started.elapsed().max(Duration::from_micros(50));
             // Scale K toward the target time, at most doubling per dispatch.
             let scale = (DISPATCH_TARGET.as_secs_f64() / took.as_secs_f64()).min(2.0);
             *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH);
-
-            if count == 0 || (count < active / 2 && active > MIN_COMPACT) {
-                let now: Vec<R::Agent> = self.read_states(&tile, active)?;
-                let mut keep = Vec::with_capacity(count);
-                let mut keep_slots = Vec::with_capacity(count);
-                for (j, s) in now.iter().enumerate() {
-                    if s.outcome() == OUTCOME_LIVE {
-                        keep.push(*s);
-                        keep_slots.push(slots[j]);
-                    } else {
-                        results[slots[j]] = Some(result_of(s, &scenes.0.targets)?);
-                    }
-                }
-                if keep.is_empty() {
-                    break;
-                }
-                self.ctx.queue.write_buffer(&tile.agents, 0, bytemuck::cast_slice(&keep));
-                active = keep.len();
-                slots = keep_slots;
-            }
         }
-        results.into_iter().map(|r| r.ok_or_else(|| Error::Gpu("an agent was lost".into()))).collect()
+        let finals = self.timed(|p| &mut p.readback, || self.read_finals::<R::Agent>(&tile))?;
+        self.timed(|p| &mut p.host, || finals.iter().map(|s| result_of(s, &scenes.0.targets)).collect())
     }
 
     fn run_samples(
@@ -467,14 +551,28 @@ impl GpuBackend {
 
 impl GpuBackend {
     fn run_in<R: Records>(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        let buffers = self.batch_buffers::<R>(batch)?;
+        let buffers = self.timed(|p| &mut p.upload, || self.batch_buffers::<R>(batch))?;
         let tile = self.tile_len(size_of::<R::Agent>());
+        // The agents of one job side by side, so that a subgroup runs one field; the results
+        // go back to the batch's order.
+        let agents = batch.agents();
+        let mut order: Vec<usize> = (0..agents.len()).collect();
+        order.sort_by_key(|&i| agents[i].job);
         let mut steps = 64;
-        let mut out = Vec::with_capacity(batch.agents().len());
-        for chunk in batch.agents().chunks(tile) {
-            out.extend(self.run_tile::<R>(&buffers, initial_states(batch, chunk), &mut steps)?);
+        let mut out: Vec<Option<AgentResult>> = vec![None; agents.len()];
+        for part in order.chunks(tile) {
+            let states = self.timed(
+                |p| &mut p.host,
+                || {
+                    let chunk: Vec<super::Agent> = part.iter().map(|&i| agents[i]).collect();
+                    initial_states(batch, &chunk)
+                },
+            );
+            for (r, &i) in self.run_tile::<R>(&buffers, states, &mut steps)?.into_iter().zip(part) {
+                out[i] = Some(r);
+            }
         }
-        Ok(out)
+        out.into_iter().map(|r| r.ok_or_else(|| Error::Gpu("an agent was lost".into()))).collect()
     }
 
     fn trace_in<R: Records>(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
@@ -485,27 +583,20 @@ impl GpuBackend {
             let states: Vec<R::Agent> = initial_states(batch, chunk);
             let mut paths: Vec<TracedPath> =
                 states.iter().map(|s| vec![(0, position_of(s, &buffers.0.targets))]).collect();
-            let mut results: Vec<Option<AgentResult>> = vec![None; states.len()];
-            let tile = self.tile::<R>(&buffers, &states);
-            loop {
-                let live = self.advance_once(&tile, states.len(), every)?;
-                for (j, s) in self.read_states::<R::Agent>(&tile, states.len())?.iter().enumerate() {
-                    if results[j].is_some() {
-                        continue;
-                    }
+            let mut tile = self.tile::<R>(&buffers, &states);
+            while tile.active > 0 {
+                self.advance_once(&mut tile, every)?;
+                for (j, s) in self.read_moving::<R::Agent>(&tile)? {
                     if paths[j].last().is_none_or(|(t, _)| *t != s.steps()) {
-                        paths[j].push((s.steps(), position_of(s, &buffers.0.targets)));
+                        paths[j].push((s.steps(), position_of(&s, &buffers.0.targets)));
                     }
-                    if s.outcome() != OUTCOME_LIVE {
-                        results[j] = Some(result_of(s, &buffers.0.targets)?);
-                    }
-                }
-                if live == 0 {
-                    break;
                 }
             }
-            for (p, r) in paths.into_iter().zip(results) {
-                out.push((p, r.ok_or_else(|| Error::Gpu("an agent was lost".into()))?));
+            for (mut path, s) in paths.into_iter().zip(self.read_finals::<R::Agent>(&tile)?) {
+                if path.last().is_none_or(|(t, _)| *t != s.steps()) {
+                    path.push((s.steps(), position_of(&s, &buffers.0.targets)));
+                }
+                out.push((path, result_of(&s, &buffers.0.targets)?));
             }
         }
         Ok(out)
@@ -544,5 +635,16 @@ impl Backend for GpuBackend {
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
         grid.check()?;
         self.run_samples(scene, field, grid.len(), Some(grid), &[])
+    }
+
+    /// Basin maps hand the GPU this many agents per call: an H100 holds 135-270 thousand
+    /// resident threads, and a call's slowest agents idle the rest of the card.
+    fn batch_len(&self) -> usize {
+        GPU_BATCH_LEN
+    }
+
+    fn phases(&self) -> Vec<(&'static str, Duration)> {
+        let p = self.phases.lock().map(|p| *p).unwrap_or_default();
+        vec![("upload", p.upload), ("dispatch", p.dispatch), ("readback", p.readback), ("host", p.host)]
     }
 }
