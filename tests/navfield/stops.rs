@@ -126,6 +126,32 @@ fn an_agent_within_tol_of_a_known_point_stalls_at_once_and_only_there() {
     assert!(r[1].steps > 0 && r[1].steps < STALL_WINDOW * STALL_WINDOWS, "{:?}", r[1]);
 }
 
+/// A backend that splits a batch into chunks (the Python package's interruptible runs) hands
+/// every chunk the batch's points to stop at.
+#[test]
+fn a_batch_split_into_chunks_keeps_its_points_to_stop_at() {
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let field = Field::new(FieldKind::Navigation, None, 15.0);
+    let stops = StopPoints::find(&eight, &field).unwrap();
+    let p = stops.points[0];
+    let agents =
+        (0..5).map(|i| Agent { scene: 0, job: 0, start: [p[0] + 0.1 * f64::from(i), p[1], 0.0] }).collect();
+    let batch =
+        Batch::new(vec![Scene::from_world(&eight)], vec![Job { field, flow: FlowParams::default() }], agents)
+            .unwrap()
+            .with_stops(vec![stops.points.clone()])
+            .unwrap();
+    let cpu = CpuBackend::reference();
+    let whole = navfield::Backend::run(&cpu, &batch).unwrap();
+    let chunked =
+        navfield::Backend::run(&navfield::engine::interrupt::Interruptible::new(&cpu, 2, &|| false), &batch)
+            .unwrap();
+    assert_eq!((whole[0].outcome, whole[0].steps), (Outcome::Stalled, 0));
+    for (w, c) in whole.iter().zip(&chunked) {
+        assert_eq!((w.outcome, w.steps, w.position), (c.outcome, c.steps, c.position));
+    }
+}
+
 #[test]
 fn bad_points_to_stop_at_are_refused() {
     let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
