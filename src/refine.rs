@@ -339,16 +339,15 @@ impl<'a> Work<'a> {
         let (w, h) = (self.map.grid.width as usize, self.map.grid.height as usize);
         let (rows, cols) = (h.div_ceil(s), w.div_ceil(s));
         let corner = |bi: usize, bj: usize| bi * s * w + bj * s;
-        let mixed: Vec<bool> = (0..rows * cols).map(|b| edges.mixed(b / cols * s, b % cols * s, s)).collect();
-        let refine: Vec<bool> = (0..rows * cols)
-            .map(|b| {
-                let (bi, bj) = (b / cols, b % cols);
-                let k = self.key(corner(bi, bj));
-                let (i0, i1) = (bi.saturating_sub(margin), (bi + margin).min(rows - 1));
-                let (j0, j1) = (bj.saturating_sub(margin), (bj + margin).min(cols - 1));
-                (i0..=i1).any(|i| (j0..=j1).any(|j| mixed[i * cols + j] || self.key(corner(i, j)) != k))
-            })
-            .collect();
+        // A bit a block: at 8192^2 the finest split has 16.7 million blocks.
+        let mixed = Bits::from_fn(rows * cols, |b| edges.mixed(b / cols * s, b % cols * s, s));
+        let refine = Bits::from_fn(rows * cols, |b| {
+            let (bi, bj) = (b / cols, b % cols);
+            let k = self.key(corner(bi, bj));
+            let (i0, i1) = (bi.saturating_sub(margin), (bi + margin).min(rows - 1));
+            let (j0, j1) = (bj.saturating_sub(margin), (bj + margin).min(cols - 1));
+            (i0..=i1).any(|i| (j0..=j1).any(|j| mixed.get(i * cols + j) || self.key(corner(i, j)) != k))
+        });
         let half = s / 2;
         let level = s.trailing_zeros() as u8;
         let mut todo = Vec::new();
@@ -361,7 +360,7 @@ impl<'a> Work<'a> {
                     continue;
                 }
                 let i = rr * w + cc;
-                if refine[b] {
+                if refine.get(b) {
                     // An inherited corner is run too: its block now lies on a boundary.
                     if !self.computed(i) {
                         todo.push(i);
@@ -447,6 +446,22 @@ impl<'a> Work<'a> {
         }
         map.refinement = Some(Refinement { params, levels, audit, width, sources });
         Ok(map)
+    }
+}
+
+/// A set of indices below `n`, one bit each.
+struct Bits(Vec<u64>);
+
+impl Bits {
+    /// The indices below `n` where `f` holds.
+    fn from_fn(n: usize, f: impl Fn(usize) -> bool) -> Bits {
+        let word =
+            |w: usize| (0..64).filter(|b| w * 64 + b < n && f(w * 64 + b)).fold(0u64, |acc, b| acc | 1 << b);
+        Bits((0..n.div_ceil(64)).map(word).collect())
+    }
+
+    fn get(&self, i: usize) -> bool {
+        (self.0[i / 64] >> (i % 64)) & 1 == 1
     }
 }
 

@@ -153,8 +153,10 @@ impl Batch {
     }
 }
 
-/// Agents per call of a backend that names no other size (`Backend::batch_len`).
-pub const BATCH_LEN: usize = 1 << 18;
+/// Agents per call of a backend that names no other size (`Backend::batch_len`): plenty
+/// for the CPU's threads, and a call's agents and results (about 5 MB) add little to an
+/// 8192^2 map's peak memory (BENCHMARKS.md).
+pub const BATCH_LEN: usize = 1 << 16;
 
 /// Something that runs a batch to the end (every agent to its outcome) and samples fields.
 pub trait Backend {

@@ -7,10 +7,12 @@
 use ab_glyph::{Font, FontRef, ScaleFont};
 use image::{Rgb, RgbImage};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
+use rayon::prelude::*;
 
 use super::colormap::{BACKGROUND, EDGE, OBSTACLE};
 use super::svg::Svg;
 use crate::basin::Grid;
+use crate::field::{Scene, beta_i, beta0};
 use crate::geometry::Ellipsoid;
 use crate::world::World;
 
@@ -79,6 +81,17 @@ pub fn plane_section(e: &Ellipsoid, grid: &Grid, dim: usize) -> Option<PlaneElli
     (level > 0.0 && level.is_finite()).then(|| PlaneEllipse { centre, shape: n / level })
 }
 
+/// The region `x` lies in.
+fn region_at<const N: usize>(x: &[f64; N], scene: &Scene) -> Region {
+    if beta0(x, scene) <= 0.0 {
+        Region::Outside
+    } else if let Some(o) = scene.obstacles.iter().position(|o| beta_i(x, o) <= 0.0) {
+        Region::Obstacle(o as u16)
+    } else {
+        Region::Free
+    }
+}
+
 pub struct Canvas {
     /// The map's raster, `grid.width x grid.height`.
     pub img: RgbImage,
@@ -93,16 +106,16 @@ pub struct Canvas {
 impl Canvas {
     /// A `grid.width x grid.height` map of `world`, white until painted.
     pub fn new(world: &World, grid: &Grid) -> Canvas {
+        // The flow's own f64 barriers decide, in parallel: an 8192^2 map has 67 million
+        // pixel centres.
+        let scene = Scene::from_world(world);
         let regions = (0..grid.len())
+            .into_par_iter()
             .map(|i| {
                 let p = grid.pixel_centre(i);
-                let x = DVector::from_column_slice(&p[..world.dim]);
-                if world.beta0(&x) <= 0.0 {
-                    Region::Outside
-                } else if let Some(o) = world.obstacles.iter().position(|o| o.beta(&x) <= 0.0) {
-                    Region::Obstacle(o as u16)
-                } else {
-                    Region::Free
+                match world.dim {
+                    2 => region_at(&[p[0], p[1]], &scene),
+                    _ => region_at(&p, &scene),
                 }
             })
             .collect();
