@@ -214,6 +214,22 @@ impl BasinMap {
         BasinMap::refine_with(world, (field, flow), grid, params, None, backend, progress)
     }
 
+    /// An exact map (`refine` None) or a refined one, stopping at `stops` where given: what
+    /// `basin`, `demo` and the Python package's `basin` run.
+    pub fn exact_or_refined(
+        world: &World,
+        (field, flow, stops): (Field, FlowParams, Option<StopPoints>),
+        grid: Grid,
+        refine: Option<&RefineParams>,
+        backend: &dyn Backend,
+        progress: &dyn Fn(usize),
+    ) -> Result<BasinMap> {
+        match refine {
+            None => BasinMap::compute_with(world, field, flow, grid, stops, backend, progress),
+            Some(p) => BasinMap::refine_with(world, (field, flow), grid, p, stops, backend, progress),
+        }
+    }
+
     /// `refine`, every agent (of every level, the audit and the attractors' probes) stopping
     /// at `stops` where given, as `compute_with`.
     pub fn refine_with(
@@ -238,6 +254,9 @@ impl BasinMap {
             (0..h).step_by(s).flat_map(|r| (0..w).step_by(s).map(move |c| r * w + c)).collect();
         work.run(&coarse)?;
         let mut levels = vec![Level { spacing: s as u32, computed: coarse.len() }];
+        // Every list and mask goes as soon as it is done with: an 8192^2 map's peak memory
+        // is its arrays, at the end of the audit, and these would add 8 MB each.
+        drop(coarse);
         progress(known_at(s));
         let edges = EdgeCounts::new(&work.scene, &grid, work.map.dim);
         while s > 1 {
@@ -247,6 +266,7 @@ impl BasinMap {
             levels.push(Level { spacing: s as u32, computed: todo.len() });
             progress(known_at(s));
         }
+        drop(edges);
         let audit = work.audit(params)?;
         let mut map = work.finish(*params, levels, audit)?;
         map.wall_seconds = started.elapsed().as_secs_f64() + map.search_seconds();
@@ -378,10 +398,21 @@ impl<'a> Work<'a> {
     /// pixel within one coarse spacing, and so on until no new disagreement turns up.
     fn audit(&mut self, params: &RefineParams) -> Result<Audit> {
         let n = self.sources.0.len();
-        let sample: Vec<usize> = (0..n)
-            .filter(|&i| !self.computed(i) && chosen(params.audit_seed, i, params.audit_share))
-            .collect();
-        let mut wrong = self.run_checked(&sample)?;
+        // The sample runs a batch at a time as it is drawn, never listed whole: running a
+        // pixel changes no other pixel's source, so this is the same as one list.
+        let batch = self.backend.batch_len();
+        let (mut sample, mut wrong) = (0, Vec::new());
+        let mut part = Vec::with_capacity(batch);
+        for i in 0..n {
+            if !self.computed(i) && chosen(params.audit_seed, i, params.audit_share) {
+                part.push(i);
+            }
+            if part.len() == batch || (i + 1 == n && !part.is_empty()) {
+                sample += part.len();
+                wrong.extend(self.run_checked(&part)?);
+                part.clear();
+            }
+        }
         let mismatches = wrong.len();
         let (mut around, mut corrected) = (0, 0);
         let (w, h) = (self.map.grid.width as usize, self.map.grid.height as usize);
@@ -406,7 +437,7 @@ impl<'a> Work<'a> {
             wrong = self.run_checked(&todo)?;
             corrected += wrong.len();
         }
-        Ok(Audit { sample: sample.len(), mismatches, around, corrected })
+        Ok(Audit { sample, mismatches, around, corrected })
     }
 
     /// Runs inherited pixels; returns those whose label was not the one inherited.

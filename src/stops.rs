@@ -28,6 +28,18 @@ pub struct StopPoints {
 }
 
 impl StopPoints {
+    /// The points a map of `field` in `world` stops at: where `stop` says so, and where it
+    /// leaves it open (`None`), for a refined map only, as `basin --refine` does (the
+    /// measured default: BENCHMARKS.md, "Termination at known equilibria").
+    pub fn where_asked(
+        world: &World,
+        field: &Field,
+        stop: Option<bool>,
+        refine: bool,
+    ) -> Result<Option<StopPoints>> {
+        stop.unwrap_or(refine).then(|| StopPoints::find(world, field)).transpose()
+    }
+
     /// The stable spurious equilibria of `field` in `world`, as `navfield equilibria` finds
     /// them (its default seeds), in its order: by distance to the target.
     pub fn find(world: &World, field: &Field) -> Result<StopPoints> {

@@ -120,13 +120,15 @@ def basin(
     box: Optional[Tuple[float, float, float, float]] = None,
     slice: Optional[str] = None,
     refine: bool = False,
+    stop_at_equilibria: Optional[bool] = None,
     backend: Optional[BackendName] = None,
     progress: Progress = None,
 ) -> BasinMap:
     """The basin map ``navfield basin`` computes with the same flags: res N or (W, H)
     (default 256), box (umin, umax, vmin, vmax), slice e.g. "xz@0,0,0" for 3-D worlds.
     Unset flow keywords come from the world's [run] table, else the defaults (corrected
-    field, eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall detection on)."""
+    field, eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall detection on). refine is
+    --refine; stop_at_equilibria is --stop-at-equilibria (default: on with refine only)."""
 
 def simulate(
     world: World,

@@ -10,6 +10,7 @@ use navfield::refine::RefineParams;
 use navfield::render::basin::basin_picture;
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
+use navfield::stops::StopPoints;
 use navfield::view::view_grid;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -173,6 +174,8 @@ fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
 /// ``max_steps``, ``tol`` and ``stall`` default to the world's ``[run]`` table, else to the
 /// command's defaults (the corrected field; eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta,
 /// stall detection on). ``refine=True`` is ``--refine`` with its default spacing and margin.
+/// ``stop_at_equilibria`` is ``--stop-at-equilibria``: stop an agent as stalled once it is
+/// within tol of a stable spurious equilibrium located first (default: with ``refine`` only).
 /// ``backend``: "auto", "cpu" or "gpu" (default: ``NAVFIELD_BACKEND``, else auto).
 /// ``progress``: True for a tqdm bar, or ``progress(done, total)`` in pixels.
 ///
@@ -181,7 +184,7 @@ fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
 #[pyfunction]
 #[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
     max_steps = None, tol = None, stall = None, res = None, r#box = None, slice = None, refine = false,
-    backend = None, progress = None))]
+    stop_at_equilibria = None, backend = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn basin(
     py: Python<'_>,
@@ -198,6 +201,7 @@ pub fn basin(
     r#box: Option<[f64; 4]>,
     slice: Option<String>,
     refine: bool,
+    stop_at_equilibria: Option<bool>,
     backend: Option<String>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<BasinMap> {
@@ -211,10 +215,9 @@ pub fn basin(
     let (map, naming) = run(py, On::Backend(choice), progress, "basin", |backend, report| {
         let total = grid.len();
         let progress = |done: usize| report(done, total);
-        let mut map = match &refine {
-            None => CoreMap::compute(w, field, flow, grid, backend, &progress)?,
-            Some(p) => CoreMap::refine(w, field, flow, grid, p, backend, &progress)?,
-        };
+        let stops = StopPoints::where_asked(w, &field, stop_at_equilibria, refine.is_some())?;
+        let mut map =
+            CoreMap::exact_or_refined(w, (field, flow, stops), grid, refine.as_ref(), backend, &progress)?;
         let naming = name_attractors(w, &mut map)?;
         let record = naming.record(&map);
         Ok((map, record))

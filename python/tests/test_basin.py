@@ -46,6 +46,10 @@ def png_pixels(path):
          dict(field="corrected", k=4, res=(48, 32), box=(-12, 12, -12, 4))),
         ("flat.toml", ["--field", "navigation", "--k", "6", "--res", "64", "--refine"],
          dict(field="navigation", k=6, res=64, refine=True)),
+        ("flat.toml", ["--field", "navigation", "--k", "6", "--res", "64", "--refine", "--stop-at-equilibria", "off"],
+         dict(field="navigation", k=6, res=64, refine=True, stop_at_equilibria=False)),
+        ("eight.toml", ["--field", "navigation", "--k", "15", "--res", "48", "--stop-at-equilibria"],
+         dict(field="navigation", k=15, res=48, stop_at_equilibria=True)),
     ],
 )
 def test_basin_equals_the_command_lines_arrays(tmp_path, world, flags, kwargs):

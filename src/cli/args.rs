@@ -2,7 +2,6 @@
 //! world's `[run]` table: a flag wins over the table, the table over the built-in default.
 
 use clap::{Args, ValueEnum};
-use navfield::basin::{BasinMap, Grid};
 use navfield::refine::RefineParams;
 use navfield::stops::StopPoints;
 use navfield::world::RunSpec;
@@ -110,29 +109,15 @@ impl RefineArgs {
         Ok(Some(p))
     }
 
-    /// Whether agents stop at the known equilibria: as asked, else with `--refine` only.
-    pub fn stop_at_equilibria(&self) -> bool {
-        self.stop_at_equilibria.map_or(self.refine, |o| matches!(o, OnOff::On))
-    }
-
-    /// The known equilibria of `field` in `world` to stop at, where asked for.
+    /// The known equilibria of `field` in `world` to stop at, where asked for (by default
+    /// with `--refine` only: `StopPoints::where_asked`).
     pub fn stops(&self, world: &World, field: &Field) -> Result<Option<StopPoints>> {
-        self.stop_at_equilibria().then(|| StopPoints::find(world, field)).transpose()
-    }
-}
-
-/// An exact basin map, or a refined one, stopping at `stops` where given.
-pub fn basin_map(
-    world: &World,
-    (field, flow, stops): (Field, FlowParams, Option<StopPoints>),
-    grid: Grid,
-    refine: Option<&RefineParams>,
-    backend: &dyn Backend,
-    progress: &dyn Fn(usize),
-) -> Result<BasinMap> {
-    match refine {
-        None => BasinMap::compute_with(world, field, flow, grid, stops, backend, progress),
-        Some(p) => BasinMap::refine_with(world, (field, flow), grid, p, stops, backend, progress),
+        StopPoints::where_asked(
+            world,
+            field,
+            self.stop_at_equilibria.map(|o| matches!(o, OnOff::On)),
+            self.refine,
+        )
     }
 }
 

@@ -14,7 +14,7 @@ use navfield::render::picture_title;
 use navfield::tiles::{BasinTile, Tile, tile_files};
 use navfield::{Error, World};
 
-use super::args::{BackendArgs, FlowArgs, RefineArgs, basin_map, command_line};
+use super::args::{BackendArgs, FlowArgs, RefineArgs, command_line};
 use super::view::{ViewArgs, progress};
 
 /// Compute a basin-of-attraction map: the flow from every pixel centre of a grid, each pixel
@@ -190,9 +190,10 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let bar = progress(args.view.quiet, grid.len(), "basin");
-    let mut map = basin_map(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|done| {
-        bar.set_position(done as u64)
-    })?;
+    let mut map =
+        BasinMap::exact_or_refined(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|done| {
+            bar.set_position(done as u64)
+        })?;
     bar.finish_and_clear();
     let positions = name_by_equilibria(&world, &mut map)?;
     let record = |output: &str| record(output).with("attractor_positions", positions.clone());

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Args;
-use navfield::basin::Grid;
+use navfield::basin::{BasinMap, Grid};
 use navfield::equilibria::name_attractors;
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
@@ -19,7 +19,7 @@ use navfield::render::{compose, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
-use super::args::{BackendArgs, RefineArgs, basin_map, command_line};
+use super::args::{BackendArgs, RefineArgs, command_line};
 use super::basin::print_summary;
 use super::view::progress;
 
@@ -128,9 +128,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let basin_title = picture_title("basins", &field, Some(&flow), &world, &grid);
         let stops = args.refine.stops(&world, &field)?;
         let bar = progress(args.quiet, grid.len(), kind.name());
-        let mut map = basin_map(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|d| {
-            bar.set_position(d as u64)
-        })?;
+        let mut map =
+            BasinMap::exact_or_refined(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|d| {
+                bar.set_position(d as u64)
+            })?;
         let naming = name_attractors(&world, &mut map)?;
         bar.finish_and_clear();
         let samples = backend.raster(&scene, &field, &grid)?;
