@@ -515,6 +515,17 @@ pub fn match_attractors(map: &BasinMap, set: &EquilibriumSet) -> Vec<Option<usiz
         .collect()
 }
 
+/// The `basin_clusters` record of an equilibrium search seeded from a basin map (`None`:
+/// none): each stall cluster with the index in `set.equilibria` of the equilibrium it
+/// matches (`match_attractors`), or null.
+pub fn clusters_record(map: Option<&BasinMap>, matches: &[Option<usize>]) -> Value {
+    map.iter()
+        .flat_map(|m| m.attractors.iter().map(move |a| (m.dim, a)))
+        .zip(matches)
+        .map(|((dim, a), i)| json!({ "id": a.id, "position": &a.position[..dim], "pixels": a.pixels, "equilibrium": i }))
+        .collect()
+}
+
 /// What naming a basin map's attractors by exact equilibria found.
 #[derive(Clone, Debug)]
 pub struct Naming {

@@ -1,7 +1,9 @@
 //! `navfield.simulate`, `navfield.eval`, `navfield.equilibria` and `navfield.continuation`.
 
 use navfield::continuation::{continue_in_k, parse_k_range};
-use navfield::equilibria::{SearchOptions, basin_seed_map, find_equilibria, match_attractors};
+use navfield::equilibria::{
+    SearchOptions, basin_seed_map, clusters_record, find_equilibria, match_attractors,
+};
 use navfield::eval::{columns, evaluate_points};
 use navfield::flow::TracedPath;
 use navfield::{Agent, AgentResult, Batch, Job, Scene};
@@ -160,18 +162,12 @@ pub fn equilibria<'py>(
         }
         let set = find_equilibria(w, &field, &options)?;
         let matches = map.as_ref().map(|m| match_attractors(m, &set)).unwrap_or_default();
-        let clusters: Vec<serde_json::Value> = map
-            .iter()
-            .flat_map(|m| m.attractors.iter().zip(&matches))
-            .map(|(a, i)| {
-                serde_json::json!({ "id": a.id, "position": &a.position[..dim], "pixels": a.pixels, "equilibrium": i })
-            })
-            .collect();
+        let clusters = clusters_record(map.as_ref(), &matches);
         let mut v = set.to_json();
         if let Some(o) = v.as_object_mut() {
             o.insert("grid".into(), options.grid.into());
             o.insert("basin_res".into(), basin_res.into());
-            o.insert("basin_clusters".into(), clusters.into());
+            o.insert("basin_clusters".into(), clusters);
         }
         Ok(v)
     })?;

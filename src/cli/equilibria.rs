@@ -7,7 +7,9 @@ use std::process::ExitCode;
 use clap::Args;
 use navfield::Scene;
 use navfield::World;
-use navfield::equilibria::{SearchOptions, basin_seed_map, find_equilibria, match_attractors};
+use navfield::equilibria::{
+    SearchOptions, basin_seed_map, clusters_record, find_equilibria, match_attractors,
+};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::{Overlays, field_picture};
@@ -110,13 +112,7 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
     let dim = world.dim;
     if let Some(path) = &args.json {
         let source = args.world.display().to_string();
-        let clusters: Vec<serde_json::Value> = map
-            .iter()
-            .flat_map(|m| m.attractors.iter().zip(&matches))
-            .map(|(a, i)| {
-                serde_json::json!({ "id": a.id, "position": &a.position[..dim], "pixels": a.pixels, "equilibrium": i })
-            })
-            .collect();
+        let clusters = clusters_record(map.as_ref(), &matches);
         let record =
             run_record("equilibria", Some(&command_line()), (&world, &source), &field, Some(&flow), backend)
                 .with("grid", options.grid)
