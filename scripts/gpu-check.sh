@@ -13,7 +13,8 @@
 # a discrete GPU (never benchmarking a software adapter by mistake). Then: the GPU tests (with
 # a timeout; a failure does not stop the script), a throughput scan of basin starts from 64^2
 # to 4096^2 for m = 2, 8, 32 and both fields on the GPU and the fast CPU kernel of the same
-# host, GPU-against-CPU agreement of a 1024^2 map's arrays with cmp, and the paper's sweep on
+# host (the GPU in f32 and, where the adapter has it, f64), GPU-against-CPU agreement of a
+# 1024^2 map's arrays with cmp in both precisions, and the paper's sweep on
 # both backends. nvidia-smi is sampled in the background throughout. Everything lands in
 # $OUT/gpu-check (default /tmp/gpu-check), with a summary at the end.
 #
@@ -125,26 +126,34 @@ for field in corrected navigation; do
             for backend in gpu cpu; do
                 # The CPU kernel only at the smaller sizes: the largest would take many minutes.
                 [ "$backend" = cpu ] && [ "$res" -gt 1024 ] && continue
-                timeout 300 "$bin" bench --backend "$backend" --res "$res" --field "$field" --m "$m" \
+                # The GPU in f32 and f64 (a row each; f64 only where the adapter has it).
+                precision=$([ "$backend" = gpu ] && echo "--precision f32,f64")
+                timeout 300 "$bin" bench --backend "$backend" --res "$res" --field "$field" --m "$m" $precision \
                     >> "$out/bench.txt" 2>&1 || echo "bench $backend $res $field m=$m: exit $?" >> "$out/bench.txt"
             done
         done
     done
 done
+# Each row with its job, and each GPU row's phases (the kernel on the GPU's own clock where
+# the adapter has timestamp queries).
 awk '/^job:/ { job = $0 }
-     /^(cpu|gpu)[ ,]/ { n = split(job, j, ", "); print j[1] ", " j[2] " | " $0 }' "$out/bench.txt" | tee "$out/scan.txt"
+     /^(cpu|gpu)[ ,]|^  phases:/ { n = split(job, j, ", "); print j[1] ", " j[2] " | " $0 }' "$out/bench.txt" | tee "$out/scan.txt"
 
-echo "== GPU against CPU, ${agree}^2 map"
-for backend in gpu cpu; do
-    timeout 600 "$bin" basin worlds/eight.toml --field corrected --k 15 --res "$agree" --backend "$backend" \
-        --quiet --out "$out/agree-$backend.png" --npy "$out/agree-$backend" > "$out/agree-$backend.txt" 2>&1
+echo "== GPU (f32 and f64) against CPU, ${agree}^2 map"
+for run in "gpu --precision f32" "gpu --precision f64" "cpu"; do
+    name=$(echo "$run" | awk '{ print $1 ($3 == "" ? "" : "-" $3) }')
+    timeout 600 "$bin" basin worlds/eight.toml --field corrected --k 15 --res "$agree" --backend $run \
+        --quiet --out "$out/agree-$name.png" --npy "$out/agree-$name" > "$out/agree-$name.txt" 2>&1 \
+        || echo "basin --backend $run: exit $?" >> "$out/agree-$name.txt"
 done
-for a in labels attractor steps final; do
-    if cmp -s "$out/agree-gpu.$a.npy" "$out/agree-cpu.$a.npy"; then
-        echo "$a: identical"
-    else
-        echo "$a: differ ($(cmp -l "$out/agree-gpu.$a.npy" "$out/agree-cpu.$a.npy" 2>/dev/null | wc -l) bytes)"
-    fi
+for name in gpu-f32 gpu-f64; do
+    for a in labels attractor steps final; do
+        if cmp -s "$out/agree-$name.$a.npy" "$out/agree-cpu.$a.npy"; then
+            echo "$name $a: identical"
+        else
+            echo "$name $a: differ ($(cmp -l "$out/agree-$name.$a.npy" "$out/agree-cpu.$a.npy" 2>/dev/null | wc -l) bytes)"
+        fi
+    done
 done | tee "$out/agree.txt"
 
 echo "== the paper's sweep on both backends ($trials trials per cell)"

@@ -53,7 +53,7 @@ fn advance_agent(start: AgentState) -> AgentState {
             s.outcome = OUTCOME_STEP_LIMIT;
             break;
         }
-        if job.stall != 0u {
+        if detects_stalls(job) {
             stall = stall_update(stall, s.steps, s.pos, job.eta);
             if stall.quiet_windows >= STALL_WINDOWS {
                 s.outcome = OUTCOME_STALLED;

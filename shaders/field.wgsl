@@ -1,10 +1,12 @@
-// The two navigation fields in f32: pure functions only, mirroring src/field.rs and
+// The two navigation fields in f32 or f64: pure functions only, mirroring src/field.rs and
 // src/flow.rs function for function (same names, same argument order, same factored form,
 // DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, EXPONENT_CLAMP, STALL_*) come from the
 // generated prelude.
 //
-// Written once for both dimensions: the vector type `Vec`, the records `Sym`, `Obstacle`,
-// `World` and `mat_vec` come from dim2.wgsl or dim3.wgsl, as Rust's `N` does.
+// Written once for both dimensions and both precisions: the vector type `Vec`, the records
+// `Sym`, `Obstacle`, `World` and `mat_vec` come from dim2.wgsl or dim3.wgsl, as Rust's `N`
+// does, and the scalar type `Real`, `normalize` and `tolerance` from f32.wgsl or f64.wgsl
+// (src/shaders.rs).
 //
 // Every position is relative to the world's target, x - x* (src/engine/gpu converts in
 // f64), so x* = 0 here: f32 then resolves a step as finely at |x| = 1e4 as near the origin.
@@ -14,10 +16,10 @@
 
 // A field with the flow's parameters.
 struct Job {
-    k: f32,
-    eta: f32,
-    eps: f32,
-    tol: f32,
+    k: Real,
+    eta: Real,
+    eps: Real,
+    tol: Real,
     max_steps: u32,
     kind: u32,
     outer_barrier: u32,
@@ -31,12 +33,12 @@ struct StopRange {
 }
 
 struct Tolerance {
-    scale: f32,
-    scaled_sq: f32,
+    scale: Real,
+    scaled_sq: Real,
 }
 
 struct ScaledProduct {
-    mantissa: f32,
+    mantissa: Real,
     exponent: i32,
 }
 
@@ -45,14 +47,14 @@ struct ScaledProduct {
 struct FactoredField {
     h: Vec,
     inv_p: ScaledProduct,
-    beta0: f32,
+    beta0: Real,
     hit: u32,
 }
 
 struct ObstacleTerms {
     d: Vec,
     half_ad: Vec,
-    beta: f32,
+    beta: Real,
 }
 
 struct StallState {
@@ -60,22 +62,13 @@ struct StallState {
     quiet_windows: u32,
 }
 
-struct FieldSample {
-    direction: Vec,
-    log_norm: f32,
-    log_phi: f32,
-    free: u32,
-    _pad0: u32,
-    _pad1: u32,
-}
-
-fn beta0(x: Vec, w: World) -> f32 {
+fn beta0(x: Vec, w: World) -> Real {
     let d = x - w.center0;
     return w.radius0_sq - dot(d, d);
 }
 
 // With the 1/2 folded into the obstacle's record (dim2.wgsl, dim3.wgsl).
-fn beta_i(x: Vec, ob: Obstacle) -> f32 {
+fn beta_i(x: Vec, ob: Obstacle) -> Real {
     return obstacle_terms(x, ob).beta;
 }
 
@@ -86,33 +79,27 @@ fn obstacle_terms(x: Vec, ob: Obstacle) -> ObstacleTerms {
     return ObstacleTerms(d, half_ad, dot(d, half_ad) - ob.r2);
 }
 
-fn f0(x: Vec, w: World) -> f32 {
+fn f0(x: Vec, w: World) -> Real {
     return dot(x, mat_vec(w.q, x));
 }
 
-// The mantissa's binary exponent moved into `exponent`: mantissa in [1, 2).
-fn normalize(p: ScaledProduct) -> ScaledProduct {
-    let parts = frexp(p.mantissa);
-    return ScaledProduct(2.0 * parts.fract, p.exponent + parts.exp - 1);
-}
-
-fn scaled_mul(p: ScaledProduct, factor: f32) -> ScaledProduct {
+fn scaled_mul(p: ScaledProduct, factor: Real) -> ScaledProduct {
     return normalize(ScaledProduct(p.mantissa * factor, p.exponent));
 }
 
 // 1 / (a b) when a b lies within 2^±PAIR_EXP (then 1/a = b / (a b), 1/b = a / (a b)), else 0:
 // the pair is divided factor by factor.
-fn pair_reciprocal(a: f32, b: f32) -> f32 {
+fn pair_reciprocal(a: Real, b: Real) -> Real {
     let p = a * b;
-    if p >= ldexp(1.0, -PAIR_EXP) && p <= ldexp(1.0, PAIR_EXP) {
+    if p >= ldexp(Real(1.0), -PAIR_EXP) && p <= ldexp(Real(1.0), PAIR_EXP) {
         return 1.0 / p;
     }
     return 0.0;
 }
 
 // eps / P from 1/P = mantissa 2^exponent, the exponent clamped and applied in two halves
-// that are normal f32 exponents.
-fn eps_over_p(eps: f32, inv_p: ScaledProduct) -> f32 {
+// that are normal exponents of Real.
+fn eps_over_p(eps: Real, inv_p: ScaledProduct) -> Real {
     let e = clamp(inv_p.exponent, -EXPONENT_CLAMP, EXPONENT_CLAMP);
     let half = e >> 1u;
     return ldexp(ldexp(eps * inv_p.mantissa, half), e - half);
@@ -121,7 +108,7 @@ fn eps_over_p(eps: f32, inv_p: ScaledProduct) -> f32 {
 // rep with the repulsive term of one obstacle added, q = 1 / beta_i: A_i (x - c_i) q for the
 // navigation field (carried as half of it, doubled once in field_h), (x - c_i) q for the
 // corrected one.
-fn add_repulsion(rep: Vec, t: ObstacleTerms, q: f32, kind: u32) -> Vec {
+fn add_repulsion(rep: Vec, t: ObstacleTerms, q: Real, kind: u32) -> Vec {
     if kind == FIELD_NAVIGATION {
         return rep + t.half_ad * q;
     }
@@ -134,6 +121,7 @@ fn add_repulsion(rep: Vec, t: ObstacleTerms, q: f32, kind: u32) -> Vec {
 // 1/P are meaningless, and the flow stops there before using them.
 fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     let f = f0(x, w);
+    let kind = field_kind(job);
     var inv_p = ScaledProduct(1.0, 0);
     var rep = Vec(0.0);
     var hit = NO_OBSTACLE;
@@ -147,8 +135,8 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
             hit = select(select(NO_OBSTACLE, 2u * n + 1u, b <= 0.0), 2u * n, a <= 0.0);
         }
         let r = pair_reciprocal(a, b);
-        var qa: f32;
-        var qb: f32;
+        var qa: Real;
+        var qb: Real;
         if r != 0.0 {
             inv_p.mantissa = inv_p.mantissa * r;
             qa = b * r;
@@ -161,8 +149,8 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
         if n % PAIR_GROUP == PAIR_GROUP - 1u || n + 1u == count {
             inv_p = normalize(inv_p);
         }
-        rep = add_repulsion(rep, ta, qa, job.kind);
-        rep = add_repulsion(rep, tb, qb, job.kind);
+        rep = add_repulsion(rep, ta, qa, kind);
+        rep = add_repulsion(rep, tb, qb, kind);
     }
     if w.obstacle_count % 2u == 1u {
         let tl = obstacle_terms(x, obstacles[w.obstacle_start + w.obstacle_count - 1u]);
@@ -171,10 +159,10 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
         }
         let q = 1.0 / tl.beta;
         inv_p = scaled_mul(inv_p, q);
-        rep = add_repulsion(rep, tl, q, job.kind);
+        rep = add_repulsion(rep, tl, q, kind);
     }
     let b0 = beta0(x, w);
-    if job.outer_barrier != 0u {
+    if has_outer_barrier(job) {
         // grad beta0 / beta0 = -2 (x - c0) / beta0 for the navigation field (its half in
         // rep), -(x - c0) / beta0 for the corrected one: the same vector.
         let q0 = 1.0 / b0;
@@ -183,7 +171,7 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     }
     var h: Vec;
     var coef = f * (1.0 / job.k);
-    if job.kind == FIELD_NAVIGATION {
+    if kind == FIELD_NAVIGATION {
         // -grad f0 = -2 Q (x - x*); rep held half of the repulsive sum.
         h = -2.0 * mat_vec(w.q, x);
         coef = 2.0 * coef;
@@ -193,28 +181,9 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     return FactoredField(h + coef * rep, inv_p, b0, hit);
 }
 
-fn normalized_step(x: Vec, h: Vec, eps_p: f32, eta: f32) -> Vec {
+fn normalized_step(x: Vec, h: Vec, eps_p: Real, eta: Real) -> Vec {
     let s = eta / (length(h) + eps_p);
     return x + s * h;
-}
-
-fn log_phi(x: Vec, w: World, job: Job) -> f32 {
-    let lf = log(f0(x, w));
-    var lb = 0.0;
-    for (var i = 0u; i < w.obstacle_count; i++) {
-        lb = lb + log(beta_i(x, obstacles[w.obstacle_start + i]));
-    }
-    if job.outer_barrier != 0u {
-        lb = lb + log(beta0(x, w));
-    }
-    let z = lb - job.k * lf;
-    var softplus: f32;
-    if z > 0.0 {
-        softplus = z + log(1.0 + exp(-z));
-    } else {
-        softplus = log(1.0 + exp(z));
-    }
-    return -softplus / job.k;
 }
 
 fn in_free_space(x: Vec, w: World) -> bool {
@@ -227,17 +196,6 @@ fn in_free_space(x: Vec, w: World) -> bool {
         }
     }
     return true;
-}
-
-// The success radius as outcome_at compares it: |x - x*| < tol as
-// |scale (x - x*)|^2 < (scale tol)^2, with scale the power of two that brings scale tol into
-// [1, 2), kept to f32's normal powers of two. Exact scaling: the plain squared test wherever
-// that one neither underflows nor overflows, and right where it would (below about 1e-19).
-fn tolerance(tol: f32) -> Tolerance {
-    let exponent = i32((bitcast<u32>(tol) >> 23u) & 0xffu) - 127;
-    let scale = bitcast<f32>(u32(clamp(-exponent, -126, 127) + 127) << 23u);
-    let scaled = tol * scale;
-    return Tolerance(scale, scaled * scaled);
 }
 
 // The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
@@ -270,7 +228,7 @@ fn at_known_equilibrium(x: Vec, job: u32, tol: Tolerance) -> bool {
 }
 
 // Returns the updated state; `quiet_windows >= STALL_WINDOWS` means stalled.
-fn stall_update(s: StallState, t: u32, x: Vec, eta: f32) -> StallState {
+fn stall_update(s: StallState, t: u32, x: Vec, eta: Real) -> StallState {
     if t == 0u || t % STALL_WINDOW != 0u {
         return s;
     }
@@ -280,14 +238,4 @@ fn stall_update(s: StallState, t: u32, x: Vec, eta: f32) -> StallState {
         return StallState(s.anchor, s.quiet_windows + 1u);
     }
     return StallState(x, 0u);
-}
-
-fn field_sample(x: Vec, w: World, job: Job) -> FieldSample {
-    if !in_free_space(x, w) {
-        return FieldSample(Vec(0.0), 0.0, 0.0, 0u, 0u, 0u);
-    }
-    let f = field_h(x, w, job);
-    let n = length(f.h);
-    let log_norm = log(n) - (log(f.inv_p.mantissa) + f32(f.inv_p.exponent) * 0.6931471805599453);
-    return FieldSample(f.h / n, log_norm, log_phi(x, w, job), 1u, 0u, 0u);
 }

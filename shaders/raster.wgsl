@@ -1,5 +1,16 @@
 // One invocation per pixel (or per given point): the field's direction, log |g| and
-// log phi_k, for pictures and for comparing with the f64 path.
+// log phi_k, for pictures and for comparing with the f64 path. Always f32 (Real = f32):
+// Vulkan has no f64 log or exp.
+
+struct FieldSample {
+    direction: Vec,
+    log_norm: f32,
+    log_phi: f32,
+    free: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
 
 // A grid of pixel centres on a plane through `origin` spanned by axes `axis_u`, `axis_v`;
 // row 0 is the top (largest v). A dispatch covers `count` pixels from pixel `first` on.
@@ -49,4 +60,33 @@ fn sample(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     samples[i] = field_sample(points[i].xyz, worlds[params.world], jobs[0]);
+}
+
+fn log_phi(x: Vec, w: World, job: Job) -> f32 {
+    let lf = log(f0(x, w));
+    var lb = 0.0;
+    for (var i = 0u; i < w.obstacle_count; i++) {
+        lb = lb + log(beta_i(x, obstacles[w.obstacle_start + i]));
+    }
+    if has_outer_barrier(job) {
+        lb = lb + log(beta0(x, w));
+    }
+    let z = lb - job.k * lf;
+    var softplus: f32;
+    if z > 0.0 {
+        softplus = z + log(1.0 + exp(-z));
+    } else {
+        softplus = log(1.0 + exp(z));
+    }
+    return -softplus / job.k;
+}
+
+fn field_sample(x: Vec, w: World, job: Job) -> FieldSample {
+    if !in_free_space(x, w) {
+        return FieldSample(Vec(0.0), 0.0, 0.0, 0u, 0u, 0u);
+    }
+    let f = field_h(x, w, job);
+    let n = length(f.h);
+    let log_norm = log(n) - (log(f.inv_p.mantissa) + f32(f.inv_p.exponent) * 0.6931471805599453);
+    return FieldSample(f.h / n, log_norm, log_phi(x, w, job), 1u, 0u, 0u);
 }

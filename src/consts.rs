@@ -57,9 +57,23 @@ pub const FIELD_CORRECTED: u32 = 1;
 /// Compute shaders run in workgroups of this many invocations (DESIGN.md §3).
 pub const WORKGROUP_SIZE: u32 = 64;
 
+/// The value of an advance pipeline's `SPECIAL_*` overrides that leaves it general: each
+/// job's field kind, outer barrier and stall detection read from the job (shaders/scene.wgsl).
+pub const SPECIAL_ANY: u32 = u32::MAX;
+/// The overrides by name, as the pipeline sets them.
+pub const SPECIAL_KIND: &str = "SPECIAL_KIND";
+pub const SPECIAL_OUTER_BARRIER: &str = "SPECIAL_OUTER_BARRIER";
+pub const SPECIAL_STALL: &str = "SPECIAL_STALL";
+
 /// The constants above as WGSL declarations, prepended to every shader so that both sides
-/// read the same numbers.
-pub fn wgsl_prelude() -> String {
+/// read the same numbers; those of `1/P` for the module's precision (the f64 ones are the
+/// CPU path's own).
+pub fn wgsl_prelude(precision: crate::shaders::Precision) -> String {
+    use crate::shaders::Precision;
+    let (pair_exp, pair_group, exponent_clamp) = match precision {
+        Precision::F32 => (PAIR_EXP_F32, PAIR_GROUP_F32, EXPONENT_CLAMP_F32),
+        Precision::F64 => (PAIR_EXP, PAIR_GROUP as u32, EXPONENT_CLAMP),
+    };
     let u = [
         ("OUTCOME_CONVERGED", OUTCOME_CONVERGED),
         ("OUTCOME_OBSTACLE", OUTCOME_OBSTACLE),
@@ -74,14 +88,19 @@ pub fn wgsl_prelude() -> String {
         ("STALL_WINDOW", STALL_WINDOW),
         ("STALL_WINDOWS", STALL_WINDOWS),
         ("WORKGROUP_SIZE", WORKGROUP_SIZE),
-        ("PAIR_GROUP", PAIR_GROUP_F32),
+        ("PAIR_GROUP", pair_group),
     ];
     let mut s = String::from("// Generated from src/consts.rs.\n");
     for (name, v) in u {
         s += &format!("const {name}: u32 = {v}u;\n");
     }
-    s += &format!("const STALL_RADIUS_ETAS: f32 = {STALL_RADIUS_ETAS:?};\n");
-    s += &format!("const PAIR_EXP: i32 = {PAIR_EXP_F32}i;\n");
-    s += &format!("const EXPONENT_CLAMP: i32 = {EXPONENT_CLAMP_F32}i;\n");
+    s += &format!("const SPECIAL_ANY: u32 = {SPECIAL_ANY}u;\n");
+    for name in [SPECIAL_KIND, SPECIAL_OUTER_BARRIER, SPECIAL_STALL] {
+        s += &format!("override {name}: u32 = {SPECIAL_ANY}u;\n");
+    }
+    // An abstract float, which takes the module's precision where it is used.
+    s += &format!("const STALL_RADIUS_ETAS = {STALL_RADIUS_ETAS:?};\n");
+    s += &format!("const PAIR_EXP: i32 = {pair_exp}i;\n");
+    s += &format!("const EXPONENT_CLAMP: i32 = {exponent_clamp}i;\n");
     s
 }

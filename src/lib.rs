@@ -39,4 +39,5 @@ pub use engine::{
 pub use error::{Error, Result};
 pub use field::{Field, FieldKind, Scene};
 pub use flow::{AgentResult, FlowParams, Outcome};
+pub use shaders::Precision;
 pub use world::{World, WorldError, WorldSpec};

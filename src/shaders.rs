@@ -1,9 +1,12 @@
-//! The WGSL sources, composed into modules: the generated constants, one dimension's vector
-//! type and records, the pure field functions, the scene bindings, then one entry module.
+//! The WGSL sources, composed into modules: the generated constants, one precision's scalar
+//! type, one dimension's vector type and records, the pure field functions, the scene
+//! bindings, then one entry module.
 //! Kept apart from the GPU backend so that tests can validate them with naga on any machine.
 
 use crate::consts::wgsl_prelude;
 
+pub const F32: &str = include_str!("../shaders/f32.wgsl");
+pub const F64: &str = include_str!("../shaders/f64.wgsl");
 pub const FIELD: &str = include_str!("../shaders/field.wgsl");
 pub const DIM2: &str = include_str!("../shaders/dim2.wgsl");
 pub const DIM3: &str = include_str!("../shaders/dim3.wgsl");
@@ -12,7 +15,7 @@ pub const ADVANCE: &str = include_str!("../shaders/advance.wgsl");
 pub const RASTER: &str = include_str!("../shaders/raster.wgsl");
 
 /// The dimension a module is built for: which of dim2.wgsl and dim3.wgsl it takes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Dimension {
     Two,
     Three,
@@ -37,13 +40,59 @@ impl Dimension {
     }
 }
 
-/// The module with the `advance` entry point, for worlds of dimension `dim`.
-pub fn advance_module(dim: Dimension) -> String {
-    format!("{}\n{}\n{FIELD}\n{SCENE}\n{ADVANCE}", wgsl_prelude(), dim.source())
+/// The arithmetic of the GPU's flow kernels: f32, or f64 (`--precision f64`) on adapters
+/// with SHADER_F64, where the kernel does the f64 CPU path's operations in its order. The
+/// CPU path is always f64.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Precision {
+    #[default]
+    F32,
+    F64,
 }
 
-/// The module with the `raster` and `sample` entry points: 3-D records, which hold 2-D
-/// worlds too.
+impl Precision {
+    pub const ALL: [Precision; 2] = [Precision::F32, Precision::F64];
+
+    fn source(self) -> &'static str {
+        match self {
+            Precision::F32 => F32,
+            Precision::F64 => F64,
+        }
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f32" => Ok(Precision::F32),
+            "f64" => Ok(Precision::F64),
+            _ => Err(format!("unknown precision '{s}' (expected f32 or f64)")),
+        }
+    }
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        })
+    }
+}
+
+/// The module with the `advance` entry point, for worlds of dimension `dim` in `precision`.
+pub fn advance_module(dim: Dimension, precision: Precision) -> String {
+    format!(
+        "{}\n{}\n{}\n{FIELD}\n{SCENE}\n{ADVANCE}",
+        wgsl_prelude(precision),
+        precision.source(),
+        dim.source()
+    )
+}
+
+/// The module with the `raster` and `sample` entry points: f32 (Vulkan has no f64 log or
+/// exp) and 3-D records, which hold 2-D worlds too.
 pub fn raster_module() -> String {
-    format!("{}\n{DIM3}\n{FIELD}\n{SCENE}\n{RASTER}", wgsl_prelude())
+    format!("{}\n{F32}\n{DIM3}\n{FIELD}\n{SCENE}\n{RASTER}", wgsl_prelude(Precision::F32))
 }

@@ -184,6 +184,7 @@ def sweep(
     stall: bool = True,
     shard: Any = None,
     backend: Optional[str] = None,
+    precision: Optional[str] = None,
     progress: Any = None,
 ) -> SweepResult:
     """The paper's Monte Carlo study, as ``navfield sweep`` runs it with the same flags.
@@ -194,7 +195,8 @@ def sweep(
     "corrected+outer"; ``trials`` worlds per m, each the paper's random world
     ``World.random(m, seed, trial)`` with its start. ``shard=(i, n)`` runs every n-th
     (m, trial) from the i-th (``--shard i/n``); :func:`merge_sweeps` joins all n into the
-    unsharded result. ``backend``: "auto", "cpu" or "gpu"; ``progress``: True for a tqdm bar,
+    unsharded result. ``backend``: "auto", "cpu" or "gpu"; ``precision``: "f32" or "f64" for
+    the GPU's flows (``--precision``); ``progress``: True for a tqdm bar,
     or ``progress(done, total)`` in worlds.
     """
     parameters = dict(
@@ -202,7 +204,7 @@ def sweep(
         max_steps=max_steps, tol=tol, stall=stall,
     )
     out = _native.sweep(
-        backend=backend, progress=progress, shard=shard, **parameters
+        backend=backend, precision=precision, progress=progress, shard=shard, **parameters
     )
     if isinstance(shard, str):
         i, n = (int(v) for v in shard.split("/"))

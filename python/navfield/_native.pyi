@@ -13,6 +13,7 @@ OUTCOMES: Tuple[str, ...]
 
 FieldName = Literal["navigation", "corrected"]
 BackendName = Literal["auto", "cpu", "gpu"]
+PrecisionName = Literal["f32", "f64"]
 Progress = Union[None, bool, Callable[[int, int], Any]]
 Points = npt.ArrayLike  # an (N, dim) array of float64 positions
 
@@ -122,6 +123,7 @@ def basin(
     refine: bool = False,
     stop_at_equilibria: Optional[bool] = None,
     backend: Optional[BackendName] = None,
+    precision: Optional[PrecisionName] = None,
     progress: Progress = None,
 ) -> BasinMap:
     """The basin map ``navfield basin`` computes with the same flags: res N or (W, H)
@@ -143,6 +145,7 @@ def simulate(
     tol: Optional[float] = None,
     stall: Optional[bool] = None,
     backend: Optional[BackendName] = None,
+    precision: Optional[PrecisionName] = None,
     trajectories: bool = False,
     every: int = 10,
     progress: Progress = None,
@@ -176,6 +179,7 @@ def equilibria(
     grid: Optional[int] = None,
     basin_res: int = 64,
     backend: Optional[BackendName] = None,
+    precision: Optional[PrecisionName] = None,
 ) -> Dict[str, Any]:
     """``navfield equilibria --json`` without the provenance: equilibria, counts,
     poincare_hopf, search, grid, basin_res, basin_clusters."""
@@ -193,6 +197,7 @@ def continuation(
     tol: Optional[float] = None,
     stall: Optional[bool] = None,
     backend: Optional[BackendName] = None,
+    precision: Optional[PrecisionName] = None,
     progress: Progress = None,
 ) -> Dict[str, Any]:
     """``navfield continue --json`` without the provenance: ks, branches, critical_k, and
@@ -212,6 +217,7 @@ def sweep(
     stall: bool = True,
     shard: Union[None, str, Tuple[int, int]] = None,
     backend: Optional[BackendName] = None,
+    precision: Optional[PrecisionName] = None,
     progress: Progress = None,
 ) -> Dict[str, Dict[str, np.ndarray]]:
     """The raw sweep: {"trials": columns of trials.csv, "summary": columns of summary.csv}."""

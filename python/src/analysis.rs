@@ -26,7 +26,7 @@ use crate::world::World;
 /// start and the end always) and ``path_steps``: the uint32 (T,) step numbers, from the same run.
 #[pyfunction]
 #[pyo3(signature = (world, starts, *, field = None, k = None, outer_barrier = None, eta = None,
-    eps = None, max_steps = None, tol = None, stall = None, backend = None, trajectories = false,
+    eps = None, max_steps = None, tol = None, stall = None, backend = None, precision = None, trajectories = false,
     every = 10, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -42,6 +42,7 @@ pub fn simulate<'py>(
     tol: Option<f64>,
     stall: Option<bool>,
     backend: Option<String>,
+    precision: Option<String>,
     trajectories: bool,
     every: u32,
     progress: Option<&Bound<'py, PyAny>>,
@@ -53,7 +54,7 @@ pub fn simulate<'py>(
     if every == 0 {
         return Err(value_error("every must be at least 1"));
     }
-    let choice = backend_choice(backend.as_deref())?;
+    let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let scene = Scene::from_world(w);
     let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
     let batch = Batch::new(vec![scene], vec![Job { field, flow }], agents).map_err(py_err)?;
@@ -128,7 +129,7 @@ pub fn eval<'py>(
 /// also seeds (0 for none; the flow keywords and ``backend`` apply to it).
 #[pyfunction]
 #[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
-    max_steps = None, tol = None, stall = None, grid = None, basin_res = 64, backend = None))]
+    max_steps = None, tol = None, stall = None, grid = None, basin_res = 64, backend = None, precision = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn equilibria<'py>(
     py: Python<'py>,
@@ -144,6 +145,7 @@ pub fn equilibria<'py>(
     grid: Option<usize>,
     basin_res: u32,
     backend: Option<String>,
+    precision: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let w = &world.world;
     let dim = w.dim;
@@ -153,7 +155,7 @@ pub fn equilibria<'py>(
         options.grid = g;
     }
     options.check(dim).map_err(py_err)?;
-    let choice = backend_choice(backend.as_deref())?;
+    let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let value = run(py, On::Backend(choice), None, "equilibria", |backend, _| {
         let map =
             if basin_res > 0 { Some(basin_seed_map(w, &field, flow, basin_res, backend)?) } else { None };
@@ -182,7 +184,7 @@ pub fn equilibria<'py>(
 /// fractions. ``progress(done, total)`` counts values of k.
 #[pyfunction]
 #[pyo3(signature = (world, ks, *, field = None, outer_barrier = None, res = None, eta = None,
-    eps = None, max_steps = None, tol = None, stall = None, backend = None, progress = None))]
+    eps = None, max_steps = None, tol = None, stall = None, backend = None, precision = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn continuation<'py>(
     py: Python<'py>,
@@ -197,6 +199,7 @@ pub fn continuation<'py>(
     tol: Option<f64>,
     stall: Option<bool>,
     backend: Option<String>,
+    precision: Option<String>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let w = &world.world;
@@ -207,7 +210,7 @@ pub fn continuation<'py>(
     let first = ks.first().copied();
     let (field, flow) =
         RunArgs { field, k: first, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
-    let choice = backend_choice(backend.as_deref())?;
+    let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let total = ks.len();
     let value = run(py, On::Backend(choice), progress, "continue", |backend, report| {
         let c = continue_in_k(w, &field, &ks, res.map(|r| (r, flow, backend)), &|i| report(i, total))?;

@@ -176,7 +176,8 @@ fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
 /// stall detection on). ``refine=True`` is ``--refine`` with its default spacing and margin.
 /// ``stop_at_equilibria`` is ``--stop-at-equilibria``: stop an agent as stalled once it is
 /// within tol of a stable spurious equilibrium located first (default: with ``refine`` only).
-/// ``backend``: "auto", "cpu" or "gpu" (default: ``NAVFIELD_BACKEND``, else auto).
+/// ``backend``: "auto", "cpu" or "gpu" (default: ``NAVFIELD_BACKEND``, else auto);
+/// ``precision``: "f32" or "f64" for the GPU's flows (``--precision``; the CPU is f64).
 /// ``progress``: True for a tqdm bar, or ``progress(done, total)`` in pixels.
 ///
 /// Runs with the GIL released; Ctrl-C raises ``KeyboardInterrupt`` within a fraction of a
@@ -184,7 +185,7 @@ fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
 #[pyfunction]
 #[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
     max_steps = None, tol = None, stall = None, res = None, r#box = None, slice = None, refine = false,
-    stop_at_equilibria = None, backend = None, progress = None))]
+    stop_at_equilibria = None, backend = None, precision = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn basin(
     py: Python<'_>,
@@ -203,13 +204,14 @@ pub fn basin(
     refine: bool,
     stop_at_equilibria: Option<bool>,
     backend: Option<String>,
+    precision: Option<String>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<BasinMap> {
     let args = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall };
     let (field, flow) = args.resolve(&world.world)?;
     let res = res.map(resolution).transpose()?.unwrap_or((256, 256));
     let grid = view_grid(&world.world, res, r#box, slice.as_deref()).map_err(py_err)?;
-    let choice = backend_choice(backend.as_deref())?;
+    let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let refine = refine.then(RefineParams::default);
     let w = &world.world;
     let (map, naming) = run(py, On::Backend(choice), progress, "basin", |backend, report| {

@@ -2,7 +2,7 @@
 //! parameters and the backend choice.
 
 use navfield::world::RunSpec;
-use navfield::{BackendChoice, Error, Field, FieldKind, FlowParams, World};
+use navfield::{BackendChoice, Error, Field, FieldKind, FlowParams, Precision, World};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -150,8 +150,13 @@ pub fn parse_field(s: &str) -> PyResult<FieldKind> {
     }
 }
 
-/// `backend=`: "auto", "cpu" or "gpu"; `None` is `NAVFIELD_BACKEND`, else auto.
-pub fn backend_choice(backend: Option<&str>) -> PyResult<BackendChoice> {
+/// `backend=`: "auto", "cpu" or "gpu"; `None` is `NAVFIELD_BACKEND`, else auto. With
+/// `precision=`: "f32" or "f64" for the GPU's flows (`--precision`); `None` is f32 there.
+pub fn backend_choice(
+    backend: Option<&str>,
+    precision: Option<&str>,
+) -> PyResult<(BackendChoice, Option<Precision>)> {
     let flag = backend.map(|b| b.parse::<BackendChoice>().map_err(value_error)).transpose()?;
-    BackendChoice::resolve(flag).map_err(py_err)
+    let precision = precision.map(|p| p.parse::<Precision>().map_err(value_error)).transpose()?;
+    Ok((BackendChoice::resolve(flag).map_err(py_err)?, precision))
 }

@@ -6,7 +6,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 
 use navfield::engine::interrupt::Interruptible;
-use navfield::{Backend, BackendChoice, CpuBackend, select_backend};
+use navfield::{Backend, BackendChoice, CpuBackend, Precision, select_backend};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
@@ -19,8 +19,8 @@ const CHUNK: usize = 1 << 15;
 /// Where a long call runs.
 #[derive(Clone, Copy)]
 pub enum On {
-    /// The backend chosen by `backend=`.
-    Backend(BackendChoice),
+    /// The backend chosen by `backend=` and `precision=`.
+    Backend((BackendChoice, Option<Precision>)),
     /// The f64 CPU path (field values, equilibria).
     Cpu,
 }
@@ -85,7 +85,7 @@ pub fn run<T: Send>(
         };
         let result = catch_unwind(AssertUnwindSafe(|| {
             let backend: Box<dyn Backend> = match on {
-                On::Backend(choice) => select_backend(choice)?.0,
+                On::Backend((choice, precision)) => select_backend(choice, precision)?.0,
                 On::Cpu => Box::new(CpuBackend::default()),
             };
             let interruptible = Interruptible::new(backend.as_ref(), CHUNK, &stop);

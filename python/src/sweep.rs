@@ -138,7 +138,7 @@ fn result<'py>(py: Python<'py>, rows: &[TrialRow]) -> PyResult<Bound<'py, PyDict
 #[pyfunction]
 #[pyo3(signature = (*, m = None, k = None, trials = 100, fields = None, seed = 1, eta = None,
     eps = navfield::consts::DEFAULT_EPS, max_steps = navfield::consts::DEFAULT_MAX_STEPS, tol = None,
-    stall = true, shard = None, backend = None, progress = None))]
+    stall = true, shard = None, backend = None, precision = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
@@ -154,6 +154,7 @@ pub fn sweep<'py>(
     stall: bool,
     shard: Option<&Bound<'py, PyAny>>,
     backend: Option<String>,
+    precision: Option<String>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let plan = SweepPlan {
@@ -170,12 +171,12 @@ pub fn sweep<'py>(
     plan.check().map_err(py_err)?;
     let shard = self::shard(shard)?;
     plan.check_worlds(shard).map_err(py_err)?;
-    let choice = backend_choice(backend.as_deref())?;
+    let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let units = plan.shard_units(shard);
-    // Chunks of about 20 000 agents, as the command line runs them; units come in canonical
-    // order and each chunk's rows too, so the rows are in canonical order.
-    let per_chunk = (20_000 / plan.variants().len().max(1)).max(1);
     let rows = run(py, On::Backend(choice), progress, "sweep", |backend, report| {
+        // Runs as the command line's; units come in canonical order and each run's rows
+        // too, so the rows are in canonical order.
+        let per_chunk = plan.units_per_run(backend);
         let mut rows = Vec::new();
         for (n, chunk) in units.chunks(per_chunk).enumerate() {
             rows.extend(run_units(&plan, chunk, &|_| false, backend)?);

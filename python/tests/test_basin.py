@@ -102,6 +102,12 @@ def test_bad_input_raises_the_command_lines_message(eight):
         navfield.basin(eight, k=15, field="potential")
     with pytest.raises(ValueError, match="unknown backend"):
         navfield.basin(eight, k=15, backend="tpu")
+    with pytest.raises(ValueError, match="unknown precision"):
+        navfield.basin(eight, k=15, precision="f16")
+    with pytest.raises(ValueError) as e:
+        navfield.basin(eight, k=15, res=8, backend="cpu", precision="f32")
+    assert str(e.value) == cli_error("basin", path, "--k", "15", "--backend", "cpu", "--precision", "f32",
+                                     "--out", "x.png")
     with pytest.raises(ValueError, match="XMIN < XMAX"):
         navfield.basin(eight, k=15, box=(1, 0, 0, 1))
 
@@ -111,6 +117,18 @@ def test_save_refuses_an_unknown_format(eight, tmp_path):
     with pytest.raises(ValueError):
         m.save(tmp_path / "map.bmp")
     assert not (tmp_path / "map.bmp").exists()
+
+
+def test_f64_on_the_gpu_gives_the_cpu_s_labels_and_says_so(eight):
+    cpu = navfield.basin(eight, field="navigation", k=15, res=24, backend="cpu", precision="f64")
+    assert cpu.backend.startswith("cpu")
+    try:
+        gpu = navfield.basin(eight, field="navigation", k=15, res=24, backend="gpu", precision="f64")
+    except navfield.GpuError as e:
+        pytest.skip(f"no GPU with f64: {e}")
+    assert gpu.backend.endswith(", f64)")
+    np.testing.assert_array_equal(gpu.labels, cpu.labels)
+    np.testing.assert_array_equal(gpu.steps, cpu.steps)
 
 
 def test_no_gpu_is_a_gpu_error(eight, monkeypatch):

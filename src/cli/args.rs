@@ -5,7 +5,9 @@ use clap::{Args, ValueEnum};
 use navfield::refine::RefineParams;
 use navfield::stops::StopPoints;
 use navfield::world::RunSpec;
-use navfield::{Backend, BackendChoice, Error, Field, FieldKind, FlowParams, Result, World, select_backend};
+use navfield::{
+    Backend, BackendChoice, Error, Field, FieldKind, FlowParams, Precision, Result, World, select_backend,
+};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum FieldArg {
@@ -129,11 +131,31 @@ pub enum BackendArg {
     Gpu,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq)]
+pub enum PrecisionArg {
+    F32,
+    F64,
+}
+
+impl From<PrecisionArg> for Precision {
+    fn from(p: PrecisionArg) -> Precision {
+        match p {
+            PrecisionArg::F32 => Precision::F32,
+            PrecisionArg::F64 => Precision::F64,
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct BackendArgs {
     /// Where to run [default: NAVFIELD_BACKEND, else auto]
     #[arg(long, value_enum)]
     pub backend: Option<BackendArg>,
+    /// The GPU's arithmetic for flows: f32, or f64 on adapters with SHADER_F64 (the f64 CPU
+    /// path's operations, at a fraction of f32's speed; field values then come from the CPU
+    /// path). The CPU is f64 always [default: f32 on the GPU]
+    #[arg(long, value_enum)]
+    pub precision: Option<PrecisionArg>,
 }
 
 /// A chosen backend, and the note to show (after the input is checked) when `auto` fell
@@ -159,7 +181,8 @@ impl BackendArgs {
             BackendArg::Cpu => BackendChoice::Cpu,
             BackendArg::Gpu => BackendChoice::Gpu,
         });
-        let (backend, note) = select_backend(BackendChoice::resolve(flag)?)?;
+        let precision = self.precision.map(Precision::from);
+        let (backend, note) = select_backend(BackendChoice::resolve(flag)?, precision)?;
         Ok(Selected { backend, note })
     }
 }

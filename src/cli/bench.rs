@@ -8,9 +8,11 @@ use navfield::basin::Grid;
 use navfield::engine::simd::Isa;
 use navfield::sweep::paper_world;
 use navfield::world::embedded;
-use navfield::{Agent, Backend, Batch, CpuBackend, CpuKernel, Error, Field, FlowParams, Job, Scene};
+use navfield::{
+    Agent, Backend, Batch, CpuBackend, CpuKernel, Error, Field, FlowParams, Job, Precision, Scene,
+};
 
-use super::args::FieldArg;
+use super::args::{FieldArg, PrecisionArg};
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum, PartialEq)]
 pub enum BenchBackend {
@@ -24,10 +26,11 @@ pub enum BenchBackend {
 /// random generator, and a grid of starts over the workspace's bounding square) on each
 /// backend and report wall time, agent-steps and agent-steps per second; for the GPU also
 /// where its time went (buffer creation and upload, dispatches, the final read-back, host
-/// conversion; timed on the host).
+/// conversion, timed on the host; and the kernel on the GPU's clock, where the adapter has
+/// timestamp queries).
 #[derive(Args, Debug)]
 #[command(
-    after_help = "Examples:\n  navfield bench\n  navfield bench --m 32 --backend cpu --peak\n  navfield bench --res 1024 --backend gpu\n  navfield bench --res 8192 --backend gpu --max-steps 20"
+    after_help = "Examples:\n  navfield bench\n  navfield bench --m 32 --backend cpu --peak\n  navfield bench --res 1024 --backend gpu\n  navfield bench --backend gpu --precision f32,f64\n  navfield bench --res 8192 --backend gpu --max-steps 20"
 )]
 pub struct BenchArgs {
     /// Grid of N x N starts
@@ -56,6 +59,10 @@ pub struct BenchArgs {
     /// Instruction set of the fast CPU kernel [default: the widest this machine runs]
     #[arg(long, value_enum)]
     pub isa: Option<IsaArg>,
+    /// The GPU rows' arithmetic: f32, f64 (adapters with SHADER_F64 and SHADER_INT64), or
+    /// both, a row each
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "f32")]
+    pub precision: Vec<PrecisionArg>,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum, PartialEq)]
@@ -75,7 +82,11 @@ impl From<IsaArg> for Isa {
     }
 }
 
-fn backends(choice: BenchBackend, isa: Isa) -> navfield::Result<Vec<Box<dyn Backend>>> {
+fn backends(
+    choice: BenchBackend,
+    isa: Isa,
+    precisions: &[Precision],
+) -> navfield::Result<Vec<Box<dyn Backend>>> {
     let mut v: Vec<Box<dyn Backend>> = Vec::new();
     if matches!(choice, BenchBackend::All | BenchBackend::Reference) {
         v.push(Box::new(CpuBackend::reference()));
@@ -84,22 +95,26 @@ fn backends(choice: BenchBackend, isa: Isa) -> navfield::Result<Vec<Box<dyn Back
         v.push(Box::new(CpuBackend::default().with_kernel(CpuKernel::Lanes(isa))));
     }
     if matches!(choice, BenchBackend::All | BenchBackend::Gpu) {
-        match gpu() {
-            Ok(g) => v.push(g),
-            Err(e) if choice == BenchBackend::Gpu => return Err(e),
-            Err(e) => eprintln!("note: no GPU backend: {e}"),
+        for &p in precisions {
+            match gpu(p) {
+                Ok(g) => v.push(g),
+                // Asked for the GPU in one precision, its absence is the answer; asked for
+                // several, the rows it can give.
+                Err(e) if choice == BenchBackend::Gpu && precisions.len() == 1 => return Err(e),
+                Err(e) => eprintln!("note: no GPU backend in {p}: {e}"),
+            }
         }
     }
     Ok(v)
 }
 
 #[cfg(feature = "gpu")]
-fn gpu() -> navfield::Result<Box<dyn Backend>> {
-    Ok(Box::new(navfield::engine::gpu::GpuBackend::new()?))
+fn gpu(precision: Precision) -> navfield::Result<Box<dyn Backend>> {
+    Ok(Box::new(navfield::engine::gpu::GpuBackend::with_precision(precision)?))
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu() -> navfield::Result<Box<dyn Backend>> {
+fn gpu(_precision: Precision) -> navfield::Result<Box<dyn Backend>> {
     Err(Error::NoGpu("navfield was built without the gpu feature".into()))
 }
 
@@ -122,7 +137,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     if !isa.available() {
         return Err(Error::Input(format!("--isa {}: this machine cannot run it", isa.name())).into());
     }
-    let backends = backends(args.backend, isa)?;
+    let mut precisions: Vec<Precision> = args.precision.iter().map(|&p| p.into()).collect();
+    precisions.dedup();
+    let backends = backends(args.backend, isa, &precisions)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "job: world {} ({} obstacles), field {}, outer barrier {}, k {}, {}x{} starts, max {} steps",

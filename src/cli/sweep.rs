@@ -325,8 +325,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let backend = selected.backend.as_ref();
     let manifest = SweepManifest::new("sweep trials", &plan, shard, Some(backend), Some(command_line()));
     let announce = || selected.announce();
-    // Chunks of about 20 000 agents keep a GPU busy.
-    let per_chunk = 20_000 / plan.variants().len().max(1);
+    let per_chunk = plan.units_per_run(backend);
     let (rows, journal) = journaled(&args, &plan, shard, &manifest, per_chunk, &announce, &|units, skip| {
         run_units(&plan, units, skip, backend)
     })?;

@@ -1,10 +1,11 @@
-//! `--backend auto|cpu|gpu`: which backend a command runs on.
+//! `--backend auto|cpu|gpu` and `--precision f32|f64`: which backend a command runs on.
 
 use std::str::FromStr;
 
 use super::Backend;
 use super::cpu::CpuBackend;
 use crate::error::{Error, Result};
+use crate::shaders::Precision;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
@@ -41,18 +42,27 @@ impl BackendChoice {
     }
 }
 
-/// The backend for `choice`, and with `Auto` and no adapter a note saying why it runs on the
-/// CPU (for the caller to show once, after it has checked its input).
-pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Backend>, Option<String>)> {
+/// The backend for `choice` with the GPU's flows in `precision` (f32 when `None`; the CPU
+/// path is f64 whatever is asked, and refuses an explicit f32), and with `Auto` and no
+/// adapter a note saying why it runs on the CPU (for the caller to show once, after it has
+/// checked its input).
+pub fn select_backend(
+    choice: BackendChoice,
+    precision: Option<Precision>,
+) -> Result<(Box<dyn Backend>, Option<String>)> {
+    let gpu_precision = precision.unwrap_or_default();
     match choice {
+        BackendChoice::Cpu if precision == Some(Precision::F32) => {
+            Err(Error::Input("--precision f32 applies to the GPU; the CPU path computes in f64".into()))
+        }
         BackendChoice::Cpu => Ok((Box::new(CpuBackend::default()), None)),
-        BackendChoice::Gpu => Ok((gpu_backend(false)?, None)),
-        BackendChoice::Auto => match gpu_backend(true) {
+        BackendChoice::Gpu => Ok((gpu_backend(false, gpu_precision)?, None)),
+        BackendChoice::Auto => match gpu_backend(true, gpu_precision) {
             Ok(b) => Ok((b, None)),
             // A bad setting (e.g. NAVFIELD_GPU_TIMEOUT_MS) is the user's to fix, not a reason
             // to fall back quietly.
             Err(Error::Input(e)) => Err(Error::Input(e)),
-            Err(e) => Ok((Box::new(CpuBackend::default()), Some(format!("running on the CPU: {e}")))),
+            Err(e) => Ok((Box::new(CpuBackend::default()), Some(format!("running on the CPU (f64): {e}")))),
         },
     }
 }
@@ -60,8 +70,8 @@ pub fn select_backend(choice: BackendChoice) -> Result<(Box<dyn Backend>, Option
 /// `hardware_only`: refuse a software adapter such as llvmpipe (slower than the CPU path)
 /// unless `WGPU_ADAPTER_NAME` asked for it by name.
 #[cfg(feature = "gpu")]
-fn gpu_backend(hardware_only: bool) -> Result<Box<dyn Backend>> {
-    let gpu = super::gpu::GpuBackend::new()?;
+fn gpu_backend(hardware_only: bool, precision: Precision) -> Result<Box<dyn Backend>> {
+    let gpu = super::gpu::GpuBackend::with_precision(precision)?;
     let info = &gpu.context().info;
     let named = std::env::var("WGPU_ADAPTER_NAME").is_ok_and(|v| !v.is_empty());
     if hardware_only && info.device_type == wgpu::DeviceType::Cpu && !named {
@@ -74,6 +84,6 @@ fn gpu_backend(hardware_only: bool) -> Result<Box<dyn Backend>> {
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_backend(_hardware_only: bool) -> Result<Box<dyn Backend>> {
+fn gpu_backend(_hardware_only: bool, _precision: Precision) -> Result<Box<dyn Backend>> {
     Err(Error::NoGpu("navfield was built without the gpu feature".into()))
 }

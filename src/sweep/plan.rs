@@ -186,6 +186,15 @@ impl SweepPlan {
         keys
     }
 
+    /// Units per run of the sweep on `backend`: each unit is an agent per variant, and a run
+    /// takes as many agents as the backend takes per call (`Backend::batch_len`), so a GPU
+    /// gets a sweep of the paper's size (54 000 agents) in one call and every agent of it
+    /// in flight at once, not 20 000-agent calls each waiting on its slowest agent; the CPU
+    /// runs 65 536 agents per call. A run is also what an interruption loses (the journal).
+    pub fn units_per_run(&self, backend: &dyn crate::engine::Backend) -> usize {
+        (backend.batch_len() / self.variants().len().max(1)).max(1)
+    }
+
     /// Every variant in canonical order: field, then k, then eta.
     pub fn variants(&self) -> Vec<Variant> {
         let mut v = Vec::new();

@@ -345,6 +345,14 @@ fn backend_choice_is_reported_and_checked() {
     assert_refused(&env, "NAVFIELD_BACKEND");
     let bad = navfield(&[&sim[..], &["--backend", "tpu"]].concat());
     assert_refused(&bad, "tpu");
+    // The CPU is f64: f64 asked of it is itself, f32 is refused; an unknown precision too.
+    let f64_cpu = navfield(&[&sim[..], &["--backend", "cpu", "--precision", "f64"]].concat());
+    assert!(f64_cpu.status.success() && stdout(&f64_cpu) == stdout(&cpu), "{}", stderr(&f64_cpu));
+    assert_refused(
+        &navfield(&[&sim[..], &["--backend", "cpu", "--precision", "f32"]].concat()),
+        "--precision f32 applies to the GPU",
+    );
+    assert_refused(&navfield(&[&sim[..], &["--precision", "f16"]].concat()), "f16");
 }
 
 #[test]

@@ -37,7 +37,7 @@ fn class(o: Outcome) -> Outcome {
     if o == Outcome::Stalled { Outcome::StepLimit } else { o }
 }
 
-fn grid_batch(world: &World, field: Field, n: u32, flow: FlowParams) -> Batch {
+pub(crate) fn grid_batch(world: &World, field: Field, n: u32, flow: FlowParams) -> Batch {
     let r = world.radius0;
     let (cx, cy) = (world.center0[0], world.center0[1]);
     let grid = Grid::planar(cx - r, cx + r, cy - r, cy + r, n, n).unwrap();
@@ -197,7 +197,7 @@ fn outcomes_on_a_grid_agree_with_the_f64_path() {
 }
 
 /// `world` moved by `offset` (2-D): the same geometry far from the origin.
-fn translated(world: &World, offset: [f64; 2]) -> World {
+pub(crate) fn translated(world: &World, offset: [f64; 2]) -> World {
     let shift = |v: &mut nalgebra::DVector<f64>| {
         v[0] += offset[0];
         v[1] += offset[1];
@@ -460,18 +460,20 @@ fn the_cli_exits_1_when_the_gpu_times_out_and_2_on_a_bad_timeout() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("b.png");
-    let run = |timeout: &str| {
+    let run = |var: &str, value: &str| {
         std::process::Command::new(crate::common::navfield_bin())
             .args(["basin", "worlds/eight.toml", "--field", "navigation", "--k", "15", "--res", "200"])
             .args(["--backend", "gpu", "--quiet", "--out", out.to_str().unwrap()])
-            .env("NAVFIELD_GPU_TIMEOUT_MS", timeout)
+            .env(var, value)
             .output()
             .unwrap()
     };
-    for (timeout, code, mention) in
-        [("1", 1, "NAVFIELD_GPU_TIMEOUT_MS"), ("soon", 2, "NAVFIELD_GPU_TIMEOUT_MS=soon")]
-    {
-        let o = run(timeout);
+    for (var, value, code, mention) in [
+        ("NAVFIELD_GPU_TIMEOUT_MS", "1", 1, "NAVFIELD_GPU_TIMEOUT_MS"),
+        ("NAVFIELD_GPU_TIMEOUT_MS", "soon", 2, "NAVFIELD_GPU_TIMEOUT_MS=soon"),
+        ("NAVFIELD_GPU_DISPATCH_MS", "0", 2, "NAVFIELD_GPU_DISPATCH_MS=0"),
+    ] {
+        let o = run(var, value);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(code), "{err}");
         assert!(err.starts_with("error: ") && err.contains(mention) && !err.contains("panicked"), "{err}");
@@ -556,4 +558,66 @@ fn the_gpu_stops_at_known_equilibria_as_the_oracle_does() {
         }
     }
     assert!(early >= 100, "only {early} agents stopped early");
+}
+
+#[test]
+fn phases_add_up_and_timestamps_time_the_kernel_within_the_dispatches() {
+    let Some(gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let flow = FlowParams { max_steps: 5_000, ..FlowParams::default() };
+    let batch = grid_batch(&world, Field::new(FieldKind::Corrected, None, 15.0), 48, flow);
+    let started = std::time::Instant::now();
+    gpu.run(&batch).unwrap();
+    let wall = started.elapsed();
+    let phases: std::collections::HashMap<&str, std::time::Duration> = gpu.phases().into_iter().collect();
+    let host: std::time::Duration =
+        ["upload", "dispatch", "readback", "host"].iter().map(|p| phases[p]).sum();
+    assert!(host <= wall, "{phases:?} past the run's {wall:?}");
+    let has_stamps = gpu.context().timestamp_period.is_some();
+    match phases.get("kernel (GPU clock)") {
+        // The kernel runs within the dispatches, which also submit and wait.
+        Some(kernel) => {
+            assert!(has_stamps);
+            assert!(!kernel.is_zero() && *kernel <= phases["dispatch"], "{phases:?}");
+        }
+        None => assert!(!has_stamps, "timestamp queries but no kernel time: {phases:?}"),
+    }
+}
+
+#[test]
+fn specialized_pipelines_give_the_general_pipeline_s_results() {
+    // A one-job batch runs in a pipeline specialized to its field kind, outer barrier and
+    // stall detection; with specialization off the same batch runs the general pipeline.
+    let Some(mut gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let flow = FlowParams { max_steps: 6_000, ..FlowParams::default() };
+    let fields = [
+        Field::new(FieldKind::Navigation, None, 15.0),
+        Field::new(FieldKind::Corrected, Some(false), 15.0),
+        Field::new(FieldKind::Corrected, Some(true), 15.0),
+    ];
+    for field in fields {
+        for stall in [true, false] {
+            let batch = grid_batch(&world, field, 64, FlowParams { stall, ..flow });
+            gpu.specialize = true;
+            let special = gpu.run(&batch).unwrap();
+            gpu.specialize = false;
+            let general = gpu.run(&batch).unwrap();
+            assert_eq!(special, general, "{field:?}, stall {stall}");
+        }
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_dispatch_target() {
+    // The dispatch target (NAVFIELD_GPU_DISPATCH_MS) changes how many steps a dispatch takes,
+    // never where an agent ends: a run sized to 1 ms dispatches equals one sized to 20 ms.
+    let Some(gpu) = gpu() else { return };
+    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let flow = FlowParams { max_steps: 5_000, ..FlowParams::default() };
+    let batch = grid_batch(&world, Field::new(FieldKind::Corrected, None, 15.0), 48, flow);
+    let default = gpu.run(&batch).unwrap();
+    let mut short = GpuBackend::new().unwrap();
+    short.set_dispatch_target(std::time::Duration::from_millis(1));
+    assert_eq!(short.run(&batch).unwrap(), default);
 }

@@ -15,6 +15,8 @@ mod flow;
 mod geometry;
 #[cfg(feature = "gpu")]
 mod gpu;
+#[cfg(feature = "gpu")]
+mod gpu_f64;
 mod inputs;
 mod lanes;
 mod pictures;

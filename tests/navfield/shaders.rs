@@ -3,13 +3,20 @@
 //! constants come from one place.
 
 use navfield::shaders::{
-    ADVANCE, DIM2, DIM3, Dimension, FIELD, RASTER, SCENE, advance_module, raster_module,
+    ADVANCE, DIM2, DIM3, Dimension, F32, F64, FIELD, Precision, RASTER, SCENE, advance_module, raster_module,
 };
 
-fn validated(source: &str) -> naga::Module {
+/// The module parsed and validated with the capabilities the backend requests for it:
+/// none for f32, f64 and 64-bit integers for f64 (src/engine/gpu).
+fn validated(source: &str, precision: Precision) -> naga::Module {
+    use naga::valid::Capabilities;
     let module =
         naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+    let caps = match precision {
+        Precision::F32 => Capabilities::default(),
+        Precision::F64 => Capabilities::default() | Capabilities::FLOAT64 | Capabilities::SHADER_INT64,
+    };
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
         .validate(&module)
         .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
     module
@@ -17,13 +24,12 @@ fn validated(source: &str) -> naga::Module {
 
 #[test]
 fn every_shader_module_parses_and_validates() {
-    let modules = [
-        ("advance", advance_module(Dimension::Two)),
-        ("advance", advance_module(Dimension::Three)),
-        ("raster", raster_module()),
-    ];
-    for (name, source) in modules {
-        let module = validated(&source);
+    let mut modules = vec![("raster", raster_module(), Precision::F32)];
+    for p in Precision::ALL {
+        modules.extend(Dimension::ALL.map(|d| ("advance", advance_module(d, p), p)));
+    }
+    for (name, source, precision) in modules {
+        let module = validated(&source, precision);
         let entries: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
         match name {
             "advance" => assert_eq!(entries, ["advance"]),
@@ -38,73 +44,95 @@ fn every_shader_module_parses_and_validates() {
 #[cfg(feature = "gpu")]
 #[test]
 fn wgsl_structs_have_the_layout_of_their_rust_twins() {
+    use bytemuck::Zeroable;
     use navfield::engine::gpu::layout::*;
-    use std::mem::{offset_of, size_of};
+    use std::mem::{offset_of, size_of, size_of_val};
+    // Name, size, members' offsets, and the members' sizes added up: equal to the size when
+    // the record has no padding bytes, which its Pod impl relies on.
     macro_rules! twin {
-        ($t:ident { $($f:ident),* $(,)? }) => {
-            (stringify!($t), size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*])
-        };
+        ($name:literal, $t:ty { $($f:ident),* $(,)? }) => {{
+            let z = <$t>::zeroed();
+            let members = 0 $(+ size_of_val(&z.$f))*;
+            ($name, size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*], members)
+        }};
     }
-    let shared = vec![
-        twin!(Job { k, eta, eps, tol, max_steps, kind, outer_barrier, stall }),
-        twin!(StopRange { start, count }),
-        twin!(AdvanceParams { count, steps, row_width, _pad0 }),
+    macro_rules! records {
+        ($r:ty) => {{
+            let shared = vec![
+                twin!("Job", Job<$r> { k, eta, eps, tol, max_steps, kind, outer_barrier, stall }),
+                twin!("StopRange", StopRange { start, count }),
+                twin!("AdvanceParams", AdvanceParams { count, steps, row_width, _pad0 }),
+            ];
+            let mut three = vec![
+                twin!("Sym", Sym3<$r> { r0, _pad0, r1, _pad1, r2, _pad2 }),
+                twin!("Obstacle", Obstacle3<$r> { center, r2, a }),
+                twin!("World", World3<$r> { center0, radius0_sq, q, obstacle_start, obstacle_count, _pad }),
+                twin!("AgentState", AgentState3<$r> {
+                    pos, _pad0, anchor, _pad1, steps, quiet_windows, world, job, outcome, obstacle, _pad2, _pad3
+                }),
+            ];
+            three.extend(shared.clone());
+            let mut two = vec![
+                twin!("Sym", Sym2<$r> { xx, xy, yy }),
+                twin!("Obstacle", Obstacle2<$r> { center, a, r2 }),
+                twin!("World", World2<$r> { center0, q, radius0_sq, obstacle_start, obstacle_count, _pad0, _pad1 }),
+                twin!("AgentState", AgentState2<$r> {
+                    pos, anchor, steps, quiet_windows, world, job, outcome, obstacle, _pad0, _pad1
+                }),
+            ];
+            two.extend(shared);
+            (two, three)
+        }};
+    }
+    let (two32, mut three32) = records!(f32);
+    let (two64, three64) = records!(f64);
+    let raster = vec![
+        twin!("FieldSample", FieldSample { direction, log_norm, log_phi, free, _pad0, _pad1 }),
+        twin!(
+            "RasterParams",
+            RasterParams {
+                origin,
+                width,
+                u_min,
+                u_max,
+                v_min,
+                v_max,
+                height,
+                axis_u,
+                axis_v,
+                count,
+                row_width,
+                world,
+                first,
+                _pad0
+            }
+        ),
     ];
-    // Each dimension file's records under their WGSL names, with the shared ones.
-    let mut three = vec![
-        twin!(Sym3 { r0, _pad0, r1, _pad1, r2, _pad2 }),
-        twin!(Obstacle3 { center, r2, a }),
-        twin!(World3 { center0, radius0_sq, q, obstacle_start, obstacle_count, _pad0, _pad1 }),
-        twin!(AgentState3 { pos, steps, anchor, quiet_windows, world, job, outcome, obstacle }),
-        twin!(FieldSample { direction, log_norm, log_phi, free, _pad0, _pad1 }),
-        twin!(RasterParams {
-            origin,
-            width,
-            u_min,
-            u_max,
-            v_min,
-            v_max,
-            height,
-            axis_u,
-            axis_v,
-            count,
-            row_width,
-            world,
-            first,
-            _pad0
-        }),
-    ];
-    three.extend(shared.clone());
-    let mut two = vec![
-        twin!(Sym2 { xx, xy, yy }),
-        twin!(Obstacle2 { center, a, r2 }),
-        twin!(World2 { center0, q, radius0_sq, obstacle_start, obstacle_count }),
-        twin!(AgentState2 { pos, anchor, steps, quiet_windows, world, job, outcome, obstacle }),
-    ];
-    two.extend(shared);
+    let advance32 = three32.clone();
+    three32.extend(raster);
     let modules = [
-        (advance_module(Dimension::Two), &two, 6),
-        (advance_module(Dimension::Three), &three, 7),
-        (raster_module(), &three, 6),
+        (advance_module(Dimension::Two, Precision::F32), Precision::F32, &two32, 7),
+        (advance_module(Dimension::Three, Precision::F32), Precision::F32, &advance32, 7),
+        (advance_module(Dimension::Two, Precision::F64), Precision::F64, &two64, 7),
+        (advance_module(Dimension::Three, Precision::F64), Precision::F64, &three64, 7),
+        (raster_module(), Precision::F32, &three32, 8),
     ];
-    for (source, twins, expected) in modules {
-        let module = validated(&source);
+    for (source, precision, twins, expected) in modules {
+        let module = validated(&source, precision);
         let mut found = 0;
         for (_, ty) in module.types.iter() {
             let (Some(name), naga::TypeInner::Struct { members, span }) = (&ty.name, &ty.inner) else {
                 continue;
             };
-            // The Rust twin of a dimension's record carries the dimension in its name.
-            let Some((_, size, fields)) =
-                twins.iter().find(|t| t.0 == name || t.0.strip_suffix(['2', '3']) == Some(name.as_str()))
-            else {
+            let Some((_, size, fields, member_sizes)) = twins.iter().find(|t| t.0 == name) else {
                 continue;
             };
-            assert_eq!(*span as usize, *size, "size of {name}");
+            assert_eq!(*span as usize, *size, "size of {name} ({precision})");
+            assert_eq!(*member_sizes, *size, "{name} ({precision}) has padding bytes in Rust");
             let wgsl: Vec<(String, usize)> =
                 members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect();
             let rust: Vec<(String, usize)> = fields.iter().map(|(f, o)| (f.to_string(), *o)).collect();
-            assert_eq!(wgsl, rust, "members of {name}");
+            assert_eq!(wgsl, rust, "members of {name} ({precision})");
             found += 1;
         }
         assert!(found >= expected, "only {found} structs compared");
@@ -115,7 +143,7 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
 fn every_field_function_has_a_rust_twin_of_the_same_name() {
     let rust = [include_str!("../../src/field.rs"), include_str!("../../src/flow.rs")].concat();
     let mut names = Vec::new();
-    for line in [FIELD, DIM2, DIM3].iter().flat_map(|s| s.lines()) {
+    for line in [FIELD, DIM2, DIM3, F32, F64].iter().flat_map(|s| s.lines()) {
         if let Some(rest) = line.strip_prefix("fn ") {
             let name = rest.split('(').next().unwrap();
             assert!(
@@ -132,6 +160,8 @@ fn every_field_function_has_a_rust_twin_of_the_same_name() {
 fn shader_constants_have_one_source() {
     let sources = [
         ("field", FIELD),
+        ("f32", F32),
+        ("f64", F64),
         ("dim2", DIM2),
         ("dim3", DIM3),
         ("scene", SCENE),
@@ -144,17 +174,22 @@ fn shader_constants_have_one_source() {
             "shaders/{name}.wgsl declares its own constants; they belong in src/consts.rs"
         );
     }
-    let prelude = navfield::consts::wgsl_prelude();
+    let prelude = navfield::consts::wgsl_prelude(Precision::F32);
     assert!(
         prelude.contains(&format!("const OUTCOME_STALLED: u32 = {}u;", navfield::consts::OUTCOME_STALLED))
     );
     assert!(prelude.contains(&format!("const STALL_WINDOW: u32 = {}u;", navfield::consts::STALL_WINDOW)));
-    // The f32 twins of the f64 constants of `1/P`.
-    assert!(prelude.contains(&format!("const PAIR_EXP: i32 = {}i;", navfield::consts::PAIR_EXP_F32)));
-    assert!(prelude.contains(&format!("const PAIR_GROUP: u32 = {}u;", navfield::consts::PAIR_GROUP_F32)));
-    assert!(
-        prelude.contains(&format!("const EXPONENT_CLAMP: i32 = {}i;", navfield::consts::EXPONENT_CLAMP_F32))
-    );
+    // The f32 twins of the f64 constants of `1/P`, and in f64 the CPU path's own.
+    use navfield::consts::*;
+    for (precision, pair_exp, pair_group, clamp) in [
+        (Precision::F32, PAIR_EXP_F32, PAIR_GROUP_F32, EXPONENT_CLAMP_F32),
+        (Precision::F64, PAIR_EXP, PAIR_GROUP as u32, EXPONENT_CLAMP),
+    ] {
+        let prelude = wgsl_prelude(precision);
+        assert!(prelude.contains(&format!("const PAIR_EXP: i32 = {pair_exp}i;")), "{precision}");
+        assert!(prelude.contains(&format!("const PAIR_GROUP: u32 = {pair_group}u;")), "{precision}");
+        assert!(prelude.contains(&format!("const EXPONENT_CLAMP: i32 = {clamp}i;")), "{precision}");
+    }
 }
 
 /// The GPU backend builds its modules without naga's forced loop bounding, which is sound
@@ -162,7 +197,7 @@ fn shader_constants_have_one_source() {
 #[test]
 fn every_shader_loop_counts_up_to_a_bound() {
     let mut loops = 0;
-    for source in [FIELD, DIM2, DIM3, SCENE, ADVANCE, RASTER] {
+    for source in [FIELD, F32, F64, DIM2, DIM3, SCENE, ADVANCE, RASTER] {
         for line in source.lines().map(str::trim_start).filter(|l| !l.starts_with("//")) {
             let words: Vec<&str> = line.split(|c: char| !(c.is_alphanumeric() || c == '_')).collect();
             assert!(!words.contains(&"loop") && !words.contains(&"while"), "an uncounted loop: {line}");

@@ -16,6 +16,18 @@ pub const TIMEOUT_VAR: &str = "NAVFIELD_GPU_TIMEOUT_MS";
 /// long means a hung or far too slow device, not a long job.
 const DEFAULT_TIMEOUT: Duration = Duration::from_secs(60);
 
+/// The environment variable that sets how long one dispatch should take, in milliseconds.
+pub const DISPATCH_VAR: &str = "NAVFIELD_GPU_DISPATCH_MS";
+
+/// Far below a display watchdog's limit (a second or two; 100 ms where a desktop must stay
+/// responsive), long enough that the per-dispatch wait for the live count costs little. A
+/// GPU that drives no display may take longer dispatches (`DISPATCH_VAR`).
+const DEFAULT_DISPATCH: Duration = Duration::from_millis(20);
+/// A software adapter (llvmpipe) drives no display, and in 20 ms it takes so few steps per
+/// agent that each dispatch's fixed work per agent (loading and storing its state, the
+/// compaction) costs as much again (BENCHMARKS.md, "Specialization, f64, timestamps").
+const SOFTWARE_DISPATCH: Duration = Duration::from_millis(200);
+
 pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
@@ -23,6 +35,11 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
     /// How long one wait for submitted work may take before it fails with `Error::Gpu`.
     pub timeout: Duration,
+    /// How long one dispatch should take: the backend adapts its steps per dispatch to it.
+    pub dispatch_target: Duration,
+    /// Nanoseconds per timestamp tick, where the adapter has timestamp queries (requested
+    /// whenever it does: `bench` times the kernel with them).
+    pub timestamp_period: Option<f32>,
     errors: Arc<Mutex<Vec<String>>>,
     lost: Arc<Mutex<Option<String>>>,
     /// Set when a wait timed out: the GPU may never finish that work.
@@ -40,27 +57,37 @@ impl Drop for GpuContext {
     }
 }
 
-/// `NAVFIELD_GPU_TIMEOUT_MS`, or the default when it is unset.
-fn timeout_from_env() -> Result<Duration> {
-    match std::env::var(TIMEOUT_VAR) {
-        Err(_) => Ok(DEFAULT_TIMEOUT),
+/// A duration in milliseconds from the environment variable `var`, or `default` when it is
+/// unset.
+fn millis_from_env(var: &str, default: Duration) -> Result<Duration> {
+    match std::env::var(var) {
+        Err(_) => Ok(default),
         Ok(v) => match v.trim().parse::<u64>() {
             Ok(ms) if ms > 0 => Ok(Duration::from_millis(ms)),
-            _ => Err(Error::Input(format!("{TIMEOUT_VAR}={v}: expected a positive number of milliseconds"))),
+            _ => Err(Error::Input(format!("{var}={v}: expected a positive number of milliseconds"))),
         },
     }
+}
+
+/// The wait limit and the dispatch target from the environment (`dispatch` when it is
+/// unset), the target kept to a tenth of the limit: one closer to it would turn a slow
+/// dispatch into a timeout.
+fn durations_from_env(dispatch: Duration) -> Result<(Duration, Duration)> {
+    let timeout = millis_from_env(TIMEOUT_VAR, DEFAULT_TIMEOUT)?;
+    let dispatch = millis_from_env(DISPATCH_VAR, dispatch)?;
+    Ok((timeout, dispatch.min(timeout / 10)))
 }
 
 fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
-/// Every adapter with its limits, for `navfield devices`.
-pub fn adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits)> {
+/// Every adapter with its limits and features, for `navfield devices`.
+pub fn adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits, wgpu::Features)> {
     let instance = instance();
     pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
         .into_iter()
-        .map(|a| (a.get_info(), a.limits()))
+        .map(|a| (a.get_info(), a.limits(), a.features()))
         .collect()
 }
 
@@ -82,15 +109,40 @@ fn choose_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
     }
 }
 
+/// What a feature gives navfield, for the error when an adapter lacks one it needs.
+fn feature_use(f: wgpu::Features) -> &'static str {
+    if f.contains(wgpu::Features::SHADER_F64) {
+        "f64 arithmetic, for --precision f64"
+    } else {
+        "a feature navfield needs"
+    }
+}
+
 impl GpuContext {
-    pub fn new() -> Result<GpuContext> {
-        let timeout = timeout_from_env()?;
+    /// A device on the chosen adapter with `features` (which it must offer), timestamp
+    /// queries where it has them, and its own limits.
+    pub fn new(features: wgpu::Features) -> Result<GpuContext> {
+        // A bad setting is reported before any adapter is looked for.
+        durations_from_env(DEFAULT_DISPATCH)?;
         let instance = instance();
         let adapter = choose_adapter(&instance)?;
         let info = adapter.get_info();
+        let software = info.device_type == wgpu::DeviceType::Cpu;
+        let (timeout, dispatch_target) =
+            durations_from_env(if software { SOFTWARE_DISPATCH } else { DEFAULT_DISPATCH })?;
         let limits = adapter.limits();
+        let missing = features - adapter.features();
+        if !missing.is_empty() {
+            return Err(Error::NoGpu(format!(
+                "the GPU adapter {} lacks {missing:?} ({})",
+                info.name,
+                feature_use(missing)
+            )));
+        }
+        let stamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("navfield"),
+            required_features: if stamps { features | wgpu::Features::TIMESTAMP_QUERY } else { features },
             required_limits: limits.clone(),
             ..Default::default()
         }))
@@ -110,7 +162,19 @@ impl GpuContext {
                 *v = Some(format!("the GPU device was lost ({reason:?}){detail}"));
             }
         });
-        Ok(GpuContext { device, queue, info, limits, timeout, errors, lost, hung: AtomicBool::new(false) })
+        let timestamp_period = stamps.then(|| queue.get_timestamp_period());
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+            limits,
+            timeout,
+            dispatch_target,
+            timestamp_period,
+            errors,
+            lost,
+            hung: AtomicBool::new(false),
+        })
     }
 
     /// Fails if the device was lost.

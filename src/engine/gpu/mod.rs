@@ -1,11 +1,13 @@
 //! The GPU backend: `shaders/advance.wgsl` advances every agent of a batch (many worlds at
 //! once) up to K steps per dispatch, in a pipeline of the batch's dimension (2-D worlds in
-//! vec2 with compact records, `layout::Dim2`); `shaders/raster.wgsl` samples the field.
-//! f32 throughout; the f64 CPU path is the reference it is tested against.
+//! vec2 with compact records, `layout::Dim2`) and the backend's precision: f32, or f64 on
+//! adapters with SHADER_F64 (`Precision`); `shaders/raster.wgsl` samples the field in f32.
+//! The f64 CPU path is the reference both are tested against.
 
 mod context;
 pub mod layout;
 
+use std::collections::HashMap;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -13,18 +15,16 @@ use bytemuck::{Pod, Zeroable};
 
 pub use context::{GpuContext, adapters};
 
+use super::cpu::CpuBackend;
 use super::{Backend, Batch};
 use crate::basin::Grid;
 use crate::consts::{NO_OBSTACLE, OUTCOME_LIVE};
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene};
 use crate::flow::{AgentResult, Outcome, TracedPath};
-use crate::shaders::{Dimension, advance_module, raster_module};
-use layout::{AgentRecord, Dim2, Dim3, Records};
+use crate::shaders::{Dimension, Precision, advance_module, raster_module};
+use layout::{AgentRecord, Dim2, Dim3, Real, Records};
 
-/// One dispatch should take about this long: far below a display watchdog's 100 ms or more,
-/// long enough that the per-dispatch read-back costs little.
-const DISPATCH_TARGET: Duration = Duration::from_millis(20);
 const MIN_STEPS_PER_DISPATCH: u32 = 1;
 const MAX_STEPS_PER_DISPATCH: u32 = 16_384;
 /// Agents per `run` for basin maps (`Backend::batch_len`).
@@ -32,9 +32,16 @@ const GPU_BATCH_LEN: usize = 1 << 22;
 
 pub struct GpuBackend {
     ctx: GpuContext,
-    /// The advance pipelines for 3-D and 2-D worlds.
-    advance3: wgpu::ComputePipeline,
-    advance2: wgpu::ComputePipeline,
+    /// The arithmetic of the advance pipelines.
+    precision: Precision,
+    /// The advance modules for 2-D and 3-D worlds (`Dimension::ALL`'s order), and their
+    /// pipelines by dimension and specialization, each built when a batch first needs it
+    /// (the general ones at the start, so that a failure shows there).
+    advance_modules: [wgpu::ShaderModule; 2],
+    advance: Mutex<HashMap<(Dimension, Special), wgpu::ComputePipeline>>,
+    /// Whether batches whose jobs agree on a field kind, outer barrier or stall detection
+    /// run in a pipeline specialized to it (`Special`); off, every batch runs the general one.
+    pub specialize: bool,
     raster: wgpu::ComputePipeline,
     sample: wgpu::ComputePipeline,
     /// Agents per tile; `None` fills one storage binding.
@@ -46,14 +53,22 @@ pub struct GpuBackend {
 /// The phases of `GpuBackend::run`, timed on the host. `upload` creates the buffers and
 /// queues their contents, which travel with the first dispatch; `dispatch` is the kernel
 /// with the wait for its 4-byte live count; `readback` the final states; `host` building
-/// the initial states and converting the results.
+/// the initial states and converting the results. `kernel` is the dispatches' time on the
+/// GPU's own clock (timestamp queries at the start and end of each compute pass), where the
+/// adapter has timestamp queries: `dispatch` less `kernel` is the cost of submitting and
+/// waiting.
 #[derive(Clone, Copy, Debug, Default)]
 struct Phases {
     upload: Duration,
     dispatch: Duration,
     readback: Duration,
     host: Duration,
+    kernel: Option<Duration>,
 }
+
+/// Where a dispatch's two timestamps land in its tile's counter buffer, after the live count:
+/// query resolves need an offset aligned to 256 bytes.
+const STAMPS_OFFSET: u64 = wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
 
 impl GpuBackend {
     /// Runs `f`, adding its time to the phase `pick` chooses.
@@ -73,14 +88,17 @@ impl GpuBackend {
 /// set of buffers and writes those still moving, packed, with their tile indices, to the
 /// other; an agent that ends writes its final state to `finals` at its tile index. So
 /// compaction costs no transfer, and only the live count crosses to the host per dispatch.
-struct Tile<'a> {
-    pipeline: &'a wgpu::ComputePipeline,
+struct Tile {
+    pipeline: wgpu::ComputePipeline,
     /// Two sets of agent states and their tile indices.
     agents: [wgpu::Buffer; 2],
     ids: [wgpu::Buffer; 2],
     /// Each agent's final state, by tile index; the initial (live) state until it ends.
     finals: wgpu::Buffer,
+    /// The live count at offset 0, and with timestamp queries (`stamps`) each dispatch's
+    /// start and end ticks at `STAMPS_OFFSET`: one read-back per dispatch either way.
     live: wgpu::Buffer,
+    stamps: Option<wgpu::QuerySet>,
     params: wgpu::Buffer,
     /// `groups[c]` reads set `c` and writes set `1 - c`.
     groups: [wgpu::BindGroup; 2],
@@ -105,6 +123,44 @@ struct SceneBuffers {
     obstacles: wgpu::Buffer,
     jobs: wgpu::Buffer,
     targets: Vec<[f64; 3]>,
+    /// What every job of the batch agrees on.
+    special: Special,
+}
+
+/// What an advance pipeline is specialized to: the `SPECIAL_*` overrides of
+/// shaders/scene.wgsl, each `None` where the batch's jobs differ (the job's own is read).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+struct Special {
+    kind: Option<u32>,
+    outer_barrier: Option<bool>,
+    stall: Option<bool>,
+}
+
+impl Special {
+    fn of(jobs: &[super::Job]) -> Special {
+        fn agreed<T: PartialEq>(mut values: impl Iterator<Item = T>) -> Option<T> {
+            let first = values.next()?;
+            values.all(|v| v == first).then_some(first)
+        }
+        Special {
+            kind: agreed(jobs.iter().map(|j| layout::field_kind_code(j.field.kind))),
+            outer_barrier: agreed(jobs.iter().map(|j| j.field.outer_barrier)),
+            stall: agreed(jobs.iter().map(|j| j.flow.stall)),
+        }
+    }
+
+    /// The pipeline's override values.
+    fn constants(&self) -> Vec<(&'static str, f64)> {
+        use crate::consts::{SPECIAL_KIND, SPECIAL_OUTER_BARRIER, SPECIAL_STALL};
+        [
+            (SPECIAL_KIND, self.kind),
+            (SPECIAL_OUTER_BARRIER, self.outer_barrier.map(u32::from)),
+            (SPECIAL_STALL, self.stall.map(u32::from)),
+        ]
+        .into_iter()
+        .filter_map(|(name, v)| v.map(|v| (name, f64::from(v))))
+        .collect()
+    }
 }
 
 impl SceneBuffers {
@@ -123,9 +179,9 @@ impl SceneBuffers {
     }
 }
 
-fn pipeline(ctx: &GpuContext, source: &str, entry: &str) -> wgpu::ComputePipeline {
+fn module(ctx: &GpuContext, source: &str, label: &str) -> wgpu::ShaderModule {
     let desc =
-        wgpu::ShaderModuleDescriptor { label: Some(entry), source: wgpu::ShaderSource::Wgsl(source.into()) };
+        wgpu::ShaderModuleDescriptor { label: Some(label), source: wgpu::ShaderSource::Wgsl(source.into()) };
     // Every loop in shaders/ counts up to a bound read from data (steps, obstacles, stop
     // points; tests/navfield/shaders.rs checks their form), so none runs forever, and the
     // forced loop bounding would only add a 64-bit counter to every iteration of the hot
@@ -134,13 +190,22 @@ fn pipeline(ctx: &GpuContext, source: &str, entry: &str) -> wgpu::ComputePipelin
         wgpu::ShaderRuntimeChecks { force_loop_bounding: false, ..wgpu::ShaderRuntimeChecks::checked() };
     // SAFETY: the one requirement of `force_loop_bounding: false` is that no loop is
     // infinite, which holds as above; wgpu still validates the module.
-    let module = unsafe { ctx.device.create_shader_module_trusted(desc, checks) };
+    unsafe { ctx.device.create_shader_module_trusted(desc, checks) }
+}
+
+/// The pipeline of `module`'s `entry` with the overrides `constants`.
+fn pipeline(
+    ctx: &GpuContext,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
     ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(entry),
         layout: None,
-        module: &module,
+        module,
         entry_point: Some(entry),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     })
 }
@@ -231,15 +296,45 @@ fn result_of<A: AgentRecord>(s: &A, targets: &[[f64; 3]]) -> Result<AgentResult>
 }
 
 impl GpuBackend {
+    /// The f32 backend.
     pub fn new() -> Result<GpuBackend> {
-        let ctx = GpuContext::new()?;
-        let raster_src = raster_module();
-        let advance3 = pipeline(&ctx, &advance_module(Dimension::Three), "advance");
-        let advance2 = pipeline(&ctx, &advance_module(Dimension::Two), "advance");
-        let raster = pipeline(&ctx, &raster_src, "raster");
-        let sample = pipeline(&ctx, &raster_src, "sample");
+        GpuBackend::with_precision(Precision::F32)
+    }
+
+    /// Flows in `precision`; f64 needs an adapter with SHADER_F64, and fails with
+    /// `Error::NoGpu` on one without.
+    pub fn with_precision(precision: Precision) -> Result<GpuBackend> {
+        let features = match precision {
+            Precision::F32 => wgpu::Features::empty(),
+            // 64-bit integers read the exponent off an f64's bits (shaders/f64.wgsl).
+            Precision::F64 => wgpu::Features::SHADER_F64 | wgpu::Features::SHADER_INT64,
+        };
+        let ctx = GpuContext::new(features)?;
+        let raster_module = module(&ctx, &raster_module(), "raster");
+        let advance_modules = Dimension::ALL.map(|d| module(&ctx, &advance_module(d, precision), "advance"));
+        let advance = Dimension::ALL
+            .iter()
+            .zip(&advance_modules)
+            .map(|(&d, m)| ((d, Special::default()), pipeline(&ctx, m, "advance", &[])))
+            .collect();
+        let raster = pipeline(&ctx, &raster_module, "raster", &[]);
+        let sample = pipeline(&ctx, &raster_module, "sample", &[]);
         ctx.wait()?;
-        Ok(GpuBackend { ctx, advance3, advance2, raster, sample, max_tile: None, phases: Mutex::default() })
+        Ok(GpuBackend {
+            ctx,
+            precision,
+            advance_modules,
+            advance: Mutex::new(advance),
+            specialize: true,
+            raster,
+            sample,
+            max_tile: None,
+            phases: Mutex::default(),
+        })
+    }
+
+    pub fn precision(&self) -> Precision {
+        self.precision
     }
 
     pub fn context(&self) -> &GpuContext {
@@ -252,10 +347,17 @@ impl GpuBackend {
         self.ctx.timeout = timeout;
     }
 
+    /// How long one dispatch should take (default: `NAVFIELD_GPU_DISPATCH_MS`, else 20 ms, or
+    /// 200 ms on a software adapter).
+    pub fn set_dispatch_target(&mut self, target: std::time::Duration) {
+        self.ctx.dispatch_target = target;
+    }
+
     fn batch_buffers<R: Records>(&self, batch: &Batch) -> Result<(SceneBuffers, StopBuffers)> {
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
-        let jobs: Vec<layout::Job> = batch.jobs().iter().map(layout::Job::new).collect();
-        let buffers = self.scene_buffers::<R>(&scenes, &jobs)?;
+        let jobs: Vec<R::Job> = batch.jobs().iter().map(R::job).collect();
+        let mut buffers = self.scene_buffers::<R>(&scenes, &jobs)?;
+        buffers.special = Special::of(batch.jobs());
         // `Batch::with_stops` holds a job with points to one world.
         let mut world_of: Vec<Option<u32>> = vec![None; jobs.len()];
         for a in batch.agents() {
@@ -264,7 +366,7 @@ impl GpuBackend {
         let mut ranges = Vec::with_capacity(jobs.len());
         // `array<Vec>` of the module's dimension (shaders/scene.wgsl).
         let stride = R::DIMENSION.point_stride();
-        let mut points: Vec<f32> = Vec::new();
+        let mut points: Vec<R::Real> = Vec::new();
         for j in 0..jobs.len() as u32 {
             let stops = batch.stops(j);
             ranges
@@ -272,17 +374,17 @@ impl GpuBackend {
             let target = world_of[j as usize].map_or([0.0; 3], |w| buffers.targets[w as usize]);
             for p in stops {
                 let r = layout::relative(p, &target);
-                points.extend((0..stride).map(|d| r.get(d).map_or(0.0, |&v| v as f32)));
+                points.extend((0..stride).map(|d| r.get(d).map_or(R::Real::default(), |&v| Real::of(v))));
             }
         }
-        if points.len() / stride > self.ctx.max_binding_elems(stride * size_of::<f32>()) {
+        if points.len() / stride > self.ctx.max_binding_elems(stride * size_of::<R::Real>()) {
             return Err(Error::Input(format!(
                 "{} equilibria to stop at exceed one GPU storage binding",
                 points.len() / stride
             )));
         }
         if points.is_empty() {
-            points.resize(stride, 0.0);
+            points.resize(stride, R::Real::default());
         }
         let stops = StopBuffers {
             ranges: self.ctx.storage_buffer("stop ranges", bytemuck::cast_slice(&ranges)),
@@ -293,12 +395,12 @@ impl GpuBackend {
 
     /// Every job starts here: a device lost since the last one fails now, before any call
     /// that wgpu would answer with a panic.
-    fn scene_buffers<R: Records>(&self, scenes: &[&Scene], jobs: &[layout::Job]) -> Result<SceneBuffers> {
+    fn scene_buffers<R: Records>(&self, scenes: &[&Scene], jobs: &[R::Job]) -> Result<SceneBuffers> {
         self.ctx.check()?;
         let mut worlds = Vec::with_capacity(scenes.len());
         let mut obstacles = Vec::new();
         for (i, s) in scenes.iter().enumerate() {
-            if let Some(problem) = beyond_f32(s) {
+            if let Some(problem) = beyond_f32(s).filter(|_| R::Real::PRECISION == Precision::F32) {
                 return Err(Error::Input(format!(
                     "world {i}: {problem}, beyond what the GPU's f32 arithmetic holds; run it with --backend cpu"
                 )));
@@ -319,6 +421,7 @@ impl GpuBackend {
             obstacles: self.ctx.storage_buffer("obstacles", bytemuck::cast_slice(&obstacles)),
             jobs: self.ctx.storage_buffer("jobs", bytemuck::cast_slice(jobs)),
             targets: scenes.iter().map(|s| s.target).collect(),
+            special: Special::default(),
         })
     }
 
@@ -327,12 +430,16 @@ impl GpuBackend {
         self.max_tile.map_or(fit, |t| t.clamp(1, fit))
     }
 
-    /// The advance pipeline for `R`'s records.
-    fn advance_pipeline<R: Records>(&self) -> &wgpu::ComputePipeline {
-        match R::DIMENSION {
-            Dimension::Two => &self.advance2,
-            Dimension::Three => &self.advance3,
-        }
+    /// The advance pipeline for `R`'s records and jobs that agree on `special`.
+    fn advance_pipeline<R: Records>(&self, special: Special) -> Result<wgpu::ComputePipeline> {
+        let special = if self.specialize { special } else { Special::default() };
+        let mut pipelines = self.advance.lock().map_err(|_| Error::Gpu("pipeline cache poisoned".into()))?;
+        let dim = R::DIMENSION;
+        let module = &self.advance_modules[Dimension::ALL.iter().position(|&d| d == dim).unwrap_or(0)];
+        Ok(pipelines
+            .entry((dim, special))
+            .or_insert_with(|| pipeline(&self.ctx, module, "advance", &special.constants()))
+            .clone())
     }
 
     /// The buffers and bind groups that advance one tile of agents.
@@ -340,9 +447,9 @@ impl GpuBackend {
         &self,
         (scenes, stops): &(SceneBuffers, StopBuffers),
         states: &[R::Agent],
-    ) -> Tile<'_> {
+    ) -> Result<Tile> {
         let ctx = &self.ctx;
-        let pipeline = self.advance_pipeline::<R>();
+        let pipeline = self.advance_pipeline::<R>(scenes.special)?;
         let bytes = std::mem::size_of_val(states) as u64;
         let ids: Vec<u32> = (0..states.len() as u32).collect();
         let agents =
@@ -352,7 +459,18 @@ impl GpuBackend {
             ctx.storage_empty("agent ids", (ids.len() * 4) as u64),
         ];
         let finals = ctx.storage_buffer("final states", bytemuck::cast_slice(states));
-        let live = ctx.storage_buffer("live", &[0u8; 4]);
+        let stamps = ctx.timestamp_period.map(|_| {
+            ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("dispatch timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            })
+        });
+        let live = ctx.buffer_with(
+            "live",
+            &[0u8; (STAMPS_OFFSET + 16) as usize],
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        );
         let params = uniform(ctx, bytemuck::bytes_of(&layout::AdvanceParams::zeroed()));
         let group = |c: usize| {
             let own = [
@@ -365,21 +483,22 @@ impl GpuBackend {
                 (10, &ids[1 - c]),
                 (11, &finals),
             ];
-            scenes.bind(ctx, pipeline, &params, &own)
+            scenes.bind(ctx, &pipeline, &params, &own)
         };
         let groups = [group(0), group(1)];
-        Tile {
+        Ok(Tile {
             pipeline,
             agents,
             ids,
             finals,
             live,
+            stamps,
             params,
             groups,
             current: 0,
             active: states.len(),
             len: states.len(),
-        }
+        })
     }
 
     /// One dispatch of up to `steps` steps for the moving agents; returns how many are
@@ -392,14 +511,37 @@ impl GpuBackend {
         ctx.queue.write_buffer(&tile.live, 0, &[0u8; 4]);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(tile.pipeline);
+            let timestamp_writes = tile.stamps.as_ref().map(|query_set| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(0),
+                end_of_pass_write_index: Some(1),
+            });
+            let mut pass =
+                enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes });
+            pass.set_pipeline(&tile.pipeline);
             pass.set_bind_group(0, &tile.groups[tile.current], &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
-        let bytes = ctx.submit_and_read(enc, &tile.live, 4)?;
-        let live =
-            u32::from_le_bytes(bytes.try_into().map_err(|_| Error::Gpu("live counter".into()))?) as usize;
+        if let Some(q) = &tile.stamps {
+            enc.resolve_query_set(q, 0..2, &tile.live, STAMPS_OFFSET);
+        }
+        let size = if tile.stamps.is_some() { STAMPS_OFFSET + 16 } else { 4 };
+        let bytes = ctx.submit_and_read(enc, &tile.live, size)?;
+        let word =
+            |at: usize| bytes.get(at..at + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or_default()));
+        if let (Some(period), Some(start), Some(end)) =
+            (ctx.timestamp_period, word(STAMPS_OFFSET as usize), word(STAMPS_OFFSET as usize + 8))
+        {
+            let took = Duration::from_nanos((end.saturating_sub(start) as f64 * f64::from(period)) as u64);
+            if let Ok(mut p) = self.phases.lock() {
+                *p.kernel.get_or_insert_default() += took;
+            }
+        }
+        let count: [u8; 4] = bytes
+            .get(..4)
+            .and_then(|b| b.try_into().ok())
+            .ok_or_else(|| Error::Gpu("live counter".into()))?;
+        let live = u32::from_le_bytes(count) as usize;
         if live > tile.active {
             return Err(Error::Gpu(format!("{live} agents live after a dispatch of {}", tile.active)));
         }
@@ -439,13 +581,13 @@ impl GpuBackend {
         states: Vec<R::Agent>,
         steps: &mut u32,
     ) -> Result<Vec<AgentResult>> {
-        let mut tile = self.timed(|p| &mut p.upload, || self.tile::<R>(scenes, &states));
+        let mut tile = self.timed(|p| &mut p.upload, || self.tile::<R>(scenes, &states))?;
         while tile.active > 0 {
             let started = Instant::now();
             self.timed(|p| &mut p.dispatch, || self.advance_once(&mut tile, *steps))?;
             let took = started.elapsed().max(Duration::from_micros(50));
             // Scale K toward the target time, at most doubling per dispatch.
-            let scale = (DISPATCH_TARGET.as_secs_f64() / took.as_secs_f64()).min(2.0);
+            let scale = (self.ctx.dispatch_target.as_secs_f64() / took.as_secs_f64()).min(2.0);
             *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH);
         }
         let finals = self.timed(|p| &mut p.readback, || self.read_finals::<R::Agent>(&tile))?;
@@ -461,9 +603,9 @@ impl GpuBackend {
         points: &[[f64; 3]],
     ) -> Result<Vec<FieldSample>> {
         let ctx = &self.ctx;
-        let job = layout::Job::new(&super::Job { field: *field, flow: Default::default() });
-        // Pictures are few and cheap: every world through the 3-D records.
-        let scenes = self.scene_buffers::<Dim3>(&[scene], &[job])?;
+        // Pictures are few and cheap: every world through the 3-D records, in f32.
+        let job = Dim3::<f32>::job(&super::Job { field: *field, flow: Default::default() });
+        let scenes = self.scene_buffers::<Dim3<f32>>(&[scene], &[job])?;
         let elem = size_of::<layout::FieldSample>();
         let tile = self.tile_len(elem.max(16));
         let mut out = Vec::with_capacity(n);
@@ -583,7 +725,7 @@ impl GpuBackend {
             let states: Vec<R::Agent> = initial_states(batch, chunk);
             let mut paths: Vec<TracedPath> =
                 states.iter().map(|s| vec![(0, position_of(s, &buffers.0.targets))]).collect();
-            let mut tile = self.tile::<R>(&buffers, &states);
+            let mut tile = self.tile::<R>(&buffers, &states)?;
             while tile.active > 0 {
                 self.advance_once(&mut tile, every)?;
                 for (j, s) in self.read_moving::<R::Agent>(&tile)? {
@@ -604,37 +746,54 @@ impl GpuBackend {
 }
 
 impl Backend for GpuBackend {
+    /// f32 results keep the identity they had before f64 existed, so that earlier outputs
+    /// still resume and merge with new ones; f64 results say so, and never mix with them.
     fn identity(&self) -> String {
-        format!("gpu: {} ({:?})", self.ctx.info.name, self.ctx.info.backend)
+        match self.precision {
+            Precision::F32 => format!("gpu: {} ({:?})", self.ctx.info.name, self.ctx.info.backend),
+            Precision::F64 => format!("gpu f64: {} ({:?})", self.ctx.info.name, self.ctx.info.backend),
+        }
     }
 
     fn name(&self) -> String {
-        format!("gpu ({}, {:?})", self.ctx.info.name, self.ctx.info.backend)
+        format!("gpu ({}, {:?}, {})", self.ctx.info.name, self.ctx.info.backend, self.precision)
     }
 
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        match batch.dim() {
-            2 => self.run_in::<Dim2>(batch),
-            _ => self.run_in::<Dim3>(batch),
+        match (batch.dim(), self.precision) {
+            (2, Precision::F32) => self.run_in::<Dim2<f32>>(batch),
+            (2, Precision::F64) => self.run_in::<Dim2<f64>>(batch),
+            (_, Precision::F32) => self.run_in::<Dim3<f32>>(batch),
+            (_, Precision::F64) => self.run_in::<Dim3<f64>>(batch),
         }
     }
 
     /// Dispatches of exactly `every` steps, every state read back after each: meant for a
     /// few agents.
     fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
-        match batch.dim() {
-            2 => self.trace_in::<Dim2>(batch, every),
-            _ => self.trace_in::<Dim3>(batch, every),
+        match (batch.dim(), self.precision) {
+            (2, Precision::F32) => self.trace_in::<Dim2<f32>>(batch, every),
+            (2, Precision::F64) => self.trace_in::<Dim2<f64>>(batch, every),
+            (_, Precision::F32) => self.trace_in::<Dim3<f32>>(batch, every),
+            (_, Precision::F64) => self.trace_in::<Dim3<f64>>(batch, every),
         }
     }
 
+    /// In f64, field values come from the f64 CPU path: Vulkan has no f64 log or exp, and
+    /// values for pictures and `eval` cost little beside flows.
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {
-        self.run_samples(scene, field, points.len(), None, points)
+        match self.precision {
+            Precision::F32 => self.run_samples(scene, field, points.len(), None, points),
+            Precision::F64 => CpuBackend::default().sample(scene, field, points),
+        }
     }
 
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
         grid.check()?;
-        self.run_samples(scene, field, grid.len(), Some(grid), &[])
+        match self.precision {
+            Precision::F32 => self.run_samples(scene, field, grid.len(), Some(grid), &[]),
+            Precision::F64 => CpuBackend::default().raster(scene, field, grid),
+        }
     }
 
     /// Basin maps hand the GPU this many agents per call: an H100 holds 135-270 thousand
@@ -645,6 +804,9 @@ impl Backend for GpuBackend {
 
     fn phases(&self) -> Vec<(&'static str, Duration)> {
         let p = self.phases.lock().map(|p| *p).unwrap_or_default();
-        vec![("upload", p.upload), ("dispatch", p.dispatch), ("readback", p.readback), ("host", p.host)]
+        let mut v =
+            vec![("upload", p.upload), ("dispatch", p.dispatch), ("readback", p.readback), ("host", p.host)];
+        v.extend(p.kernel.map(|k| ("kernel (GPU clock)", k)));
+        v
     }
 }
