@@ -151,9 +151,10 @@ pub struct BackendArgs {
     /// Where to run [default: NAVFIELD_BACKEND, else auto]
     #[arg(long, value_enum)]
     pub backend: Option<BackendArg>,
-    /// The GPU's arithmetic for flows: f32, or f64 on adapters with SHADER_F64 (the f64 CPU
-    /// path's operations, at a fraction of f32's speed; field values then come from the CPU
-    /// path). The CPU is f64 always [default: f32 on the GPU]
+    /// The GPU's arithmetic for flows: f32, or f64 on adapters with SHADER_F64 and
+    /// SHADER_INT64 (`navfield devices` says): the f64 CPU path's operations in its order,
+    /// slower than f32 on most GPUs; field values then come from the CPU path. The CPU is
+    /// f64 always [default: f32 on the GPU]
     #[arg(long, value_enum)]
     pub precision: Option<PrecisionArg>,
 }
