@@ -16,6 +16,14 @@ use crate::convert::py_err;
 /// laptop's CPU, large enough that the chunks keep every core busy.
 const CHUNK: usize = 1 << 15;
 
+/// The chunk for `backend`: `CHUNK`, or a sixteenth of the agents a GPU takes per call
+/// (262 144 of `Backend::batch_len`'s 4 194 304), enough to fill an H100's resident threads
+/// (135-270 thousand) where 32 768 would leave most of it idle. (On llvmpipe, which `auto`
+/// never picks, a chunk then takes minutes.)
+fn chunk_for(backend: &dyn Backend) -> usize {
+    CHUNK.max(backend.batch_len() / 16)
+}
+
 /// Where a long call runs.
 #[derive(Clone, Copy)]
 pub enum On {
@@ -88,7 +96,7 @@ pub fn run<T: Send>(
                 On::Backend((choice, precision)) => select_backend(choice, precision)?.0,
                 On::Cpu => Box::new(CpuBackend::default()),
             };
-            let interruptible = Interruptible::new(backend.as_ref(), CHUNK, &stop);
+            let interruptible = Interruptible::new(backend.as_ref(), chunk_for(backend.as_ref()), &stop);
             work(&interruptible, &report)
         }));
         (result, pending.into_inner().unwrap_or_else(|p| p.into_inner()))
