@@ -105,7 +105,7 @@ trap '[ -n "$sampler" ] && kill "$sampler" 2>/dev/null' EXIT
 
 echo "== GPU tests"
 if [ -x "$tests" ]; then
-    NAVFIELD_REQUIRE_GPU=1 timeout "${GPU_CHECK_TEST_TIMEOUT:-300}" "$tests" gpu:: shaders:: > "$out/tests.txt" 2>&1
+    NAVFIELD_REQUIRE_GPU=1 timeout "${GPU_CHECK_TEST_TIMEOUT:-300}" "$tests" gpu:: gpu_f64:: shaders:: > "$out/tests.txt" 2>&1
     echo "exit status $?" >> "$out/tests.txt"
     grep -E "^test .*(FAILED|ok)$|test result|exit status" "$out/tests.txt" | tail -n 40
 else
