@@ -33,6 +33,7 @@ fn advance_agent(start: AgentState) -> AgentState {
     let job = jobs[s.job];
     var stall = StallState(s.anchor, s.quiet_windows);
     let tol = tolerance(job.tol);
+    let stops = stop_ranges[s.job];
     if s.steps == 0u && !in_free_space(s.pos, w) {
         s.outcome = OUTCOME_INVALID_START;
     }
@@ -45,7 +46,7 @@ fn advance_agent(start: AgentState) -> AgentState {
             s.obstacle = o.y;
             break;
         }
-        if at_known_equilibrium(s.pos, s.job, tol) {
+        if at_known_equilibrium(s.pos, stops, tol) {
             s.outcome = OUTCOME_STALLED;
             break;
         }

@@ -5,19 +5,24 @@
 // each record to its alignment, which src/engine/gpu/layout.rs mirrors.
 alias Vec = vec2<Real>;
 
-// A symmetric matrix by its three distinct entries.
+// A symmetric matrix by its three distinct entries, padded to four: a member of struct type
+// in a uniform buffer takes a multiple of 16 bytes.
 struct Sym {
     xx: Real,
     xy: Real,
     yy: Real,
+    _pad: Real,
 }
 
 // An obstacle with the 1/2 of beta_i folded in (src/engine/gpu/layout.rs): `a` is A / 2 and
 // `r2` is r^2 / 2, so beta_i = d^T a d - r2 and A d = 2 a d. Halving is exact in binary.
+// Laid out for a uniform buffer as well as a storage one (src/shaders.rs
+// `ObstacleBinding`): `a` starts at a multiple of 16 bytes, the record is a multiple of 16.
 struct Obstacle {
     center: vec2<Real>,
-    a: Sym,
     r2: Real,
+    _pad0: Real,
+    a: Sym,
 }
 
 // One world: workspace, potential, and its obstacles as a range of `obstacles`; the target
@@ -26,10 +31,11 @@ struct World {
     center0: vec2<Real>,
     q: Sym,
     radius0_sq: Real,
+    _pad0: Real,
     obstacle_start: u32,
     obstacle_count: u32,
-    _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
 
 struct AgentState {

@@ -18,6 +18,7 @@ struct Sym {
 
 // An obstacle with the 1/2 of beta_i folded in (src/engine/gpu/layout.rs): `a` is A / 2 and
 // `r2` is r^2 / 2, so beta_i = d^T a d - r2 and A d = 2 a d. Halving is exact in binary.
+// Laid out for a uniform buffer as well as a storage one (src/shaders.rs `ObstacleBinding`).
 struct Obstacle {
     center: vec3<Real>,
     r2: Real,

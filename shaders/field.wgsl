@@ -125,10 +125,11 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     var inv_p = ScaledProduct(1.0, 0);
     var rep = Vec(0.0);
     var hit = NO_OBSTACLE;
-    let count = w.obstacle_count / 2u;
+    let range = obstacle_range(w);
+    let count = range.y / 2u;
     for (var n = 0u; n < count; n++) {
-        let ta = obstacle_terms(x, obstacles[w.obstacle_start + 2u * n]);
-        let tb = obstacle_terms(x, obstacles[w.obstacle_start + 2u * n + 1u]);
+        let ta = obstacle_terms(x, obstacles[range.x + 2u * n]);
+        let tb = obstacle_terms(x, obstacles[range.x + 2u * n + 1u]);
         let a = ta.beta;
         let b = tb.beta;
         if hit == NO_OBSTACLE {
@@ -152,10 +153,10 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
         rep = add_repulsion(rep, ta, qa, kind);
         rep = add_repulsion(rep, tb, qb, kind);
     }
-    if w.obstacle_count % 2u == 1u {
-        let tl = obstacle_terms(x, obstacles[w.obstacle_start + w.obstacle_count - 1u]);
+    if range.y % 2u == 1u {
+        let tl = obstacle_terms(x, obstacles[range.x + range.y - 1u]);
         if hit == NO_OBSTACLE && tl.beta <= 0.0 {
-            hit = w.obstacle_count - 1u;
+            hit = range.y - 1u;
         }
         let q = 1.0 / tl.beta;
         inv_p = scaled_mul(inv_p, q);
@@ -190,8 +191,9 @@ fn in_free_space(x: Vec, w: World) -> bool {
     if beta0(x, w) <= 0.0 {
         return false;
     }
-    for (var i = 0u; i < w.obstacle_count; i++) {
-        if beta_i(x, obstacles[w.obstacle_start + i]) <= 0.0 {
+    let range = obstacle_range(w);
+    for (var i = 0u; i < range.y; i++) {
+        if beta_i(x, obstacles[range.x + i]) <= 0.0 {
             return false;
         }
     }
@@ -214,10 +216,10 @@ fn outcome_at(x: Vec, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
     return vec2<u32>(OUTCOME_LIVE, NO_OBSTACLE);
 }
 
-// Whether x lies within the success radius of one of job's known stable spurious equilibria
-// (the points of stop_ranges[job] in stop_points): the target's test of outcome_at for each.
-fn at_known_equilibrium(x: Vec, job: u32, tol: Tolerance) -> bool {
-    let range = stop_ranges[job];
+// Whether x lies within the success radius of one of a job's known stable spurious
+// equilibria (`range`, its stop_ranges entry, of stop_points): the target's test of
+// outcome_at for each.
+fn at_known_equilibrium(x: Vec, range: StopRange, tol: Tolerance) -> bool {
     for (var i = 0u; i < range.count; i++) {
         let d = (x - stop_points[range.start + i]) * tol.scale;
         if dot(d, d) < tol.scaled_sq {

@@ -65,8 +65,9 @@ fn sample(@builtin(global_invocation_id) gid: vec3<u32>) {
 fn log_phi(x: Vec, w: World, job: Job) -> f32 {
     let lf = log(f0(x, w));
     var lb = 0.0;
-    for (var i = 0u; i < w.obstacle_count; i++) {
-        lb = lb + log(beta_i(x, obstacles[w.obstacle_start + i]));
+    let range = obstacle_range(w);
+    for (var i = 0u; i < range.y; i++) {
+        lb = lb + log(beta_i(x, obstacles[range.x + i]));
     }
     if has_outer_barrier(job) {
         lb = lb + log(beta0(x, w));

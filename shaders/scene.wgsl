@@ -1,11 +1,11 @@
 // The scene buffers every entry module reads, at the bindings src/engine/gpu binds them to
 // (after each module's own parameters at binding 0): worlds, their obstacles (which the
-// functions of field.wgsl index) and jobs; and, read by `advance` alone, each job's known
+// functions of field.wgsl index; declared at binding 2 ahead of this file, by src/shaders.rs,
+// as a storage or a uniform array) and jobs; and, read by `advance` alone, each job's known
 // equilibria to stop at (`at_known_equilibrium`), a range of `stop_points` per job. Then the
 // pipeline's specialization.
 
 @group(0) @binding(1) var<storage, read> worlds: array<World>;
-@group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;
 @group(0) @binding(3) var<storage, read> jobs: array<Job>;
 @group(0) @binding(6) var<storage, read> stop_ranges: array<StopRange>;
 @group(0) @binding(7) var<storage, read> stop_points: array<Vec>;
@@ -33,4 +33,14 @@ fn detects_stalls(job: Job) -> bool {
         return SPECIAL_STALL != 0u;
     }
     return job.stall != 0u;
+}
+
+// Where the obstacles of world `w` lie in `obstacles`, (start, count); for a pipeline
+// specialized to a batch of one world, (0, SPECIAL_OBSTACLES): constant bounds, so that the
+// obstacle loops can be unrolled and every obstacle read is at a constant index.
+fn obstacle_range(w: World) -> vec2<u32> {
+    if SPECIAL_OBSTACLES != SPECIAL_ANY {
+        return vec2<u32>(0u, SPECIAL_OBSTACLES);
+    }
+    return vec2<u32>(w.obstacle_start, w.obstacle_count);
 }

@@ -58,12 +58,14 @@ pub const FIELD_CORRECTED: u32 = 1;
 pub const WORKGROUP_SIZE: u32 = 64;
 
 /// The value of an advance pipeline's `SPECIAL_*` overrides that leaves it general: each
-/// job's field kind, outer barrier and stall detection read from the job (shaders/scene.wgsl).
+/// job's field kind, outer barrier and stall detection read from the job, and the obstacles
+/// from the agent's world (shaders/scene.wgsl).
 pub const SPECIAL_ANY: u32 = u32::MAX;
 /// The overrides by name, as the pipeline sets them.
 pub const SPECIAL_KIND: &str = "SPECIAL_KIND";
 pub const SPECIAL_OUTER_BARRIER: &str = "SPECIAL_OUTER_BARRIER";
 pub const SPECIAL_STALL: &str = "SPECIAL_STALL";
+pub const SPECIAL_OBSTACLES: &str = "SPECIAL_OBSTACLES";
 
 /// The constants above as WGSL declarations, prepended to every shader so that both sides
 /// read the same numbers; those of `1/P` for the module's precision (the f64 ones are the
@@ -95,7 +97,7 @@ pub fn wgsl_prelude(precision: crate::shaders::Precision) -> String {
         s += &format!("const {name}: u32 = {v}u;\n");
     }
     s += &format!("const SPECIAL_ANY: u32 = {SPECIAL_ANY}u;\n");
-    for name in [SPECIAL_KIND, SPECIAL_OUTER_BARRIER, SPECIAL_STALL] {
+    for name in [SPECIAL_KIND, SPECIAL_OUTER_BARRIER, SPECIAL_STALL, SPECIAL_OBSTACLES] {
         s += &format!("override {name}: u32 = {SPECIAL_ANY}u;\n");
     }
     // An abstract float, which takes the module's precision where it is used.

@@ -81,18 +81,47 @@ impl std::fmt::Display for Precision {
     }
 }
 
-/// The module with the `advance` entry point, for worlds of dimension `dim` in `precision`.
-pub fn advance_module(dim: Dimension, precision: Precision) -> String {
+/// How a module reads the obstacles (shaders/scene.wgsl, binding 2): from a storage array of
+/// any length, or from a uniform array of this many records. A GPU reads a uniform buffer
+/// through its constant cache; llvmpipe reads a storage buffer one lane at a time, a
+/// uniform one as a vector gather or, at an index the same for every lane, with one load.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ObstacleBinding {
+    Storage,
+    Uniform(u32),
+}
+
+impl ObstacleBinding {
+    fn declaration(self) -> String {
+        match self {
+            ObstacleBinding::Storage => {
+                "@group(0) @binding(2) var<storage, read> obstacles: array<Obstacle>;\n".into()
+            }
+            ObstacleBinding::Uniform(n) => {
+                format!("@group(0) @binding(2) var<uniform> obstacles: array<Obstacle, {n}>;\n")
+            }
+        }
+    }
+}
+
+/// The module with the `advance` entry point, for worlds of dimension `dim` in `precision`,
+/// its obstacles bound as `obstacles`.
+pub fn advance_module(dim: Dimension, precision: Precision, obstacles: ObstacleBinding) -> String {
     format!(
-        "{}\n{}\n{}\n{FIELD}\n{SCENE}\n{ADVANCE}",
+        "{}\n{}\n{}\n{FIELD}\n{}{SCENE}\n{ADVANCE}",
         wgsl_prelude(precision),
         precision.source(),
-        dim.source()
+        dim.source(),
+        obstacles.declaration()
     )
 }
 
 /// The module with the `raster` and `sample` entry points: f32 (Vulkan has no f64 log or
-/// exp) and 3-D records, which hold 2-D worlds too.
+/// exp) and 3-D records, which hold 2-D worlds too; obstacles from storage.
 pub fn raster_module() -> String {
-    format!("{}\n{F32}\n{DIM3}\n{FIELD}\n{SCENE}\n{RASTER}", wgsl_prelude(Precision::F32))
+    format!(
+        "{}\n{F32}\n{DIM3}\n{FIELD}\n{}{SCENE}\n{RASTER}",
+        wgsl_prelude(Precision::F32),
+        ObstacleBinding::Storage.declaration()
+    )
 }

@@ -586,8 +586,9 @@ fn phases_add_up_and_timestamps_time_the_kernel_within_the_dispatches() {
 
 #[test]
 fn specialized_pipelines_give_the_general_pipeline_s_results() {
-    // A one-job batch runs in a pipeline specialized to its field kind, outer barrier and
-    // stall detection; with specialization off the same batch runs the general pipeline.
+    // A one-job batch runs in a pipeline specialized to its field kind, outer barrier, stall
+    // detection and its one world's obstacle count, with the obstacles in a uniform buffer;
+    // with specialization off the same batch runs the general pipeline (storage).
     let Some(mut gpu) = gpu() else { return };
     let world = World::load(Path::new("worlds/eight.toml")).unwrap();
     let flow = FlowParams { max_steps: 6_000, ..FlowParams::default() };
@@ -605,6 +606,33 @@ fn specialized_pipelines_give_the_general_pipeline_s_results() {
             let general = gpu.run(&batch).unwrap();
             assert_eq!(special, general, "{field:?}, stall {stall}");
         }
+    }
+    // A 3-D world, and 150 worlds of 2 to 7 obstacles in one batch (uniform, read at each
+    // agent's own world: not specialized to one obstacle count).
+    let world3 = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let mut rng = Draws::new(43);
+    let agents: Vec<Agent> = (0..400)
+        .map(|_| Agent { scene: 0, job: 0, start: to3(&free_point(&world3, &mut rng, 0.0)) })
+        .collect();
+    let job = Job { field: Field::new(FieldKind::Corrected, Some(true), 20.0), flow };
+    let three = Batch::new(vec![Scene::from_world(&world3)], vec![job], agents).unwrap();
+    let (mut scenes, mut agents) = (Vec::new(), Vec::new());
+    for t in 0..150u32 {
+        let pw = paper_world(5, 2 + t % 6, t).unwrap();
+        for _ in 0..3 {
+            agents.push(Agent { scene: t, job: 0, start: to3(&free_point(&pw.world, &mut rng, 0.0)) });
+        }
+        scenes.push(Scene::from_world(&pw.world));
+    }
+    let job = Job { field: Field::new(FieldKind::Navigation, None, 20.0), flow };
+    let many = Batch::new(scenes, vec![job], agents).unwrap();
+    for (name, batch) in [("3-D", three), ("150 worlds", many)] {
+        gpu.specialize = true;
+        let special = gpu.run(&batch).unwrap();
+        gpu.specialize = false;
+        let general = gpu.run(&batch).unwrap();
+        assert_eq!(special, general, "{name}");
+        assert!(special.iter().any(|r| r.outcome == Outcome::Converged), "{name}: nothing converged");
     }
 }
 

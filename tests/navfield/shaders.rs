@@ -3,7 +3,8 @@
 //! constants come from one place.
 
 use navfield::shaders::{
-    ADVANCE, DIM2, DIM3, Dimension, F32, F64, FIELD, Precision, RASTER, SCENE, advance_module, raster_module,
+    ADVANCE, DIM2, DIM3, Dimension, F32, F64, FIELD, ObstacleBinding, Precision, RASTER, SCENE,
+    advance_module, raster_module,
 };
 
 /// The module parsed and validated with the capabilities the backend requests for it:
@@ -25,8 +26,11 @@ fn validated(source: &str, precision: Precision) -> naga::Module {
 #[test]
 fn every_shader_module_parses_and_validates() {
     let mut modules = vec![("raster", raster_module(), Precision::F32)];
+    // The uniform binding validates only where the records meet the uniform layout rules.
     for p in Precision::ALL {
-        modules.extend(Dimension::ALL.map(|d| ("advance", advance_module(d, p), p)));
+        for b in [ObstacleBinding::Storage, ObstacleBinding::Uniform(256)] {
+            modules.extend(Dimension::ALL.map(|d| ("advance", advance_module(d, p, b), p)));
+        }
     }
     for (name, source, precision) in modules {
         let module = validated(&source, precision);
@@ -73,9 +77,11 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
             ];
             three.extend(shared.clone());
             let mut two = vec![
-                twin!("Sym", Sym2<$r> { xx, xy, yy }),
-                twin!("Obstacle", Obstacle2<$r> { center, a, r2 }),
-                twin!("World", World2<$r> { center0, q, radius0_sq, obstacle_start, obstacle_count, _pad0, _pad1 }),
+                twin!("Sym", Sym2<$r> { xx, xy, yy, _pad }),
+                twin!("Obstacle", Obstacle2<$r> { center, r2, _pad0, a }),
+                twin!("World", World2<$r> {
+                    center0, q, radius0_sq, _pad0, obstacle_start, obstacle_count, _pad1, _pad2
+                }),
                 twin!("AgentState", AgentState2<$r> {
                     pos, anchor, steps, quiet_windows, world, job, outcome, obstacle, _pad0, _pad1
                 }),
@@ -110,11 +116,12 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
     ];
     let advance32 = three32.clone();
     three32.extend(raster);
+    let storage = ObstacleBinding::Storage;
     let modules = [
-        (advance_module(Dimension::Two, Precision::F32), Precision::F32, &two32, 7),
-        (advance_module(Dimension::Three, Precision::F32), Precision::F32, &advance32, 7),
-        (advance_module(Dimension::Two, Precision::F64), Precision::F64, &two64, 7),
-        (advance_module(Dimension::Three, Precision::F64), Precision::F64, &three64, 7),
+        (advance_module(Dimension::Two, Precision::F32, storage), Precision::F32, &two32, 7),
+        (advance_module(Dimension::Three, Precision::F32, storage), Precision::F32, &advance32, 7),
+        (advance_module(Dimension::Two, Precision::F64, storage), Precision::F64, &two64, 7),
+        (advance_module(Dimension::Three, Precision::F64, storage), Precision::F64, &three64, 7),
         (raster_module(), Precision::F32, &three32, 8),
     ];
     for (source, precision, twins, expected) in modules {

@@ -238,6 +238,14 @@ impl GpuContext {
         (binding / elem as u64) as usize
     }
 
+    /// The elements of `elem` bytes a uniform array of the advance kernel holds: one uniform
+    /// binding's worth, at most 64 KiB (what NVIDIA's constant banks hold; a larger one only
+    /// makes every binding of it larger).
+    pub fn uniform_elems(&self, elem: usize) -> usize {
+        let binding = self.limits.max_uniform_buffer_binding_size.min(64 << 10);
+        (binding / elem as u64) as usize
+    }
+
     /// Workgroup counts `(x, y)` and the row width in invocations for `n` invocations,
     /// within the per-dimension limit.
     pub fn dispatch_size(&self, n: usize) -> (u32, u32, u32) {

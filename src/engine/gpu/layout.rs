@@ -85,19 +85,25 @@ impl<T: Real> Sym3<T> {
     }
 }
 
-/// A symmetric 2x2 matrix by its three distinct entries.
+/// A symmetric 2x2 matrix by its three distinct entries, padded to four (shaders/dim2.wgsl).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sym2<T> {
     pub xx: T,
     pub xy: T,
     pub yy: T,
+    pub _pad: T,
 }
 
 impl<T: Real> Sym2<T> {
     /// `scale m`, as `Sym3::new`.
     fn new(m: &[[f64; 3]; 3], scale: f64) -> Self {
-        Sym2 { xx: T::of(m[0][0] * scale), xy: T::of(m[0][1] * scale), yy: T::of(m[1][1] * scale) }
+        Sym2 {
+            xx: T::of(m[0][0] * scale),
+            xy: T::of(m[0][1] * scale),
+            yy: T::of(m[1][1] * scale),
+            ..Default::default()
+        }
     }
 }
 
@@ -121,13 +127,19 @@ impl<T: Real> Obstacle3<T> {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Obstacle2<T> {
     pub center: [T; 2],
-    pub a: Sym2<T>,
     pub r2: T,
+    pub _pad0: T,
+    pub a: Sym2<T>,
 }
 
 impl<T: Real> Obstacle2<T> {
     pub fn new(o: &ObstacleData, target: &[f64; 3]) -> Self {
-        Obstacle2 { center: v2(&relative(&o.center, target)), a: Sym2::new(&o.a, 0.5), r2: T::of(0.5 * o.r2) }
+        Obstacle2 {
+            center: v2(&relative(&o.center, target)),
+            r2: T::of(0.5 * o.r2),
+            _pad0: T::default(),
+            a: Sym2::new(&o.a, 0.5),
+        }
     }
 }
 
@@ -161,10 +173,11 @@ pub struct World2<T> {
     pub center0: [T; 2],
     pub q: Sym2<T>,
     pub radius0_sq: T,
+    pub _pad0: T,
     pub obstacle_start: u32,
     pub obstacle_count: u32,
-    pub _pad0: u32,
     pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 impl<T: Real> World2<T> {
@@ -289,6 +302,16 @@ macro_rules! pod_for_reals {
         unsafe impl Zeroable for $t<f64> {}
         unsafe impl Pod for $t<f64> {}
     )*};
+}
+
+/// The size of the obstacle record of dimension `dim` in `precision`.
+pub fn obstacle_size(dim: Dimension, precision: Precision) -> usize {
+    match (dim, precision) {
+        (Dimension::Two, Precision::F32) => size_of::<Obstacle2<f32>>(),
+        (Dimension::Two, Precision::F64) => size_of::<Obstacle2<f64>>(),
+        (Dimension::Three, Precision::F32) => size_of::<Obstacle3<f32>>(),
+        (Dimension::Three, Precision::F64) => size_of::<Obstacle3<f64>>(),
+    }
 }
 
 pod_for_reals!(Sym3, Sym2, Obstacle3, Obstacle2, World3, World2, Job, AgentState3, AgentState2);

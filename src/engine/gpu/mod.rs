@@ -22,7 +22,7 @@ use crate::consts::{NO_OBSTACLE, OUTCOME_LIVE};
 use crate::error::{Error, Result};
 use crate::field::{Field, FieldSample, Scene};
 use crate::flow::{AgentResult, Outcome, TracedPath};
-use crate::shaders::{Dimension, Precision, advance_module, raster_module};
+use crate::shaders::{Dimension, ObstacleBinding, Precision, advance_module, raster_module};
 use layout::{AgentRecord, Dim2, Dim3, Real, Records};
 
 const MIN_STEPS_PER_DISPATCH: u32 = 1;
@@ -34,13 +34,15 @@ pub struct GpuBackend {
     ctx: GpuContext,
     /// The arithmetic of the advance pipelines.
     precision: Precision,
-    /// The advance modules for 2-D and 3-D worlds (`Dimension::ALL`'s order), and their
-    /// pipelines by dimension and specialization, each built when a batch first needs it
-    /// (the general ones at the start, so that a failure shows there).
-    advance_modules: [wgpu::ShaderModule; 2],
-    advance: Mutex<HashMap<(Dimension, Special), wgpu::ComputePipeline>>,
-    /// Whether batches whose jobs agree on a field kind, outer barrier or stall detection
-    /// run in a pipeline specialized to it (`Special`); off, every batch runs the general one.
+    /// The advance modules for 2-D and 3-D worlds with obstacles from storage and from a
+    /// uniform buffer (`uniform_obstacles` records), and their pipelines by module and
+    /// specialization, each built when a batch first needs it (the general ones at the
+    /// start, so that a failure shows there).
+    advance_modules: HashMap<(Dimension, ObstacleBinding), wgpu::ShaderModule>,
+    advance: Mutex<HashMap<(Dimension, ObstacleBinding, Special), wgpu::ComputePipeline>>,
+    /// Whether batches run in pipelines made for them: obstacles from a uniform buffer where
+    /// they fit in one, and the overrides of `Special` where the batch allows; off, every
+    /// batch runs the general pipeline (storage, no overrides), which tests compare against.
     pub specialize: bool,
     raster: wgpu::ComputePipeline,
     sample: wgpu::ComputePipeline,
@@ -125,19 +127,25 @@ struct SceneBuffers {
     targets: Vec<[f64; 3]>,
     /// What every job of the batch agrees on.
     special: Special,
+    /// How the advance kernel may read `obstacles`: every obstacle buffer can be bound as
+    /// storage, and one that fits a uniform binding is padded to it.
+    obstacle_binding: ObstacleBinding,
 }
 
 /// What an advance pipeline is specialized to: the `SPECIAL_*` overrides of
-/// shaders/scene.wgsl, each `None` where the batch's jobs differ (the job's own is read).
+/// shaders/scene.wgsl, each `None` where the batch's jobs differ (the job's own is read), and
+/// the obstacle count of a batch's only world.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 struct Special {
     kind: Option<u32>,
     outer_barrier: Option<bool>,
     stall: Option<bool>,
+    obstacles: Option<u32>,
 }
 
 impl Special {
-    fn of(jobs: &[super::Job]) -> Special {
+    fn of(batch: &Batch) -> Special {
+        let jobs = batch.jobs();
         fn agreed<T: PartialEq>(mut values: impl Iterator<Item = T>) -> Option<T> {
             let first = values.next()?;
             values.all(|v| v == first).then_some(first)
@@ -146,16 +154,21 @@ impl Special {
             kind: agreed(jobs.iter().map(|j| layout::field_kind_code(j.field.kind))),
             outer_barrier: agreed(jobs.iter().map(|j| j.field.outer_barrier)),
             stall: agreed(jobs.iter().map(|j| j.flow.stall)),
+            obstacles: match batch.scenes() {
+                [only] => Some(only.obstacles.len() as u32),
+                _ => None,
+            },
         }
     }
 
     /// The pipeline's override values.
     fn constants(&self) -> Vec<(&'static str, f64)> {
-        use crate::consts::{SPECIAL_KIND, SPECIAL_OUTER_BARRIER, SPECIAL_STALL};
+        use crate::consts::{SPECIAL_KIND, SPECIAL_OBSTACLES, SPECIAL_OUTER_BARRIER, SPECIAL_STALL};
         [
             (SPECIAL_KIND, self.kind),
             (SPECIAL_OUTER_BARRIER, self.outer_barrier.map(u32::from)),
             (SPECIAL_STALL, self.stall.map(u32::from)),
+            (SPECIAL_OBSTACLES, self.obstacles),
         ]
         .into_iter()
         .filter_map(|(name, v)| v.map(|v| (name, f64::from(v))))
@@ -311,12 +324,20 @@ impl GpuBackend {
         };
         let ctx = GpuContext::new(features)?;
         let raster_module = module(&ctx, &raster_module(), "raster");
-        let advance_modules = Dimension::ALL.map(|d| module(&ctx, &advance_module(d, precision), "advance"));
-        let advance = Dimension::ALL
-            .iter()
-            .zip(&advance_modules)
-            .map(|(&d, m)| ((d, Special::default()), pipeline(&ctx, m, "advance", &[])))
-            .collect();
+        let mut advance_modules = HashMap::new();
+        let mut advance = HashMap::new();
+        for d in Dimension::ALL {
+            let uniform =
+                ObstacleBinding::Uniform(ctx.uniform_elems(layout::obstacle_size(d, precision)) as u32);
+            for b in [ObstacleBinding::Storage, uniform] {
+                advance_modules.insert((d, b), module(&ctx, &advance_module(d, precision, b), "advance"));
+            }
+            let general = &advance_modules[&(d, ObstacleBinding::Storage)];
+            advance.insert(
+                (d, ObstacleBinding::Storage, Special::default()),
+                pipeline(&ctx, general, "advance", &[]),
+            );
+        }
         let raster = pipeline(&ctx, &raster_module, "raster", &[]);
         let sample = pipeline(&ctx, &raster_module, "sample", &[]);
         ctx.wait()?;
@@ -357,7 +378,7 @@ impl GpuBackend {
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
         let jobs: Vec<R::Job> = batch.jobs().iter().map(R::job).collect();
         let mut buffers = self.scene_buffers::<R>(&scenes, &jobs)?;
-        buffers.special = Special::of(batch.jobs());
+        buffers.special = Special::of(batch);
         // `Batch::with_stops` holds a job with points to one world.
         let mut world_of: Vec<Option<u32>> = vec![None; jobs.len()];
         for a in batch.agents() {
@@ -416,12 +437,22 @@ impl GpuBackend {
                 return Err(Error::Input(format!("{n} {what} exceed one GPU storage binding")));
             }
         }
+        let mut obstacle_bytes = bytemuck::cast_slice::<R::Obstacle, u8>(&obstacles).to_vec();
+        let fits = self.ctx.uniform_elems(size_of::<R::Obstacle>());
+        let obstacle_binding = if obstacles.len() <= fits {
+            obstacle_bytes.resize(fits * size_of::<R::Obstacle>(), 0);
+            ObstacleBinding::Uniform(fits as u32)
+        } else {
+            ObstacleBinding::Storage
+        };
+        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::UNIFORM;
         Ok(SceneBuffers {
             worlds: self.ctx.storage_buffer("worlds", bytemuck::cast_slice(&worlds)),
-            obstacles: self.ctx.storage_buffer("obstacles", bytemuck::cast_slice(&obstacles)),
+            obstacles: self.ctx.buffer_with("obstacles", &obstacle_bytes, usage),
             jobs: self.ctx.storage_buffer("jobs", bytemuck::cast_slice(jobs)),
             targets: scenes.iter().map(|s| s.target).collect(),
             special: Special::default(),
+            obstacle_binding,
         })
     }
 
@@ -430,14 +461,22 @@ impl GpuBackend {
         self.max_tile.map_or(fit, |t| t.clamp(1, fit))
     }
 
-    /// The advance pipeline for `R`'s records and jobs that agree on `special`.
-    fn advance_pipeline<R: Records>(&self, special: Special) -> Result<wgpu::ComputePipeline> {
-        let special = if self.specialize { special } else { Special::default() };
+    /// The advance pipeline for `R`'s records and `scenes`: its obstacle binding and what
+    /// its jobs agree on.
+    fn advance_pipeline<R: Records>(&self, scenes: &SceneBuffers) -> Result<wgpu::ComputePipeline> {
+        let (binding, special) = if self.specialize {
+            (scenes.obstacle_binding, scenes.special)
+        } else {
+            (ObstacleBinding::Storage, Special::default())
+        };
         let mut pipelines = self.advance.lock().map_err(|_| Error::Gpu("pipeline cache poisoned".into()))?;
         let dim = R::DIMENSION;
-        let module = &self.advance_modules[Dimension::ALL.iter().position(|&d| d == dim).unwrap_or(0)];
+        let module = self
+            .advance_modules
+            .get(&(dim, binding))
+            .ok_or_else(|| Error::Gpu(format!("no advance module for {binding:?}")))?;
         Ok(pipelines
-            .entry((dim, special))
+            .entry((dim, binding, special))
             .or_insert_with(|| pipeline(&self.ctx, module, "advance", &special.constants()))
             .clone())
     }
@@ -449,7 +488,7 @@ impl GpuBackend {
         states: &[R::Agent],
     ) -> Result<Tile> {
         let ctx = &self.ctx;
-        let pipeline = self.advance_pipeline::<R>(scenes.special)?;
+        let pipeline = self.advance_pipeline::<R>(scenes)?;
         let bytes = std::mem::size_of_val(states) as u64;
         let ids: Vec<u32> = (0..states.len() as u32).collect();
         let agents =
