@@ -82,9 +82,9 @@ impl std::fmt::Display for Precision {
 }
 
 /// How a module reads the obstacles (shaders/scene.wgsl, binding 2): from a storage array of
-/// any length, or from a uniform array of this many records. A GPU reads a uniform buffer
-/// through its constant cache; llvmpipe reads a storage buffer one lane at a time, a
-/// uniform one as a vector gather or, at an index the same for every lane, with one load.
+/// any length, or from a uniform array of this many records, for batches of one world, where
+/// every lane reads the same obstacle: a GPU reads that through its constant cache, and
+/// llvmpipe with one load where it reads a storage buffer one lane at a time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ObstacleBinding {
     Storage,

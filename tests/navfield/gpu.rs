@@ -607,8 +607,8 @@ fn specialized_pipelines_give_the_general_pipeline_s_results() {
             assert_eq!(special, general, "{field:?}, stall {stall}");
         }
     }
-    // A 3-D world, and 150 worlds of 2 to 7 obstacles in one batch (uniform, read at each
-    // agent's own world: not specialized to one obstacle count).
+    // A 3-D world, and 150 worlds of 2 to 7 obstacles in one batch (obstacles from storage
+    // either way, the field kind and the rest specialized).
     let world3 = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let mut rng = Draws::new(43);
     let agents: Vec<Agent> = (0..400)
@@ -648,4 +648,31 @@ fn results_do_not_depend_on_the_dispatch_target() {
     let mut short = GpuBackend::new().unwrap();
     short.set_dispatch_target(std::time::Duration::from_millis(1));
     assert_eq!(short.run(&batch).unwrap(), default);
+}
+
+#[test]
+fn long_dispatches_give_the_results_of_short_ones() {
+    // llvmpipe ends every loop of an invocation once they have taken 65 535 iterations in
+    // all; a dispatch of many steps must stay within that (GpuContext::loop_limit), or an
+    // obstacle loop cut short gives a wrong step. A sweep's batch (700 worlds of six
+    // obstacles, the paper's starts, stall detection off, so that the trapped agents run the
+    // whole budget) in dispatches of up to the cap must end as with 1 ms dispatches.
+    let Some(mut short) = gpu() else { return };
+    let flow = FlowParams { stall: false, ..FlowParams::default() };
+    let job = Job { field: Field::new(FieldKind::Corrected, None, 20.0), flow };
+    let (mut scenes, mut agents) = (Vec::new(), Vec::new());
+    for t in 0..700u32 {
+        let pw = paper_world(1, 6, t).unwrap();
+        agents.push(Agent { scene: t, job: 0, start: [pw.start[0], pw.start[1], 0.0] });
+        scenes.push(Scene::from_world(&pw.world));
+    }
+    let batch = Batch::new(scenes, vec![job], agents).unwrap();
+    let mut long = GpuBackend::new().unwrap();
+    long.set_dispatch_target(std::time::Duration::from_secs(5));
+    short.set_dispatch_target(std::time::Duration::from_millis(1));
+    let (a, b) = (long.run(&batch).unwrap(), short.run(&batch).unwrap());
+    let budget = a.iter().filter(|r| r.steps > 20_000).count();
+    assert!(budget >= 5, "only {budget} agents ran past 20 000 steps");
+    let differ: Vec<usize> = (0..a.len()).filter(|&i| a[i] != b[i]).collect();
+    assert!(differ.is_empty(), "agents {differ:?} end differently");
 }

@@ -27,6 +27,10 @@ const DEFAULT_DISPATCH: Duration = Duration::from_millis(20);
 /// agent that each dispatch's fixed work per agent (loading and storing its state, the
 /// compaction) costs as much again (BENCHMARKS.md, "Specialization, f64, timestamps").
 const SOFTWARE_DISPATCH: Duration = Duration::from_millis(200);
+/// llvmpipe (Mesa's gallivm) ends every loop of a shader invocation, silently, once all its
+/// loops together have taken this many iterations (`LP_MAX_TGSI_LOOP_ITERATIONS`, "shared
+/// between every loop"): an obstacle loop cut short mid-step gives a wrong step.
+const LLVMPIPE_LOOP_LIMIT: u32 = 65_535;
 
 pub struct GpuContext {
     pub device: wgpu::Device,
@@ -37,6 +41,9 @@ pub struct GpuContext {
     pub timeout: Duration,
     /// How long one dispatch should take: the backend adapts its steps per dispatch to it.
     pub dispatch_target: Duration,
+    /// The loop iterations an invocation may take in all, on an adapter that limits them
+    /// (llvmpipe); the backend keeps each dispatch's steps within it.
+    pub loop_limit: Option<u32>,
     /// Nanoseconds per timestamp tick, where the adapter has timestamp queries (requested
     /// whenever it does: `bench` times the kernel with them).
     pub timestamp_period: Option<f32>,
@@ -128,6 +135,7 @@ impl GpuContext {
         let adapter = choose_adapter(&instance)?;
         let info = adapter.get_info();
         let software = info.device_type == wgpu::DeviceType::Cpu;
+        let llvmpipe = [&info.name, &info.driver].iter().any(|s| s.contains("llvmpipe"));
         let (timeout, dispatch_target) =
             durations_from_env(if software { SOFTWARE_DISPATCH } else { DEFAULT_DISPATCH })?;
         let limits = adapter.limits();
@@ -170,6 +178,7 @@ impl GpuContext {
             limits,
             timeout,
             dispatch_target,
+            loop_limit: llvmpipe.then_some(LLVMPIPE_LOOP_LIMIT),
             timestamp_period,
             errors,
             lost,

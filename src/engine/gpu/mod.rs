@@ -40,8 +40,9 @@ pub struct GpuBackend {
     /// start, so that a failure shows there).
     advance_modules: HashMap<(Dimension, ObstacleBinding), wgpu::ShaderModule>,
     advance: Mutex<HashMap<(Dimension, ObstacleBinding, Special), wgpu::ComputePipeline>>,
-    /// Whether batches run in pipelines made for them: obstacles from a uniform buffer where
-    /// they fit in one, and the overrides of `Special` where the batch allows; off, every
+    /// Whether batches run in pipelines made for them: a one-world batch's obstacles from a
+    /// uniform buffer where they fit in one, and the overrides of `Special` where the batch
+    /// allows; off, every
     /// batch runs the general pipeline (storage, no overrides), which tests compare against.
     pub specialize: bool,
     raster: wgpu::ComputePipeline,
@@ -128,7 +129,7 @@ struct SceneBuffers {
     /// What every job of the batch agrees on.
     special: Special,
     /// How the advance kernel may read `obstacles`: every obstacle buffer can be bound as
-    /// storage, and one that fits a uniform binding is padded to it.
+    /// storage, and one world's that fits a uniform binding is padded to it.
     obstacle_binding: ObstacleBinding,
 }
 
@@ -437,9 +438,12 @@ impl GpuBackend {
                 return Err(Error::Input(format!("{n} {what} exceed one GPU storage binding")));
             }
         }
+        // Uniform for one world, where every lane reads the same obstacle: a GPU's constant
+        // cache serves lanes reading different addresses one address at a time, which a batch
+        // of many worlds would do.
         let mut obstacle_bytes = bytemuck::cast_slice::<R::Obstacle, u8>(&obstacles).to_vec();
         let fits = self.ctx.uniform_elems(size_of::<R::Obstacle>());
-        let obstacle_binding = if obstacles.len() <= fits {
+        let obstacle_binding = if scenes.len() == 1 && obstacles.len() <= fits {
             obstacle_bytes.resize(fits * size_of::<R::Obstacle>(), 0);
             ObstacleBinding::Uniform(fits as u32)
         } else {
@@ -613,12 +617,29 @@ impl GpuBackend {
         }
     }
 
-    /// Runs one tile of agents to the end, adapting K to the measured dispatch time.
+    /// The most steps one dispatch of `batch` may take: `MAX_STEPS_PER_DISPATCH`, or fewer
+    /// where the adapter limits an invocation's loop iterations. The loops of one step in
+    /// shaders/advance.wgsl and field.wgsl: the step loop, the obstacle pairs in `field_h`
+    /// and the known equilibria in `at_known_equilibrium`, each counted one more for the
+    /// test that ends it; once per dispatch, `in_free_space`'s loop over the obstacles.
+    fn max_steps_per_dispatch(&self, batch: &Batch) -> u32 {
+        let Some(limit) = self.ctx.loop_limit else { return MAX_STEPS_PER_DISPATCH };
+        let obstacles = batch.scenes().iter().map(|s| s.obstacles.len()).max().unwrap_or(0) as u32;
+        let stops = (0..batch.jobs().len() as u32).map(|j| batch.stops(j).len()).max().unwrap_or(0) as u32;
+        let per_step = 1 + (obstacles / 2 + 1) + (stops + 1);
+        // One step of margin per step, and the dispatch's own loop once more.
+        let once = obstacles + 2;
+        (limit.saturating_sub(once) / (per_step + 1)).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH)
+    }
+
+    /// Runs one tile of agents to the end, adapting K to the measured dispatch time, at most
+    /// `max_steps`.
     fn run_tile<R: Records>(
         &self,
         scenes: &(SceneBuffers, StopBuffers),
         states: Vec<R::Agent>,
         steps: &mut u32,
+        max_steps: u32,
     ) -> Result<Vec<AgentResult>> {
         let mut tile = self.timed(|p| &mut p.upload, || self.tile::<R>(scenes, &states))?;
         while tile.active > 0 {
@@ -627,7 +648,7 @@ impl GpuBackend {
             let took = started.elapsed().max(Duration::from_micros(50));
             // Scale K toward the target time, at most doubling per dispatch.
             let scale = (self.ctx.dispatch_target.as_secs_f64() / took.as_secs_f64()).min(2.0);
-            *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH);
+            *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, max_steps);
         }
         let finals = self.timed(|p| &mut p.readback, || self.read_finals::<R::Agent>(&tile))?;
         self.timed(|p| &mut p.host, || finals.iter().map(|s| result_of(s, &scenes.0.targets)).collect())
@@ -739,7 +760,8 @@ impl GpuBackend {
         let agents = batch.agents();
         let mut order: Vec<usize> = (0..agents.len()).collect();
         order.sort_by_key(|&i| agents[i].job);
-        let mut steps = 64;
+        let max_steps = self.max_steps_per_dispatch(batch);
+        let mut steps = 64.min(max_steps);
         let mut out: Vec<Option<AgentResult>> = vec![None; agents.len()];
         for part in order.chunks(tile) {
             let states = self.timed(
@@ -749,7 +771,8 @@ impl GpuBackend {
                     initial_states(batch, &chunk)
                 },
             );
-            for (r, &i) in self.run_tile::<R>(&buffers, states, &mut steps)?.into_iter().zip(part) {
+            for (r, &i) in self.run_tile::<R>(&buffers, states, &mut steps, max_steps)?.into_iter().zip(part)
+            {
                 out[i] = Some(r);
             }
         }
@@ -758,6 +781,7 @@ impl GpuBackend {
 
     fn trace_in<R: Records>(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
         let every = every.max(1);
+        let max_steps = self.max_steps_per_dispatch(batch);
         let buffers = self.batch_buffers::<R>(batch)?;
         let mut out = Vec::with_capacity(batch.agents().len());
         for chunk in batch.agents().chunks(self.tile_len(size_of::<R::Agent>())) {
@@ -766,7 +790,13 @@ impl GpuBackend {
                 states.iter().map(|s| vec![(0, position_of(s, &buffers.0.targets))]).collect();
             let mut tile = self.tile::<R>(&buffers, &states)?;
             while tile.active > 0 {
-                self.advance_once(&mut tile, every)?;
+                // `every` steps, in dispatches of at most `max_steps`.
+                let mut left = every;
+                while left > 0 && tile.active > 0 {
+                    let k = left.min(max_steps);
+                    self.advance_once(&mut tile, k)?;
+                    left -= k;
+                }
                 for (j, s) in self.read_moving::<R::Agent>(&tile)? {
                     if paths[j].last().is_none_or(|(t, _)| *t != s.steps()) {
                         paths[j].push((s.steps(), position_of(&s, &buffers.0.targets)));
