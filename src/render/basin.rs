@@ -4,7 +4,7 @@
 //! minima marked; a legend with each class's fraction.
 
 use super::canvas::{Canvas, Marker};
-use super::colormap::{attractor_colour, darken, failure_colour, lighten};
+use super::colormap::{LISTED_ATTRACTORS, attractor_colour, darken, failure_colour, lighten};
 use super::legend::{Key, Legend};
 use super::svg::Figure;
 use crate::basin::BasinMap;
@@ -63,8 +63,7 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(Key, String)> {
             format!("target's basin  {}", percent(share(Outcome::Converged))),
         ));
     }
-    const LISTED: usize = 8;
-    for a in map.attractors.iter().take(LISTED) {
+    for a in map.attractors.iter().take(LISTED_ATTRACTORS) {
         let p = &a.position[..map.dim];
         let at: Vec<String> = p.iter().map(|v| format!("{v:.2}")).collect();
         entries.push((
@@ -72,13 +71,13 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(Key, String)> {
             format!("min {} ({})  {}", a.id, at.join(", "), percent(map.attractor_fraction(a))),
         ));
     }
-    if map.attractors.len() > LISTED {
-        let rest: usize = map.attractors[LISTED..].iter().map(|a| a.pixels).sum();
+    if map.attractors.len() > LISTED_ATTRACTORS {
+        let rest: usize = map.attractors[LISTED_ATTRACTORS..].iter().map(|a| a.pixels).sum();
         entries.push((
-            Key::Swatch(attractor_colour(LISTED as u32 + 1)),
+            Key::Swatch(attractor_colour(LISTED_ATTRACTORS as u32 + 1)),
             format!(
                 "{} more minima  {}",
-                map.attractors.len() - LISTED,
+                map.attractors.len() - LISTED_ATTRACTORS,
                 percent(rest as f64 / map.free_pixels().max(1) as f64)
             ),
         ));

@@ -13,20 +13,35 @@ pub const MINIMUM: Rgb<u8> = Rgb([214, 0, 0]);
 /// The target's basin: Okabe–Ito blue.
 pub const TARGET_BASIN: Rgb<u8> = Rgb([0, 114, 178]);
 
-/// Spurious attractors' basins, in turn: Okabe–Ito orange, vermillion, reddish purple,
-/// bluish green, sky blue, yellow.
-const SPURIOUS: [Rgb<u8>; 6] = [
+/// Spurious attractors' basins, in turn, one hue each for as many as a legend lists:
+/// Okabe–Ito orange, vermillion, reddish purple, bluish green, sky blue, yellow, then Paul
+/// Tol's wine and olive.
+const SPURIOUS: [Rgb<u8>; 8] = [
     Rgb([230, 159, 0]),
     Rgb([213, 94, 0]),
     Rgb([204, 121, 167]),
     Rgb([0, 158, 115]),
     Rgb([86, 180, 233]),
     Rgb([240, 228, 66]),
+    Rgb([136, 34, 85]),
+    Rgb([153, 153, 51]),
 ];
 
-/// The hue of attractor `id` (0 = the target).
+/// The spurious attractors that get a hue of their own, and a line of a legend (the first,
+/// by basin size): every one after them shares `OTHER_MINIMA`.
+pub const LISTED_ATTRACTORS: usize = SPURIOUS.len();
+
+/// The basins of the spurious attractors after the listed ones: a pale lavender.
+const OTHER_MINIMA: Rgb<u8> = Rgb([187, 170, 221]);
+
+/// The hue of attractor `id` (0 = the target): no two of the target and the first
+/// `LISTED_ATTRACTORS` share one.
 pub fn attractor_colour(id: u32) -> Rgb<u8> {
-    if id == 0 { TARGET_BASIN } else { SPURIOUS[(id as usize - 1) % SPURIOUS.len()] }
+    match id as usize {
+        0 => TARGET_BASIN,
+        i if i <= LISTED_ATTRACTORS => SPURIOUS[i - 1],
+        _ => OTHER_MINIMA,
+    }
 }
 
 /// Pixels that reach no attractor, by outcome.

@@ -597,3 +597,27 @@ fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
     let at = |q: f64| luma[((luma.len() - 1) as f64 * q) as usize];
     assert!(at(0.5) - at(0.1) > 40.0 && at(0.9) - at(0.5) > 40.0, "{} {} {}", at(0.1), at(0.5), at(0.9));
 }
+
+#[test]
+fn every_listed_attractor_has_a_hue_of_its_own() {
+    // The target and each spurious attractor a legend lists get distinct colours, none of
+    // them a failure's, the obstacles' or the background's; the ones after share one, the
+    // colour of the legend's "more minima" line.
+    use navfield::Outcome;
+    use navfield::render::colormap::{LISTED_ATTRACTORS, attractor_colour, failure_colour};
+    let listed: Vec<Rgb<u8>> = (0..=LISTED_ATTRACTORS as u32).map(attractor_colour).collect();
+    let mut others: Vec<Rgb<u8>> =
+        [Outcome::Obstacle, Outcome::Boundary, Outcome::StepLimit, Outcome::Stalled]
+            .map(failure_colour)
+            .to_vec();
+    others.extend([BACKGROUND, OBSTACLE, attractor_colour(LISTED_ATTRACTORS as u32 + 1)]);
+    for (i, a) in listed.iter().enumerate() {
+        for b in listed[i + 1..].iter().chain(&others) {
+            let far =
+                a.0.iter().zip(b.0).map(|(x, y)| (f64::from(*x) - f64::from(y)).powi(2)).sum::<f64>().sqrt();
+            assert!(far > 60.0, "attractor {i}: {a:?} too close to {b:?}");
+        }
+    }
+    let rest = attractor_colour(LISTED_ATTRACTORS as u32 + 1);
+    assert_eq!(attractor_colour(LISTED_ATTRACTORS as u32 + 7), rest);
+}
