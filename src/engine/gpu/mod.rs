@@ -622,14 +622,26 @@ impl GpuBackend {
     /// shaders/advance.wgsl and field.wgsl: the step loop, the obstacle pairs in `field_h`
     /// and the known equilibria in `at_known_equilibrium`, each counted one more for the
     /// test that ends it; once per dispatch, `in_free_space`'s loop over the obstacles.
-    fn max_steps_per_dispatch(&self, batch: &Batch) -> u32 {
-        let Some(limit) = self.ctx.loop_limit else { return MAX_STEPS_PER_DISPATCH };
+    /// A batch whose one step alone passes the limit fails with `Error::Input`.
+    fn max_steps_per_dispatch(&self, batch: &Batch) -> Result<u32> {
+        let Some(limit) = self.ctx.loop_limit else { return Ok(MAX_STEPS_PER_DISPATCH) };
         let obstacles = batch.scenes().iter().map(|s| s.obstacles.len()).max().unwrap_or(0) as u32;
         let stops = (0..batch.jobs().len() as u32).map(|j| batch.stops(j).len()).max().unwrap_or(0) as u32;
         let per_step = 1 + (obstacles / 2 + 1) + (stops + 1);
         // One step of margin per step, and the dispatch's own loop once more.
         let once = obstacles + 2;
-        (limit.saturating_sub(once) / (per_step + 1)).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH)
+        match limit.saturating_sub(once) / (per_step + 1) {
+            0 => Err(self.beyond_loop_limit(obstacles, stops)),
+            k => Ok(k.min(MAX_STEPS_PER_DISPATCH)),
+        }
+    }
+
+    fn beyond_loop_limit(&self, obstacles: u32, stops: u32) -> Error {
+        Error::Input(format!(
+            "a world of {obstacles} obstacles with {stops} equilibria to stop at takes more loop iterations \
+             per step than {} allows a shader; run it with --backend cpu",
+            self.ctx.info.name
+        ))
     }
 
     /// Runs one tile of agents to the end, adapting K to the measured dispatch time, at most
@@ -663,6 +675,10 @@ impl GpuBackend {
         points: &[[f64; 3]],
     ) -> Result<Vec<FieldSample>> {
         let ctx = &self.ctx;
+        // One loop over the obstacles per invocation.
+        if self.ctx.loop_limit.is_some_and(|limit| scene.obstacles.len() as u64 + 2 > u64::from(limit)) {
+            return Err(self.beyond_loop_limit(scene.obstacles.len() as u32, 0));
+        }
         // Pictures are few and cheap: every world through the 3-D records, in f32.
         let job = Dim3::<f32>::job(&super::Job { field: *field, flow: Default::default() });
         let scenes = self.scene_buffers::<Dim3<f32>>(&[scene], &[job])?;
@@ -760,7 +776,7 @@ impl GpuBackend {
         let agents = batch.agents();
         let mut order: Vec<usize> = (0..agents.len()).collect();
         order.sort_by_key(|&i| agents[i].job);
-        let max_steps = self.max_steps_per_dispatch(batch);
+        let max_steps = self.max_steps_per_dispatch(batch)?;
         let mut steps = 64.min(max_steps);
         let mut out: Vec<Option<AgentResult>> = vec![None; agents.len()];
         for part in order.chunks(tile) {
@@ -781,7 +797,7 @@ impl GpuBackend {
 
     fn trace_in<R: Records>(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
         let every = every.max(1);
-        let max_steps = self.max_steps_per_dispatch(batch);
+        let max_steps = self.max_steps_per_dispatch(batch)?;
         let buffers = self.batch_buffers::<R>(batch)?;
         let mut out = Vec::with_capacity(batch.agents().len());
         for chunk in batch.agents().chunks(self.tile_len(size_of::<R::Agent>())) {
