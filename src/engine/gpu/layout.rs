@@ -304,16 +304,6 @@ macro_rules! pod_for_reals {
     )*};
 }
 
-/// The size of the obstacle record of dimension `dim` in `precision`.
-pub fn obstacle_size(dim: Dimension, precision: Precision) -> usize {
-    match (dim, precision) {
-        (Dimension::Two, Precision::F32) => size_of::<Obstacle2<f32>>(),
-        (Dimension::Two, Precision::F64) => size_of::<Obstacle2<f64>>(),
-        (Dimension::Three, Precision::F32) => size_of::<Obstacle3<f32>>(),
-        (Dimension::Three, Precision::F64) => size_of::<Obstacle3<f64>>(),
-    }
-}
-
 pod_for_reals!(Sym3, Sym2, Obstacle3, Obstacle2, World3, World2, Job, AgentState3, AgentState2);
 
 /// What the backend needs of one dimension's records in one precision: the scene's world

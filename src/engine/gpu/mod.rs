@@ -34,16 +34,14 @@ pub struct GpuBackend {
     ctx: GpuContext,
     /// The arithmetic of the advance pipelines.
     precision: Precision,
-    /// The advance modules for 2-D and 3-D worlds with obstacles from storage and from a
-    /// uniform buffer (`uniform_obstacles` records), and their pipelines by module and
-    /// specialization, each built when a batch first needs it (the general ones at the
-    /// start, so that a failure shows there).
-    advance_modules: HashMap<(Dimension, ObstacleBinding), wgpu::ShaderModule>,
-    advance: Mutex<HashMap<(Dimension, ObstacleBinding, Special), wgpu::ComputePipeline>>,
+    /// The advance modules by dimension and obstacle binding, and their pipelines by module
+    /// and specialization, each built when a batch first needs it (the general ones, 2-D and
+    /// 3-D with obstacles from storage, at the start, so that a failure shows there).
+    advance: Mutex<AdvanceCache>,
     /// Whether batches run in pipelines made for them: a one-world batch's obstacles from a
     /// uniform buffer where they fit in one, and the overrides of `Special` where the batch
-    /// allows; off, every
-    /// batch runs the general pipeline (storage, no overrides), which tests compare against.
+    /// allows; off, every batch runs the general pipeline (storage, no overrides), which
+    /// tests compare against.
     pub specialize: bool,
     raster: wgpu::ComputePipeline,
     sample: wgpu::ComputePipeline,
@@ -51,6 +49,12 @@ pub struct GpuBackend {
     pub max_tile: Option<usize>,
     /// Where the time of `run` went, summed over every call (`Backend::phases`).
     phases: Mutex<Phases>,
+}
+
+#[derive(Default)]
+struct AdvanceCache {
+    modules: HashMap<(Dimension, ObstacleBinding), wgpu::ShaderModule>,
+    pipelines: HashMap<(Dimension, ObstacleBinding, Special), wgpu::ComputePipeline>,
 }
 
 /// The phases of `GpuBackend::run`, timed on the host. `upload` creates the buffers and
@@ -325,19 +329,14 @@ impl GpuBackend {
         };
         let ctx = GpuContext::new(features)?;
         let raster_module = module(&ctx, &raster_module(), "raster");
-        let mut advance_modules = HashMap::new();
-        let mut advance = HashMap::new();
+        let mut advance = AdvanceCache::default();
         for d in Dimension::ALL {
-            let uniform =
-                ObstacleBinding::Uniform(ctx.uniform_elems(layout::obstacle_size(d, precision)) as u32);
-            for b in [ObstacleBinding::Storage, uniform] {
-                advance_modules.insert((d, b), module(&ctx, &advance_module(d, precision, b), "advance"));
-            }
-            let general = &advance_modules[&(d, ObstacleBinding::Storage)];
-            advance.insert(
+            let general = module(&ctx, &advance_module(d, precision, ObstacleBinding::Storage), "advance");
+            advance.pipelines.insert(
                 (d, ObstacleBinding::Storage, Special::default()),
-                pipeline(&ctx, general, "advance", &[]),
+                pipeline(&ctx, &general, "advance", &[]),
             );
+            advance.modules.insert((d, ObstacleBinding::Storage), general);
         }
         let raster = pipeline(&ctx, &raster_module, "raster", &[]);
         let sample = pipeline(&ctx, &raster_module, "sample", &[]);
@@ -345,7 +344,6 @@ impl GpuBackend {
         Ok(GpuBackend {
             ctx,
             precision,
-            advance_modules,
             advance: Mutex::new(advance),
             specialize: true,
             raster,
@@ -473,16 +471,18 @@ impl GpuBackend {
         } else {
             (ObstacleBinding::Storage, Special::default())
         };
-        let mut pipelines = self.advance.lock().map_err(|_| Error::Gpu("pipeline cache poisoned".into()))?;
-        let dim = R::DIMENSION;
-        let module = self
-            .advance_modules
-            .get(&(dim, binding))
-            .ok_or_else(|| Error::Gpu(format!("no advance module for {binding:?}")))?;
-        Ok(pipelines
-            .entry((dim, binding, special))
-            .or_insert_with(|| pipeline(&self.ctx, module, "advance", &special.constants()))
-            .clone())
+        let mut cache = self.advance.lock().map_err(|_| Error::Gpu("pipeline cache poisoned".into()))?;
+        let AdvanceCache { modules, pipelines } = &mut *cache;
+        let (ctx, dim) = (&self.ctx, R::DIMENSION);
+        if let Some(p) = pipelines.get(&(dim, binding, special)) {
+            return Ok(p.clone());
+        }
+        let module = modules
+            .entry((dim, binding))
+            .or_insert_with(|| module(ctx, &advance_module(dim, self.precision, binding), "advance"));
+        let p = pipeline(ctx, module, "advance", &special.constants());
+        pipelines.insert((dim, binding, special), p.clone());
+        Ok(p)
     }
 
     /// The buffers and bind groups that advance one tile of agents.
