@@ -5,7 +5,7 @@ use crate::consts::{MIN_PIXEL_SPACING_ULPS, OUTCOME_INVALID_START};
 use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
-use crate::flow::{FlowParams, Outcome};
+use crate::flow::{AgentResult, FlowParams, Outcome};
 use crate::output::OutputSet;
 use crate::provenance::{Provenance, field_record, flow_record};
 use crate::stops::StopPoints;
@@ -204,9 +204,9 @@ pub(crate) fn one_job_batch(
 }
 
 /// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of the backend's
-/// `batch_len`;
-/// `progress(done)` after each block. A pixel's result depends on its centre alone, so a
-/// band of rows run on its own gives the same numbers as the whole grid (tiles rely on it).
+/// `batch_len`, streamed (`Backend::run_stream`: a block's results are stored while the next
+/// runs); `progress(done)` after each block. A pixel's result depends on its centre alone, so
+/// a band of rows run on its own gives the same numbers as the whole grid (tiles rely on it).
 pub(crate) fn run_pixels(
     scene: &Scene,
     (field, flow, stops): (Field, FlowParams, Option<&StopPoints>),
@@ -224,19 +224,25 @@ pub(crate) fn run_pixels(
         finals: Vec::with_capacity(n * dim),
     };
     let block = backend.batch_len();
-    for first in pixels.clone().step_by(block) {
-        let count = block.min(pixels.end - first);
-        let agents =
-            (first..first + count).map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
-        let batch = one_job_batch(scene, Job { field, flow }, stops, agents)?;
-        for r in backend.run(&batch)? {
+    let mut firsts = pixels.clone().step_by(block);
+    let mut next = || -> Result<Option<Batch>> {
+        let Some(first) = firsts.next() else { return Ok(None) };
+        let agents = (first..(first + block).min(pixels.end))
+            .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
+            .collect();
+        one_job_batch(scene, Job { field, flow }, stops, agents).map(Some)
+    };
+    let mut done = |results: Vec<AgentResult>| -> Result<()> {
+        for r in results {
             out.labels.push(r.outcome.code() as u8);
             out.steps.push(r.steps);
             out.obstacle.push(r.obstacle.unwrap_or(u32::MAX));
             out.finals.extend(r.position[..dim].iter().map(|&v| v as f32));
         }
-        progress(first + count - pixels.start);
-    }
+        progress(out.labels.len());
+        Ok(())
+    };
+    backend.run_stream(&mut next, &mut done)?;
     Ok(out)
 }
 

@@ -27,10 +27,10 @@
 use std::borrow::Cow;
 
 use crate::basin::{BasinMap, Grid, one_job_batch};
-use crate::engine::{Agent, Backend, Job};
+use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
-use crate::flow::{FlowParams, Outcome, in_free_space};
+use crate::flow::{AgentResult, FlowParams, Outcome, in_free_space};
 use crate::stops::StopPoints;
 use crate::world::World;
 
@@ -327,17 +327,26 @@ impl<'a> Work<'a> {
         }) as i32
     }
 
-    /// Runs the flow from the given pixels, in blocks of the backend's usual size.
+    /// Runs the flow from the given pixels, in blocks of the backend's usual size, streamed
+    /// (`Backend::run_stream`).
     fn run(&mut self, pixels: &[usize]) -> Result<()> {
         let dim = self.map.dim;
         let job = Job { field: self.map.field, flow: self.map.flow };
-        for chunk in pixels.chunks(self.backend.batch_len()) {
-            let agents = chunk
-                .iter()
-                .map(|&i| Agent { scene: 0, job: 0, start: self.map.grid.pixel_centre(i) })
-                .collect();
-            let batch = one_job_batch(&self.scene, job, self.map.stops.as_ref(), agents)?;
-            for (&i, r) in chunk.iter().zip(self.backend.run(&batch)?) {
+        let (backend, scene, grid) = (self.backend, &self.scene.clone(), self.map.grid);
+        let stops = self.map.stops.clone();
+        let mut chunks = pixels.chunks(backend.batch_len());
+        let mut next = || -> Result<Option<Batch>> {
+            let Some(chunk) = chunks.next() else { return Ok(None) };
+            let agents =
+                chunk.iter().map(|&i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
+            one_job_batch(scene, job, stops.as_ref(), agents).map(Some)
+        };
+        let mut ran = pixels.chunks(backend.batch_len());
+        let mut done = |results: Vec<AgentResult>| -> Result<()> {
+            let chunk = ran
+                .next()
+                .ok_or_else(|| Error::Internal("a backend returned more batches than it was given".into()))?;
+            for (&i, r) in chunk.iter().zip(results) {
                 self.map.labels[i] = r.outcome.code() as u8;
                 self.map.steps[i] = r.steps;
                 self.map.obstacle[i] = r.obstacle.unwrap_or(u32::MAX);
@@ -349,8 +358,9 @@ impl<'a> Work<'a> {
                 }
                 self.sources.0[i] = 0;
             }
-        }
-        Ok(())
+            Ok(())
+        };
+        backend.run_stream(&mut next, &mut done)
     }
 
     /// One level at spacing `s`: decides which blocks to refine, labels the samples at

@@ -3,6 +3,9 @@
 //! kernel. An agent's result depends on its own start alone, so the chunks' results are the
 //! whole batch's.
 
+use std::cell::RefCell;
+use std::collections::VecDeque;
+
 use super::{Backend, Batch};
 use crate::basin::Grid;
 use crate::error::{Error, Result};
@@ -36,18 +39,61 @@ impl Backend for Interruptible<'_> {
         self.inner.identity()
     }
 
+    /// The batch's chunks, streamed.
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        if batch.agents().len() <= self.chunk {
-            self.check()?;
-            return self.inner.run(batch);
-        }
         let n = batch.agents().len();
+        let mut firsts = (0..n.max(1)).step_by(self.chunk);
         let mut out = Vec::with_capacity(n);
-        for first in (0..n).step_by(self.chunk) {
+        let mut next = || -> Result<Option<Batch>> {
+            let Some(first) = firsts.next() else { return Ok(None) };
             self.check()?;
-            out.extend(self.inner.run(&batch.part(first..n.min(first + self.chunk)))?);
-        }
+            Ok(Some(batch.part(first..n.min(first + self.chunk))))
+        };
+        self.inner.run_stream(&mut next, &mut |results| {
+            out.extend(results);
+            Ok(())
+        })?;
         Ok(out)
+    }
+
+    /// The inner backend's stream of every batch's chunks (an empty batch is one empty
+    /// chunk), each batch's results gathered for `done`.
+    fn run_stream(
+        &self,
+        next: &mut dyn FnMut() -> Result<Option<Batch>>,
+        done: &mut dyn FnMut(Vec<AgentResult>) -> Result<()>,
+    ) -> Result<()> {
+        // Chunks per batch, in order, for the results' side.
+        let chunks: RefCell<VecDeque<usize>> = RefCell::new(VecDeque::new());
+        let mut current: Option<(Batch, usize)> = None;
+        let mut next_chunk = || -> Result<Option<Batch>> {
+            loop {
+                if let Some((batch, at)) = current.as_mut() {
+                    let n = batch.agents().len();
+                    if *at < n.max(1) {
+                        self.check()?;
+                        let part = batch.part(*at..n.min(*at + self.chunk));
+                        *at += self.chunk;
+                        return Ok(Some(part));
+                    }
+                }
+                let Some(batch) = next()? else { return Ok(None) };
+                chunks.borrow_mut().push_back(batch.agents().len().max(1).div_ceil(self.chunk));
+                current = Some((batch, 0));
+            }
+        };
+        let (mut gathered, mut got) = (Vec::new(), 0);
+        let mut chunk_done = |results: Vec<AgentResult>| -> Result<()> {
+            gathered.extend(results);
+            got += 1;
+            if chunks.borrow().front() != Some(&got) {
+                return Ok(());
+            }
+            chunks.borrow_mut().pop_front();
+            got = 0;
+            done(std::mem::take(&mut gathered))
+        };
+        self.inner.run_stream(&mut next_chunk, &mut chunk_done)
     }
 
     fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {

@@ -168,6 +168,20 @@ pub trait Backend {
     fn identity(&self) -> String;
     /// One result per agent, in the batch's order.
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>>;
+    /// Runs the batches `next` gives until it gives `None`, and hands each one's results to
+    /// `done`, in order: what a caller with many batches (a basin map's blocks) uses, so that
+    /// a backend may run one batch while the caller stores another's results and builds the
+    /// next (the GPU's does). The results are `run`'s.
+    fn run_stream(
+        &self,
+        next: &mut dyn FnMut() -> Result<Option<Batch>>,
+        done: &mut dyn FnMut(Vec<AgentResult>) -> Result<()>,
+    ) -> Result<()> {
+        while let Some(batch) = next()? {
+            done(self.run(&batch)?)?;
+        }
+        Ok(())
+    }
     /// Every agent's path, every `every`-th step (the start and the end always), with its
     /// result. For a few agents: pictures and trajectory files.
     fn trace(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>>;

@@ -302,6 +302,67 @@ fn tiles_give_the_same_results_as_one_binding() {
     }
 }
 
+/// Batches run as a stream (two tiles in flight, a tile starting beside one still running)
+/// give each batch what it gives alone, handed back in order: batches of several tiles, of
+/// one agent and of none, in two worlds and both fields, with points to stop at.
+#[test]
+fn a_stream_of_batches_gives_each_batch_its_own_results() {
+    let Some(mut gpu) = gpu() else { return };
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let paper = paper_world(3, 5, 0).unwrap().world;
+    let flow = FlowParams { max_steps: 3_000, ..FlowParams::default() };
+    let nav = grid_batch(&eight, Field::new(FieldKind::Navigation, None, 15.0), 60, flow);
+    let field = Field::new(FieldKind::Corrected, None, 20.0);
+    let stops = navfield::stops::StopPoints::find(&paper, &field).unwrap();
+    let cor = grid_batch(&paper, field, 50, flow).with_stops(vec![stops.points.clone()]).unwrap();
+    let parts = [
+        nav.part(0..1500),
+        nav.part(1500..1500),
+        cor.part(0..2500),
+        nav.part(1500..1501),
+        nav.part(1501..3600),
+        cor.part(2490..2497),
+    ];
+    let alone: Vec<Vec<AgentResult>> = parts.iter().map(|b| gpu.run(b).unwrap()).collect();
+    gpu.max_tile = Some(700);
+    let mut given = parts.iter().cloned();
+    let mut got = Vec::new();
+    gpu.run_stream(&mut || Ok(given.next()), &mut |r| {
+        got.push(r);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(got.len(), parts.len());
+    for (i, (a, g)) in alone.iter().zip(&got).enumerate() {
+        assert_eq!(a, g, "batch {i}");
+    }
+    // The outcomes are the oracle's, where the flow is not stopped near a step limit.
+    let cpu = CpuBackend::reference().run(&parts[2]).unwrap();
+    assert!(agreement(&cpu, &got[2]).outcomes > 0.99, "{:?}", agreement(&cpu, &got[2]));
+    // A failing caller ends the stream with its error; so does a batch of another dimension.
+    let mut given = parts.iter().cloned();
+    let mut calls = 0;
+    let failed = gpu.run_stream(&mut || Ok(given.next()), &mut |_| {
+        calls += 1;
+        match calls {
+            2 => Err(navfield::Error::Interrupted),
+            _ => Ok(()),
+        }
+    });
+    assert!(matches!(failed, Err(navfield::Error::Interrupted)) && calls == 2, "{failed:?}");
+    let three = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let job = Job { field: Field::new(FieldKind::Navigation, None, 4.0), flow };
+    let one3 = Batch::new(
+        vec![Scene::from_world(&three)],
+        vec![job],
+        vec![Agent { scene: 0, job: 0, start: to3(&free_point(&three, &mut Draws::new(7), 0.5)) }],
+    )
+    .unwrap();
+    let mut given = [parts[0].clone(), one3].into_iter();
+    let mixed = gpu.run_stream(&mut || Ok(given.next()), &mut |_| Ok(()));
+    assert!(matches!(mixed, Err(navfield::Error::Input(ref e)) if e.contains("dimension")), "{mixed:?}");
+}
+
 #[test]
 fn three_d_worlds_run_on_the_gpu() {
     let Some(gpu) = gpu() else { return };
@@ -571,7 +632,7 @@ fn phases_add_up_and_timestamps_time_the_kernel_within_the_dispatches() {
     let wall = started.elapsed();
     let phases: std::collections::HashMap<&str, std::time::Duration> = gpu.phases().into_iter().collect();
     let host: std::time::Duration =
-        ["upload", "dispatch", "readback", "host"].iter().map(|p| phases[p]).sum();
+        ["upload", "dispatch", "host beside the GPU", "host alone"].iter().map(|p| phases[p]).sum();
     assert!(host <= wall, "{phases:?} past the run's {wall:?}");
     let has_stamps = gpu.context().timestamp_period.is_some();
     match phases.get("kernel (GPU clock)") {

@@ -152,6 +152,45 @@ fn a_batch_split_into_chunks_keeps_its_points_to_stop_at() {
     }
 }
 
+/// Streamed in chunks, batches come back whole and in order: one of several chunks, one
+/// of none, one smaller than a chunk; and a stop asked for ends the stream.
+#[test]
+fn an_interruptible_stream_hands_back_whole_batches() {
+    use navfield::engine::interrupt::Interruptible;
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let job = Job { field: Field::new(FieldKind::Corrected, None, 10.0), flow: FlowParams::default() };
+    let agents: Vec<Agent> =
+        (0..23).map(|i| Agent { scene: 0, job: 0, start: [-15.0 + f64::from(i), 14.0, 0.0] }).collect();
+    let batch = Batch::new(vec![Scene::from_world(&eight)], vec![job], agents).unwrap();
+    let parts = [batch.part(0..17), batch.part(17..17), batch.part(17..20), batch.part(20..23)];
+    let cpu = CpuBackend::reference();
+    let mut given = parts.iter().cloned();
+    let mut got = Vec::new();
+    navfield::Backend::run_stream(
+        &Interruptible::new(&cpu, 4, &|| false),
+        &mut || Ok(given.next()),
+        &mut |r| {
+            got.push(r);
+            Ok(())
+        },
+    )
+    .unwrap();
+    let alone: Vec<_> = parts.iter().map(|p| navfield::Backend::run(&cpu, p).unwrap()).collect();
+    assert_eq!(got, alone);
+    let asked = std::cell::Cell::new(0);
+    let stop = || {
+        asked.set(asked.get() + 1);
+        asked.get() > 3
+    };
+    let mut given = parts.iter().cloned();
+    let stopped = navfield::Backend::run_stream(
+        &Interruptible::new(&cpu, 4, &stop),
+        &mut || Ok(given.next()),
+        &mut |_| Ok(()),
+    );
+    assert!(matches!(stopped, Err(navfield::Error::Interrupted)), "{stopped:?}");
+}
+
 #[test]
 fn bad_points_to_stop_at_are_refused() {
     let eight = World::load(Path::new("worlds/eight.toml")).unwrap();

@@ -27,6 +27,12 @@ const DEFAULT_DISPATCH: Duration = Duration::from_millis(20);
 /// agent that each dispatch's fixed work per agent (loading and storing its state, the
 /// compaction) costs as much again (BENCHMARKS.md, "Specialization, f64, timestamps").
 const SOFTWARE_DISPATCH: Duration = Duration::from_millis(200);
+/// Agents per tile on a software adapter. A CPU running the kernel does about as much work
+/// per agent per dispatch (loading and storing its state, the compaction) as for five steps,
+/// and a 200 ms dispatch of a basin map's 4 194 304 agents holds only two or three steps:
+/// so many fewer agents per tile keep some forty steps per dispatch (BENCHMARKS.md, "Two
+/// tiles in flight").
+const SOFTWARE_TILE: usize = 1 << 18;
 /// llvmpipe (Mesa's gallivm) ends every loop of a shader invocation, silently, once all its
 /// loops together have taken this many iterations (`LP_MAX_TGSI_LOOP_ITERATIONS`, "shared
 /// between every loop"): an obstacle loop cut short mid-step gives a wrong step.
@@ -41,6 +47,9 @@ pub struct GpuContext {
     pub timeout: Duration,
     /// How long one dispatch should take: the backend adapts its steps per dispatch to it.
     pub dispatch_target: Duration,
+    /// The most agents one tile should hold, where fewer than a storage binding's run faster
+    /// (a software adapter); `None` fills the binding.
+    pub tile_limit: Option<usize>,
     /// The loop iterations an invocation may take in all, on an adapter that limits them
     /// (llvmpipe); the backend keeps each dispatch's steps within it.
     pub loop_limit: Option<u32>,
@@ -178,6 +187,7 @@ impl GpuContext {
             limits,
             timeout,
             dispatch_target,
+            tile_limit: software.then_some(SOFTWARE_TILE),
             loop_limit: llvmpipe.then_some(LLVMPIPE_LOOP_LIMIT),
             timestamp_period,
             errors,
@@ -311,30 +321,67 @@ impl GpuContext {
     /// which a second submit would do outside the time-limited wait.
     pub fn submit_and_read(
         &self,
-        mut enc: wgpu::CommandEncoder,
+        enc: wgpu::CommandEncoder,
         buffer: &wgpu::Buffer,
         size: u64,
     ) -> Result<Vec<u8>> {
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("staging"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        enc.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
-        self.queue.submit([enc.finish()]);
-        let slice = staging.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.wait()?;
-        // A completed wait has run the callback: never block on it.
-        rx.try_recv()
-            .map_err(|_| Error::Gpu("the read-back never finished".into()))?
-            .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
-        let data = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("reading back: {e}")))?.to_vec();
-        staging.unmap();
-        Ok(data)
+        let mut read = self.collect(self.submit_reading(enc, &[(buffer, size)]))?;
+        read.pop().ok_or_else(|| Error::Gpu("the read-back never finished".into()))
     }
+
+    /// Submits the work in `enc` with copies of the first `size` bytes of each buffer of
+    /// `reads` after it, and returns at once: the host may work while the GPU does, then
+    /// `collect` the bytes.
+    pub fn submit_reading(&self, mut enc: wgpu::CommandEncoder, reads: &[(&wgpu::Buffer, u64)]) -> Reading {
+        let staging: Vec<wgpu::Buffer> = reads
+            .iter()
+            .map(|&(buffer, size)| {
+                let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("staging"),
+                    size,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                enc.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+                staging
+            })
+            .collect();
+        self.queue.submit([enc.finish()]);
+        let mapped = staging
+            .iter()
+            .map(|b| {
+                let (tx, rx) = std::sync::mpsc::channel();
+                b.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                    let _ = tx.send(r);
+                });
+                rx
+            })
+            .collect();
+        Reading { staging, mapped }
+    }
+
+    /// Waits for a submission, at most `timeout`, and returns its read-backs in order.
+    pub fn collect(&self, reading: Reading) -> Result<Vec<Vec<u8>>> {
+        self.wait()?;
+        let mut out = Vec::with_capacity(reading.staging.len());
+        for (staging, mapped) in reading.staging.iter().zip(&reading.mapped) {
+            // A completed wait has run the callback: never block on it.
+            mapped
+                .try_recv()
+                .map_err(|_| Error::Gpu("the read-back never finished".into()))?
+                .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
+            let slice = staging.slice(..);
+            out.push(
+                slice.get_mapped_range().map_err(|e| Error::Gpu(format!("reading back: {e}")))?.to_vec(),
+            );
+            staging.unmap();
+        }
+        Ok(out)
+    }
+}
+
+/// A submission's read-backs (`GpuContext::submit_reading`), mapped when the GPU is done.
+pub struct Reading {
+    staging: Vec<wgpu::Buffer>,
+    mapped: Vec<std::sync::mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>>>,
 }

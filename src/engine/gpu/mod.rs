@@ -6,6 +6,7 @@
 
 mod context;
 pub mod layout;
+mod stream;
 
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -57,19 +58,22 @@ struct AdvanceCache {
     pipelines: HashMap<(Dimension, ObstacleBinding, Special), wgpu::ComputePipeline>,
 }
 
-/// The phases of `GpuBackend::run`, timed on the host. `upload` creates the buffers and
-/// queues their contents, which travel with the first dispatch; `dispatch` is the kernel
-/// with the wait for its 4-byte live count; `readback` the final states; `host` building
-/// the initial states and converting the results. `kernel` is the dispatches' time on the
-/// GPU's own clock (timestamp queries at the start and end of each compute pass), where the
-/// adapter has timestamp queries: `dispatch` less `kernel` is the cost of submitting and
-/// waiting.
+/// The phases of `GpuBackend::run` and `run_stream`, timed on the host. `upload` creates a
+/// batch's and a tile's buffers and queues their contents, which travel with the next
+/// submission; `dispatch` waits for a submission: its kernels, the 4-byte live counts and
+/// the final states of the tiles that ended (`stream`); `host` builds initial states,
+/// converts final states to results and hands finished batches to the caller, split into
+/// the time spent while a submission ran on the GPU (`beside`) and while none did
+/// (`alone`). `kernel` is the dispatches' time on the GPU's own clock (timestamp queries at
+/// the start and end of each compute pass, first start to last end per submission), where
+/// the adapter has timestamp queries: `dispatch` less `kernel` is the cost of submitting,
+/// copying and waiting.
 #[derive(Clone, Copy, Debug, Default)]
 struct Phases {
     upload: Duration,
     dispatch: Duration,
-    readback: Duration,
-    host: Duration,
+    host_beside: Duration,
+    host_alone: Duration,
     kernel: Option<Duration>,
 }
 
@@ -82,12 +86,21 @@ impl GpuBackend {
     fn timed<T>(&self, pick: fn(&mut Phases) -> &mut Duration, f: impl FnOnce() -> T) -> T {
         let started = Instant::now();
         let out = f();
-        let took = started.elapsed();
+        self.add_time(pick, started.elapsed());
+        out
+    }
+
+    /// The time of the phase `pick` chooses so far.
+    fn phase(&self, pick: fn(&mut Phases) -> &mut Duration) -> Duration {
+        self.phases.lock().map(|mut p| *pick(&mut p)).unwrap_or_default()
+    }
+
+    /// Adds `took` to the phase `pick` chooses.
+    fn add_time(&self, pick: fn(&mut Phases) -> &mut Duration, took: Duration) {
         // A poisoned lock only loses a timing.
         if let Ok(mut p) = self.phases.lock() {
             *pick(&mut p) += took;
         }
-        out
     }
 }
 
@@ -302,6 +315,15 @@ fn position_of<A: AgentRecord>(s: &A, targets: &[[f64; 3]]) -> [f64; 3] {
     std::array::from_fn(|d| p[d] + t[d])
 }
 
+/// A tile's final states from their bytes; every agent must have ended.
+fn finals_of<A: Pod + AgentRecord>(bytes: &[u8]) -> Result<Vec<A>> {
+    let finals: Vec<A> = bytemuck::pod_collect_to_vec(bytes);
+    match finals.iter().any(|s| s.outcome() == OUTCOME_LIVE) {
+        true => Err(Error::Gpu("an agent was lost".into())),
+        false => Ok(finals),
+    }
+}
+
 fn result_of<A: AgentRecord>(s: &A, targets: &[[f64; 3]]) -> Result<AgentResult> {
     let outcome = Outcome::from_code(s.outcome())
         .ok_or_else(|| Error::Gpu(format!("agent finished with unknown outcome code {}", s.outcome())))?;
@@ -459,7 +481,7 @@ impl GpuBackend {
     }
 
     fn tile_len(&self, elem: usize) -> usize {
-        let fit = self.ctx.max_binding_elems(elem).max(1);
+        let fit = self.ctx.max_binding_elems(elem).min(self.ctx.tile_limit.unwrap_or(usize::MAX)).max(1);
         self.max_tile.map_or(fit, |t| t.clamp(1, fit))
     }
 
@@ -544,15 +566,14 @@ impl GpuBackend {
         })
     }
 
-    /// One dispatch of up to `steps` steps for the moving agents; returns how many are
-    /// still moving, packed into the other set of buffers.
-    fn advance_once(&self, tile: &mut Tile, steps: u32) -> Result<usize> {
+    /// Encodes into `enc` one dispatch of up to `steps` steps for the tile's moving agents,
+    /// its parameters and zeroed live count queued to travel with the submission.
+    fn encode_advance(&self, enc: &mut wgpu::CommandEncoder, tile: &Tile, steps: u32) {
         let ctx = &self.ctx;
         let (gx, gy, row_width) = ctx.dispatch_size(tile.active);
         let p = layout::AdvanceParams { count: tile.active as u32, steps, row_width, _pad0: 0 };
         ctx.queue.write_buffer(&tile.params, 0, bytemuck::bytes_of(&p));
         ctx.queue.write_buffer(&tile.live, 0, &[0u8; 4]);
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let timestamp_writes = tile.stamps.as_ref().map(|query_set| wgpu::ComputePassTimestampWrites {
                 query_set,
@@ -568,18 +589,24 @@ impl GpuBackend {
         if let Some(q) = &tile.stamps {
             enc.resolve_query_set(q, 0..2, &tile.live, STAMPS_OFFSET);
         }
-        let size = if tile.stamps.is_some() { STAMPS_OFFSET + 16 } else { 4 };
-        let bytes = ctx.submit_and_read(enc, &tile.live, size)?;
+    }
+
+    /// How much of the tile's live buffer a dispatch reads back: the count, and the
+    /// timestamps where there are any.
+    fn live_size(tile: &Tile) -> u64 {
+        if tile.stamps.is_some() { STAMPS_OFFSET + 16 } else { 4 }
+    }
+
+    /// Takes the read-back of a dispatch's live buffer: the moving agents, so many, are now in
+    /// the tile's other set. Returns the dispatch's start and end ticks where timestamped.
+    fn take_live(&self, tile: &mut Tile, bytes: &[u8]) -> Result<Option<(u64, u64)>> {
         let word =
             |at: usize| bytes.get(at..at + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or_default()));
-        if let (Some(period), Some(start), Some(end)) =
-            (ctx.timestamp_period, word(STAMPS_OFFSET as usize), word(STAMPS_OFFSET as usize + 8))
-        {
-            let took = Duration::from_nanos((end.saturating_sub(start) as f64 * f64::from(period)) as u64);
-            if let Ok(mut p) = self.phases.lock() {
-                *p.kernel.get_or_insert_default() += took;
-            }
-        }
+        let stamps =
+            match (tile.stamps.is_some(), word(STAMPS_OFFSET as usize), word(STAMPS_OFFSET as usize + 8)) {
+                (true, Some(start), Some(end)) => Some((start, end)),
+                _ => None,
+            };
         let count: [u8; 4] = bytes
             .get(..4)
             .and_then(|b| b.try_into().ok())
@@ -590,12 +617,38 @@ impl GpuBackend {
         }
         tile.current = 1 - tile.current;
         tile.active = live;
-        Ok(live)
+        Ok(stamps)
+    }
+
+    /// Adds the GPU's time from the first start to the last end of `stamps` to the `kernel`
+    /// phase, and returns it; `None` without timestamp queries.
+    fn kernel_span(&self, stamps: impl Iterator<Item = (u64, u64)>) -> Option<Duration> {
+        let period = self.ctx.timestamp_period?;
+        let (start, end) = stamps.fold(None, |span: Option<(u64, u64)>, (s, e)| match span {
+            None => Some((s, e)),
+            Some((s0, e0)) => Some((s0.min(s), e0.max(e))),
+        })?;
+        let took = Duration::from_nanos((end.saturating_sub(start) as f64 * f64::from(period)) as u64);
+        if let Ok(mut p) = self.phases.lock() {
+            *p.kernel.get_or_insert_default() += took;
+        }
+        Some(took)
+    }
+
+    /// One dispatch of up to `steps` steps for the tile's moving agents, waited for; returns
+    /// how many are still moving.
+    fn advance_once(&self, tile: &mut Tile, steps: u32) -> Result<usize> {
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.encode_advance(&mut enc, tile, steps);
+        let bytes = self.ctx.submit_and_read(enc, &tile.live, GpuBackend::live_size(tile))?;
+        let stamps = self.take_live(tile, &bytes)?;
+        self.kernel_span(stamps.into_iter());
+        Ok(tile.active)
     }
 
     fn read_states<A: Pod>(&self, buffer: &wgpu::Buffer, count: usize) -> Result<Vec<A>> {
         let bytes = self.ctx.read_back(buffer, (count * size_of::<A>()) as u64)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// The moving agents' states and their tile indices.
@@ -610,11 +663,12 @@ impl GpuBackend {
 
     /// The tile's final states, read back once, when all have ended.
     fn read_finals<A: Pod + AgentRecord>(&self, tile: &Tile) -> Result<Vec<A>> {
-        let finals: Vec<A> = self.read_states(&tile.finals, tile.len)?;
-        match finals.iter().any(|s| s.outcome() == OUTCOME_LIVE) {
-            true => Err(Error::Gpu("an agent was lost".into())),
-            false => Ok(finals),
-        }
+        finals_of(&self.ctx.read_back(&tile.finals, GpuBackend::finals_size::<A>(tile))?)
+    }
+
+    /// The bytes of a tile's final states.
+    fn finals_size<A>(tile: &Tile) -> u64 {
+        (tile.len * size_of::<A>()) as u64
     }
 
     /// The most steps one dispatch of `batch` may take: `MAX_STEPS_PER_DISPATCH`, or fewer
@@ -642,28 +696,6 @@ impl GpuBackend {
              per step than {} allows a shader; run it with --backend cpu",
             self.ctx.info.name
         ))
-    }
-
-    /// Runs one tile of agents to the end, adapting K to the measured dispatch time, at most
-    /// `max_steps`.
-    fn run_tile<R: Records>(
-        &self,
-        scenes: &(SceneBuffers, StopBuffers),
-        states: Vec<R::Agent>,
-        steps: &mut u32,
-        max_steps: u32,
-    ) -> Result<Vec<AgentResult>> {
-        let mut tile = self.timed(|p| &mut p.upload, || self.tile::<R>(scenes, &states))?;
-        while tile.active > 0 {
-            let started = Instant::now();
-            self.timed(|p| &mut p.dispatch, || self.advance_once(&mut tile, *steps))?;
-            let took = started.elapsed().max(Duration::from_micros(50));
-            // Scale K toward the target time, at most doubling per dispatch.
-            let scale = (self.ctx.dispatch_target.as_secs_f64() / took.as_secs_f64()).min(2.0);
-            *steps = ((*steps as f64 * scale) as u32).clamp(MIN_STEPS_PER_DISPATCH, max_steps);
-        }
-        let finals = self.timed(|p| &mut p.readback, || self.read_finals::<R::Agent>(&tile))?;
-        self.timed(|p| &mut p.host, || finals.iter().map(|s| result_of(s, &scenes.0.targets)).collect())
     }
 
     fn run_samples(
@@ -768,33 +800,6 @@ impl GpuBackend {
 }
 
 impl GpuBackend {
-    fn run_in<R: Records>(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        let buffers = self.timed(|p| &mut p.upload, || self.batch_buffers::<R>(batch))?;
-        let tile = self.tile_len(size_of::<R::Agent>());
-        // The agents of one job side by side, so that a subgroup runs one field; the results
-        // go back to the batch's order.
-        let agents = batch.agents();
-        let mut order: Vec<usize> = (0..agents.len()).collect();
-        order.sort_by_key(|&i| agents[i].job);
-        let max_steps = self.max_steps_per_dispatch(batch)?;
-        let mut steps = 64.min(max_steps);
-        let mut out: Vec<Option<AgentResult>> = vec![None; agents.len()];
-        for part in order.chunks(tile) {
-            let states = self.timed(
-                |p| &mut p.host,
-                || {
-                    let chunk: Vec<super::Agent> = part.iter().map(|&i| agents[i]).collect();
-                    initial_states(batch, &chunk)
-                },
-            );
-            for (r, &i) in self.run_tile::<R>(&buffers, states, &mut steps, max_steps)?.into_iter().zip(part)
-            {
-                out[i] = Some(r);
-            }
-        }
-        out.into_iter().map(|r| r.ok_or_else(|| Error::Gpu("an agent was lost".into()))).collect()
-    }
-
     fn trace_in<R: Records>(&self, batch: &Batch, every: u32) -> Result<Vec<(TracedPath, AgentResult)>> {
         let every = every.max(1);
         let max_steps = self.max_steps_per_dispatch(batch)?;
@@ -845,11 +850,24 @@ impl Backend for GpuBackend {
     }
 
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        match (batch.dim(), self.precision) {
-            (2, Precision::F32) => self.run_in::<Dim2<f32>>(batch),
-            (2, Precision::F64) => self.run_in::<Dim2<f64>>(batch),
-            (_, Precision::F32) => self.run_in::<Dim3<f32>>(batch),
-            (_, Precision::F64) => self.run_in::<Dim3<f64>>(batch),
+        let mut out = None;
+        self.stream(batch, None, &mut |r| {
+            out = Some(r);
+            Ok(())
+        })?;
+        out.ok_or_else(|| Error::Gpu("a batch's results never came".into()))
+    }
+
+    /// Tiles of consecutive batches run side by side, and the host's work beside the GPU's
+    /// (`stream`).
+    fn run_stream(
+        &self,
+        next: &mut dyn FnMut() -> Result<Option<Batch>>,
+        done: &mut dyn FnMut(Vec<AgentResult>) -> Result<()>,
+    ) -> Result<()> {
+        match next()? {
+            Some(first) => self.stream(&first, Some(next), done),
+            None => Ok(()),
         }
     }
 
@@ -889,8 +907,12 @@ impl Backend for GpuBackend {
 
     fn phases(&self) -> Vec<(&'static str, Duration)> {
         let p = self.phases.lock().map(|p| *p).unwrap_or_default();
-        let mut v =
-            vec![("upload", p.upload), ("dispatch", p.dispatch), ("readback", p.readback), ("host", p.host)];
+        let mut v = vec![
+            ("upload", p.upload),
+            ("dispatch", p.dispatch),
+            ("host beside the GPU", p.host_beside),
+            ("host alone", p.host_alone),
+        ];
         v.extend(p.kernel.map(|k| ("kernel (GPU clock)", k)));
         v
     }
