@@ -14,7 +14,7 @@ use crate::field::{FieldKind, ObstacleData, Scene};
 use crate::shaders::{Dimension, Precision};
 
 /// The scalar of the flow kernels' records: what `Real` is in the WGSL.
-pub trait Real: Pod + Default + PartialEq + std::fmt::Debug {
+pub trait Real: Pod + Default + PartialEq + std::fmt::Debug + Send + Sync {
     const PRECISION: Precision;
     fn of(v: f64) -> Self;
     fn to_f64(self) -> f64;
@@ -322,7 +322,7 @@ pub trait Records {
 }
 
 /// An agent's state as the advance shader keeps it.
-pub trait AgentRecord: Copy {
+pub trait AgentRecord: Copy + Send + Sync {
     /// A live agent at `start` (relative to the target, padded to 3-D) in world `world`
     /// running job `job`.
     fn start(start: &[f64; 3], world: u32, job: u32) -> Self;

@@ -13,6 +13,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use bytemuck::{Pod, Zeroable};
+use rayon::prelude::*;
 
 pub use context::{GpuContext, adapters};
 
@@ -297,10 +298,12 @@ fn beyond_f32(s: &Scene) -> Option<String> {
         .map(|(what, v, _)| format!("{what} is {v:e}"))
 }
 
-fn initial_states<A: AgentRecord>(batch: &Batch, agents: &[super::Agent]) -> Vec<A> {
-    agents
-        .iter()
-        .map(|a| {
+/// The initial states of the batch's agents `ids`, in parallel: with the conversion of the
+/// results, the host's work per agent, which a fast GPU would otherwise wait for.
+fn initial_states<A: AgentRecord>(batch: &Batch, ids: &[usize]) -> Vec<A> {
+    ids.par_iter()
+        .map(|&i| {
+            let a = &batch.agents()[i];
             let z = if batch.dim() == 3 { a.start[2] } else { 0.0 };
             let target = &batch.scenes()[a.scene as usize].target;
             A::start(&layout::relative(&[a.start[0], a.start[1], z], target), a.scene, a.job)
@@ -805,8 +808,9 @@ impl GpuBackend {
         let max_steps = self.max_steps_per_dispatch(batch)?;
         let buffers = self.batch_buffers::<R>(batch)?;
         let mut out = Vec::with_capacity(batch.agents().len());
-        for chunk in batch.agents().chunks(self.tile_len(size_of::<R::Agent>())) {
-            let states: Vec<R::Agent> = initial_states(batch, chunk);
+        let all: Vec<usize> = (0..batch.agents().len()).collect();
+        for ids in all.chunks(self.tile_len(size_of::<R::Agent>())) {
+            let states: Vec<R::Agent> = initial_states(batch, ids);
             let mut paths: Vec<TracedPath> =
                 states.iter().map(|s| vec![(0, position_of(s, &buffers.0.targets))]).collect();
             let mut tile = self.tile::<R>(&buffers, &states)?;

@@ -9,6 +9,8 @@ use std::collections::VecDeque;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
+use rayon::prelude::*;
+
 use super::layout::{Dim2, Dim3, Records};
 use super::{
     GpuBackend, MAX_STEPS_PER_DISPATCH, MIN_STEPS_PER_DISPATCH, Phases, SceneBuffers, StopBuffers, Tile,
@@ -278,11 +280,10 @@ impl<R: Records> Stream<'_, '_, '_, R> {
             let index = self.delivered + self.results.len();
             let mut tiles = 0;
             for ids in order.chunks(self.tile_len) {
-                let chunk: Vec<crate::engine::Agent> = ids.iter().map(|&i| agents[i]).collect();
                 self.waiting.push_back(Part {
                     batch: index,
                     ids: ids.to_vec(),
-                    states: initial_states(batch, &chunk),
+                    states: initial_states(batch, ids),
                     prepared: prepared.clone(),
                 });
                 tiles += 1;
@@ -301,8 +302,10 @@ impl<R: Records> Stream<'_, '_, '_, R> {
                 .get_mut(f.batch - self.delivered)
                 .ok_or_else(|| Error::Gpu("a tile of a batch already handed back".into()))?;
             let targets = &f.prepared.buffers.0.targets;
-            for (&i, s) in f.ids.iter().zip(&finals) {
-                r.results[i] = Some(result_of(s, targets)?);
+            let converted: Result<Vec<AgentResult>> =
+                finals.par_iter().map(|s| result_of(s, targets)).collect();
+            for (&i, result) in f.ids.iter().zip(converted?) {
+                r.results[i] = Some(result);
             }
             r.tiles_left -= 1;
         }
