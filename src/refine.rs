@@ -26,6 +26,8 @@
 
 use std::borrow::Cow;
 
+use rayon::prelude::*;
+
 use crate::basin::{BasinMap, Grid, one_job_batch};
 use crate::engine::{Agent, Backend, Batch, Job};
 use crate::error::{Error, Result};
@@ -165,7 +167,7 @@ impl Refinement {
             "levels": levels,
             "computed_pixels": computed,
             "inherited_pixels": self.sources.0.len() - computed,
-            "inherited_pixels_rule": "steps 0, final NaN, computed 0; label, attractor and obstacle those of the computed pixel they inherited from; the picture shades an inherited target-basin pixel by that pixel's steps",
+            "inherited_pixels_rule": "steps 0, final NaN, computed 0; label, attractor and obstacle those of the computed pixel they inherited from; the picture shades an inherited target-basin pixel by steps interpolated bilinearly between the target-basin corners of the block it was inherited in",
             "audit": {
                 "share": self.params.audit_share,
                 "seed": self.params.audit_seed,
@@ -191,13 +193,41 @@ impl BasinMap {
         (0..self.labels.len()).map(move |i| sources.map_or(1, |s| u8::from(s.computed(i))))
     }
 
-    /// The step count a picture shades each pixel by: its own where it was computed; an
-    /// inherited pixel (0 in `steps`) takes that of the computed pixel it inherited from.
+    /// The step count a picture shades each pixel by: its own where it was computed. An
+    /// inherited pixel (0 in `steps`) of the target's basin takes steps interpolated
+    /// bilinearly between the corners of the block it was inherited in, those of its
+    /// corners that lie in the grid and the target's basin, each with its source's steps:
+    /// the block's top-left corner is its source, so the shading is that corner's at the
+    /// corner, and smooth across the block instead of one flat square per block. Any other
+    /// inherited pixel takes its source's steps.
     pub fn picture_steps(&self) -> Cow<'_, [u32]> {
-        match &self.refinement {
-            None => Cow::Borrowed(&self.steps),
-            Some(r) => Cow::Owned((0..self.steps.len()).map(|i| self.steps[r.source_of(i)]).collect()),
-        }
+        let Some(r) = &self.refinement else { return Cow::Borrowed(&self.steps) };
+        let (w, h) = (self.grid.width as usize, self.grid.height as usize);
+        let steps_at = |i: usize| self.steps[r.source_of(i)];
+        let shade = |i: usize| -> u32 {
+            let level = r.sources.0[i];
+            if level == 0 || self.attractor[i] != 0 {
+                return steps_at(i);
+            }
+            let side = 1usize << level;
+            let (row, col) = (i / w, i % w);
+            let (top, left) = (row & !(side - 1), col & !(side - 1));
+            let (fy, fx) = ((row - top) as f64 / side as f64, (col - left) as f64 / side as f64);
+            let (mut sum, mut weight) = (0.0, 0.0);
+            for (dy, wy) in [(0, 1.0 - fy), (side, fy)] {
+                for (dx, wx) in [(0, 1.0 - fx), (side, fx)] {
+                    let (y, x) = (top + dy, left + dx);
+                    if y >= h || x >= w || wy * wx == 0.0 || self.attractor[y * w + x] != 0 {
+                        continue;
+                    }
+                    sum += wy * wx * f64::from(steps_at(y * w + x));
+                    weight += wy * wx;
+                }
+            }
+            // The top-left corner, the pixel's source, always counts with a weight above 0.
+            (sum / weight).round() as u32
+        };
+        Cow::Owned((0..self.steps.len()).into_par_iter().map(shade).collect())
     }
 
     /// A basin map of `grid` refined coarse to fine (see the module's notes);

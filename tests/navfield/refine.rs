@@ -189,6 +189,40 @@ fn inherited_pixels_have_no_steps_or_end_point_of_their_own() {
     assert!(exact(&world, field, 24).computed_mask().iter().all(|&c| c == 1));
 }
 
+/// A refined picture shades an inherited pixel of the target's basin by steps interpolated
+/// across its block: closer to the exact map's steps than its source's, and not constant
+/// over a block.
+#[test]
+fn inherited_pixels_are_shaded_closer_to_the_exact_steps_than_their_source_s() {
+    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    for (kind, seed) in [(FieldKind::Navigation, None), (FieldKind::Corrected, Some(4))] {
+        let (world, field) = match seed {
+            None => (eight.clone(), Field::new(kind, None, 15.0)),
+            Some(m) => (paper_world(5, m, 2).unwrap().world, Field::new(kind, None, 20.0)),
+        };
+        let (e, r) = (exact(&world, field, 160), refined(&world, field, 160, &RefineParams::default()));
+        let (picture, refinement) = (r.picture_steps(), r.refinement.as_ref().unwrap());
+        let ln = |s: u32| f64::from(s.max(1)).ln();
+        let (mut shaded, mut source, mut n, mut unlike_source) = (0.0, 0.0, 0, 0);
+        for i in 0..r.labels.len() {
+            if r.computed_mask()[i] == 1 || r.attractor[i] != 0 || e.attractor[i] != 0 {
+                continue;
+            }
+            let from = r.steps[refinement.source_of(i)];
+            shaded += (ln(picture[i]) - ln(e.steps[i])).abs();
+            source += (ln(from) - ln(e.steps[i])).abs();
+            n += 1;
+            unlike_source += usize::from(picture[i] != from);
+        }
+        assert!(n > 1000 && unlike_source > n / 4, "{kind:?}: {unlike_source} of {n} inherited pixels");
+        let (shaded, source) = (shaded / n as f64, source / n as f64);
+        assert!(
+            shaded < 0.8 * source,
+            "{kind:?}: mean |ln steps| error {shaded} interpolated, {source} from the source"
+        );
+    }
+}
+
 fn navfield(args: &[&str]) -> Output {
     Command::new(crate::common::navfield_bin()).args(args).output().expect("run navfield")
 }
