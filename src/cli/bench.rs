@@ -25,9 +25,9 @@ pub enum BenchBackend {
 /// Run one fixed job (the embedded eight-obstacle world, or with --m a world of the paper's
 /// random generator, and a grid of starts over the workspace's bounding square) on each
 /// backend and report wall time, agent-steps and agent-steps per second; for the GPU also
-/// where its time went (buffer creation and upload, dispatches, the final read-back, host
-/// conversion, timed on the host; and the kernel on the GPU's clock, where the adapter has
-/// timestamp queries).
+/// where its time went (buffer creation and upload, the waits for the dispatches, host work
+/// while the GPU ran and while it had nothing to run, timed on the host; and the kernel on
+/// the GPU's clock, where the adapter has timestamp queries).
 #[derive(Args, Debug)]
 #[command(
     after_help = "Examples:\n  navfield bench\n  navfield bench --m 32 --backend cpu --peak\n  navfield bench --res 1024 --backend gpu\n  navfield bench --backend gpu --precision f32,f64\n  navfield bench --res 8192 --backend gpu --max-steps 20"
