@@ -636,10 +636,11 @@ fn phases_add_up_and_timestamps_time_the_kernel_within_the_dispatches() {
     assert!(host <= wall, "{phases:?} past the run's {wall:?}");
     let has_stamps = gpu.context().timestamp_period.is_some();
     match phases.get("kernel (GPU clock)") {
-        // The kernel runs within the dispatches, which also submit and wait.
+        // The kernel runs while the host submits and waits, or works beside it.
         Some(kernel) => {
             assert!(has_stamps);
-            assert!(!kernel.is_zero() && *kernel <= phases["dispatch"], "{phases:?}");
+            let window = phases["dispatch"] + phases["host beside the GPU"];
+            assert!(!kernel.is_zero() && *kernel <= window, "{phases:?}");
         }
         None => assert!(!has_stamps, "timestamp queries but no kernel time: {phases:?}"),
     }

@@ -61,14 +61,14 @@ struct AdvanceCache {
 
 /// The phases of `GpuBackend::run` and `run_stream`, timed on the host. `upload` creates a
 /// batch's and a tile's buffers and queues their contents, which travel with the next
-/// submission; `dispatch` waits for a submission: its kernels, the 4-byte live counts and
-/// the final states of the tiles that ended (`stream`); `host` builds initial states,
-/// converts final states to results and hands finished batches to the caller, split into
-/// the time spent while a submission ran on the GPU (`beside`) and while none did
+/// submission; `dispatch` submits and waits for a submission: its kernels, the 4-byte live
+/// counts and the final states of the tiles that ended (`stream`); `host` builds initial
+/// states, converts final states to results and hands finished batches to the caller, split
+/// into the time spent while a submission ran on the GPU (`beside`) and while none did
 /// (`alone`). `kernel` is the dispatches' time on the GPU's own clock (timestamp queries at
 /// the start and end of each compute pass, first start to last end per submission), where
-/// the adapter has timestamp queries: `dispatch` less `kernel` is the cost of submitting,
-/// copying and waiting.
+/// the adapter has timestamp queries. The GPU runs during `dispatch` and `host beside`, so
+/// the kernel takes at most their sum.
 #[derive(Clone, Copy, Debug, Default)]
 struct Phases {
     upload: Duration,

@@ -172,7 +172,7 @@ impl<R: Records> Stream<'_, '_, '_, R> {
         }
         self.steps = steps;
         let submitted = Instant::now();
-        let reading = b.ctx.submit_reading(enc, &reads);
+        let reading = b.timed(|p| &mut p.dispatch, || b.ctx.submit_reading(enc, &reads));
         self.host(
             |p| &mut p.host_beside,
             |s| {
