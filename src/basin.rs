@@ -203,6 +203,18 @@ pub(crate) fn one_job_batch(
     }
 }
 
+/// The batch of one job's agents from the centres of the pixels `pixels` of `grid`.
+pub(crate) fn pixel_batch(
+    scene: &Scene,
+    job: Job,
+    stops: Option<&StopPoints>,
+    grid: &Grid,
+    pixels: impl Iterator<Item = usize>,
+) -> Result<Batch> {
+    let agents = pixels.map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
+    one_job_batch(scene, job, stops, agents)
+}
+
 /// Runs the flow from the pixel centres `pixels` of `grid`, in blocks of the backend's
 /// `batch_len`, streamed (`Backend::run_stream`: a block's results are stored while the next
 /// runs); `progress(done)` after each block. A pixel's result depends on its centre alone, so
@@ -227,10 +239,7 @@ pub(crate) fn run_pixels(
     let mut firsts = pixels.clone().step_by(block);
     let mut next = || -> Result<Option<Batch>> {
         let Some(first) = firsts.next() else { return Ok(None) };
-        let agents = (first..(first + block).min(pixels.end))
-            .map(|i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) })
-            .collect();
-        one_job_batch(scene, Job { field, flow }, stops, agents).map(Some)
+        pixel_batch(scene, Job { field, flow }, stops, grid, first..(first + block).min(pixels.end)).map(Some)
     };
     let mut done = |results: Vec<AgentResult>| -> Result<()> {
         for r in results {

@@ -28,8 +28,8 @@ use std::borrow::Cow;
 
 use rayon::prelude::*;
 
-use crate::basin::{BasinMap, Grid, one_job_batch};
-use crate::engine::{Agent, Backend, Batch, Job};
+use crate::basin::{BasinMap, Grid, pixel_batch};
+use crate::engine::{Backend, Batch, Job};
 use crate::error::{Error, Result};
 use crate::field::{Field, Scene};
 use crate::flow::{AgentResult, FlowParams, Outcome, in_free_space};
@@ -367,9 +367,7 @@ impl<'a> Work<'a> {
         let mut chunks = pixels.chunks(backend.batch_len());
         let mut next = || -> Result<Option<Batch>> {
             let Some(chunk) = chunks.next() else { return Ok(None) };
-            let agents =
-                chunk.iter().map(|&i| Agent { scene: 0, job: 0, start: grid.pixel_centre(i) }).collect();
-            one_job_batch(scene, job, stops.as_ref(), agents).map(Some)
+            pixel_batch(scene, job, stops.as_ref(), &grid, chunk.iter().copied()).map(Some)
         };
         let mut ran = pixels.chunks(backend.batch_len());
         let mut done = |results: Vec<AgentResult>| -> Result<()> {

@@ -39,21 +39,15 @@ impl Backend for Interruptible<'_> {
         self.inner.identity()
     }
 
-    /// The batch's chunks, streamed.
+    /// The batch's chunks, streamed (a copy of its agents is what `run_stream` takes).
     fn run(&self, batch: &Batch) -> Result<Vec<AgentResult>> {
-        let n = batch.agents().len();
-        let mut firsts = (0..n.max(1)).step_by(self.chunk);
-        let mut out = Vec::with_capacity(n);
-        let mut next = || -> Result<Option<Batch>> {
-            let Some(first) = firsts.next() else { return Ok(None) };
-            self.check()?;
-            Ok(Some(batch.part(first..n.min(first + self.chunk))))
-        };
-        self.inner.run_stream(&mut next, &mut |results| {
-            out.extend(results);
+        let mut once = Some(batch.part(0..batch.agents().len()));
+        let mut out = None;
+        self.run_stream(&mut || Ok(once.take()), &mut |results| {
+            out = Some(results);
             Ok(())
         })?;
-        Ok(out)
+        out.ok_or_else(|| Error::Internal("a batch's results never came".into()))
     }
 
     /// The inner backend's stream of every batch's chunks (an empty batch is one empty

@@ -20,6 +20,7 @@ use crate::engine::Batch;
 use crate::error::{Error, Result};
 use crate::flow::AgentResult;
 use crate::shaders::Precision;
+
 /// Steps of a stream's first dispatch; the measured dispatch times set the rest.
 const FIRST_STEPS: u32 = 64;
 
@@ -45,7 +46,13 @@ struct Flight {
     ids: Vec<usize>,
     tile: Tile,
     prepared: Rc<Prepared>,
-    ended: bool,
+}
+
+impl Flight {
+    /// No agent of the tile moves (a tile starts with at least one).
+    fn ended(&self) -> bool {
+        self.tile.active == 0
+    }
 }
 
 /// A batch's results, filled in as its tiles end.
@@ -60,7 +67,7 @@ struct Stream<'a, 'm, 'd, R: Records> {
     first: Option<&'a Batch>,
     more: Option<&'a mut (dyn FnMut() -> Result<Option<Batch>> + 'm)>,
     done: &'a mut (dyn FnMut(Vec<AgentResult>) -> Result<()> + 'd),
-    /// Agents per tile: one storage binding's worth.
+    /// Agents per tile (`GpuBackend::tile_len`).
     tile_len: usize,
     waiting: VecDeque<Part<R::Agent>>,
     flights: Vec<Flight>,
@@ -161,7 +168,7 @@ impl<R: Records> Stream<'_, '_, '_, R> {
         let steps = self.steps_per_dispatch();
         let mut agent_steps = 0.0;
         for f in &self.flights {
-            if f.ended {
+            if f.ended() {
                 reads.push((&f.tile.finals, GpuBackend::finals_size::<R::Agent>(&f.tile)));
             } else {
                 let k = steps.min(f.prepared.max_steps);
@@ -186,12 +193,11 @@ impl<R: Records> Stream<'_, '_, '_, R> {
         let mut stamps = Vec::new();
         let mut running = Vec::with_capacity(self.flights.len());
         for (mut f, bytes) in std::mem::take(&mut self.flights).into_iter().zip(bytes) {
-            if f.ended {
+            if f.ended() {
                 self.ended.push((f, bytes));
                 continue;
             }
             stamps.extend(b.take_live(&mut f.tile, &bytes)?);
-            f.ended = f.tile.active == 0;
             running.push(f);
         }
         self.flights = running;
@@ -211,7 +217,7 @@ impl<R: Records> Stream<'_, '_, '_, R> {
     /// and agents end; at most twice the last round's steps.
     fn steps_per_dispatch(&self) -> u32 {
         let Some(rate) = self.rate else { return FIRST_STEPS };
-        let moving: usize = self.flights.iter().filter(|f| !f.ended).map(|f| f.tile.active).sum();
+        let moving: usize = self.flights.iter().map(|f| f.tile.active).sum();
         let want = self.backend.ctx.dispatch_target.as_secs_f64() * rate / moving.max(1) as f64;
         (want.min(2.0 * f64::from(self.steps)) as u32).clamp(MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH)
     }
@@ -220,7 +226,7 @@ impl<R: Records> Stream<'_, '_, '_, R> {
     /// fewer than half its agents still moving.
     fn start(&mut self) -> Result<()> {
         loop {
-            let mut running = self.flights.iter().filter(|f| !f.ended);
+            let mut running = self.flights.iter().filter(|f| !f.ended());
             let room = match (running.next(), running.next()) {
                 (None, _) => true,
                 (Some(f), None) => f.tile.active < f.tile.len.div_ceil(2),
@@ -232,13 +238,7 @@ impl<R: Records> Stream<'_, '_, '_, R> {
             let Some(part) = self.waiting.pop_front() else { return Ok(()) };
             let b = self.backend;
             let tile = b.timed(|p| &mut p.upload, || b.tile::<R>(&part.prepared.buffers, &part.states))?;
-            self.flights.push(Flight {
-                batch: part.batch,
-                ids: part.ids,
-                tile,
-                prepared: part.prepared,
-                ended: false,
-            });
+            self.flights.push(Flight { batch: part.batch, ids: part.ids, tile, prepared: part.prepared });
             // The next part, ready for when room opens.
             self.pull()?;
         }
