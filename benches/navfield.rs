@@ -3,7 +3,7 @@
 //! machine named.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use navfield::basin::Grid;
+use navfield::Grid;
 use navfield::field::field_h;
 use navfield::sweep::paper_world;
 use navfield::world::embedded;

@@ -127,7 +127,7 @@ def make_run(**jit):
             ax, ay, quiet = x, y, 0
             t = 0
             while True:
-                # The outcome test in DESIGN.md's order; each beta_i is computed once, for
+                # The outcome test in the order of docs/guide/src/math.md; each beta_i is computed once, for
                 # the test and the field alike.
                 vx, vy = x - target[0], y - target[1]
                 if 0.0 + vx * vx + vy * vy < tol2:

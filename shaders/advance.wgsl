@@ -1,6 +1,6 @@
 // One invocation per agent: up to `params.steps` steps of the discrete flow per dispatch,
-// the same sequence of tests as src/flow.rs `run_agent_with`. One entry for both
-// dimensions: the module's dimension file defines `AgentState` (src/shaders.rs).
+// the same sequence of tests as crates/math/src/flow.rs `run_agent_with`. One entry for both
+// dimensions: the module's dimension file defines `AgentState` (crates/engine/src/shaders.rs).
 //
 // Compaction happens here, on the GPU: a dispatch reads the moving agents from `agents`
 // and writes those still moving, packed, to `next_agents` (the host swaps the two for the

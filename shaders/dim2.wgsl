@@ -1,8 +1,8 @@
 // 2-D worlds: the vector type and the records of field.wgsl for n = 2, compact (no zero
-// padding to 3-D). Each module takes one dimension file (src/shaders.rs), so these names are
+// padding to 3-D). Each module takes one dimension file (crates/engine/src/shaders.rs), so these names are
 // shared with dim3.wgsl. The records hold `Real`s (f32.wgsl or f64.wgsl) and are laid out so
 // that neither precision leaves a gap between members: the explicit `_pad` members fill
-// each record to its alignment, which src/engine/gpu/layout.rs mirrors.
+// each record to its alignment, which crates/engine/src/gpu/layout.rs mirrors.
 alias Vec = vec2<Real>;
 
 // A symmetric matrix by its three distinct entries, padded to four: a member of struct type
@@ -14,9 +14,9 @@ struct Sym {
     _pad: Real,
 }
 
-// An obstacle with the 1/2 of beta_i folded in (src/engine/gpu/layout.rs): `a` is A / 2 and
+// An obstacle with the 1/2 of beta_i folded in (crates/engine/src/gpu/layout.rs): `a` is A / 2 and
 // `r2` is r^2 / 2, so beta_i = d^T a d - r2 and A d = 2 a d. Halving is exact in binary.
-// Laid out for a uniform buffer as well as a storage one (src/shaders.rs
+// Laid out for a uniform buffer as well as a storage one (crates/engine/src/shaders.rs
 // `ObstacleBinding`): `a` starts at a multiple of 16 bytes, the record is a multiple of 16.
 struct Obstacle {
     center: vec2<Real>,

@@ -1,9 +1,9 @@
 // 3-D worlds: the vector type and the records of field.wgsl for n = 3. Each module takes
-// one dimension file (src/shaders.rs), so these names are shared with dim2.wgsl. 2-D worlds
+// one dimension file (crates/engine/src/shaders.rs), so these names are shared with dim2.wgsl. 2-D worlds
 // also use this layout for pictures (z = 0, zero third rows and columns). The records hold
 // `Real`s (f32.wgsl or f64.wgsl) and are laid out so that neither precision leaves a gap
 // between members (a vec3 is aligned as a vec4): the explicit `_pad` members fill each
-// record to its alignment, which src/engine/gpu/layout.rs mirrors.
+// record to its alignment, which crates/engine/src/gpu/layout.rs mirrors.
 alias Vec = vec3<Real>;
 
 // A symmetric matrix by rows.
@@ -16,9 +16,9 @@ struct Sym {
     _pad2: Real,
 }
 
-// An obstacle with the 1/2 of beta_i folded in (src/engine/gpu/layout.rs): `a` is A / 2 and
+// An obstacle with the 1/2 of beta_i folded in (crates/engine/src/gpu/layout.rs): `a` is A / 2 and
 // `r2` is r^2 / 2, so beta_i = d^T a d - r2 and A d = 2 a d. Halving is exact in binary.
-// Laid out for a uniform buffer as well as a storage one (src/shaders.rs `ObstacleBinding`).
+// Laid out for a uniform buffer as well as a storage one (crates/engine/src/shaders.rs `ObstacleBinding`).
 struct Obstacle {
     center: vec3<Real>,
     r2: Real,

@@ -1,5 +1,5 @@
-// f32: the scalar of every module by default (src/shaders.rs), with the constants of 1/P
-// sized to f32's range (src/consts.rs, the *_F32 twins).
+// f32: the scalar of every module by default (crates/engine/src/shaders.rs), with the constants of 1/P
+// sized to f32's range (crates/engine/src/shaders.rs, the *_F32 twins).
 alias Real = f32;
 
 // The mantissa's binary exponent moved into `exponent`: mantissa in [1, 2).

@@ -1,14 +1,14 @@
-// The two navigation fields in f32 or f64: pure functions only, mirroring src/field.rs and
-// src/flow.rs function for function (same names, same argument order, same factored form,
-// DESIGN.md §1). Constants (OUTCOME_*, PAIR_*, EXPONENT_CLAMP, STALL_*) come from the
+// The two navigation fields in f32 or f64: pure functions only, mirroring crates/math/src/field.rs and
+// crates/math/src/flow.rs function for function (same names, same argument order, same factored form,
+// docs/guide/src/math.md). Constants (OUTCOME_*, PAIR_*, EXPONENT_CLAMP, STALL_*) come from the
 // generated prelude.
 //
 // Written once for both dimensions and both precisions: the vector type `Vec`, the records
 // `Sym`, `Obstacle`, `World` and `mat_vec` come from dim2.wgsl or dim3.wgsl, as Rust's `N`
 // does, and the scalar type `Real`, `normalize` and `tolerance` from f32.wgsl or f64.wgsl
-// (src/shaders.rs).
+// (crates/engine/src/shaders.rs).
 //
-// Every position is relative to the world's target, x - x* (src/engine/gpu converts in
+// Every position is relative to the world's target, x - x* (crates/engine/src/gpu converts in
 // f64), so x* = 0 here: f32 then resolves a step as finely at |x| = 1e4 as near the origin.
 //
 // The obstacle data is read from `obstacles`, the array<Obstacle> that scene.wgsl binds:
@@ -116,8 +116,8 @@ fn add_repulsion(rep: Vec, t: ObstacleTerms, q: Real, kind: u32) -> Vec {
 }
 
 // h and 1/P; the reciprocals in pairs of obstacles, 1/P normalized after every PAIR_GROUP
-// pairs, as src/field.rs takes them. Also the barrier values the outcome test needs (the
-// src/flow.rs oracle evaluates those apart, in outcome_at); outside the free space h and
+// pairs, as crates/math/src/field.rs takes them. Also the barrier values the outcome test needs (the
+// crates/math/src/flow.rs oracle evaluates those apart, in outcome_at); outside the free space h and
 // 1/P are meaningless, and the flow stops there before using them.
 fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     let f = f0(x, w);
@@ -200,7 +200,7 @@ fn in_free_space(x: Vec, w: World) -> bool {
     return true;
 }
 
-// The outcome test in DESIGN.md's order: (outcome, obstacle), OUTCOME_LIVE while moving.
+// The outcome test in the order of docs/guide/src/math.md: (outcome, obstacle), OUTCOME_LIVE while moving.
 // The barriers come from field_h at the same x (`f`), evaluated there once for both.
 fn outcome_at(x: Vec, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
     let d = x * tol.scale;

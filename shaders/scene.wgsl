@@ -1,6 +1,6 @@
-// The scene buffers every entry module reads, at the bindings src/engine/gpu binds them to
+// The scene buffers every entry module reads, at the bindings crates/engine/src/gpu binds them to
 // (after each module's own parameters at binding 0): worlds, their obstacles (which the
-// functions of field.wgsl index; declared at binding 2 ahead of this file, by src/shaders.rs,
+// functions of field.wgsl index; declared at binding 2 ahead of this file, by crates/engine/src/shaders.rs,
 // as a storage or a uniform array) and jobs; and, read by `advance` alone, each job's known
 // equilibria to stop at (`at_known_equilibrium`), a range of `stop_points` per job. Then the
 // pipeline's specialization.
@@ -11,7 +11,7 @@
 @group(0) @binding(7) var<storage, read> stop_points: array<Vec>;
 
 // A job's field kind, outer barrier and stall detection, or the pipeline's where it is
-// specialized: src/engine/gpu builds the advance pipeline for a batch whose jobs agree on one
+// specialized: crates/engine/src/gpu builds the advance pipeline for a batch whose jobs agree on one
 // of them with that override (the prelude's SPECIAL_*) set, so that the test folds to a
 // constant and the branches on it vanish; SPECIAL_ANY, the default, reads the job's own.
 fn field_kind(job: Job) -> u32 {

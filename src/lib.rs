@@ -2,39 +2,38 @@
 //! Rimon–Koditschek navigation field and the curvature-corrected field of Kumar, Paternain
 //! and Ribeiro, "Navigation of a Quadratic Potential with Ellipsoidal Obstacles".
 //!
+//! This crate is the front end (the `navfield` binary) and re-exports the layers, each a
+//! crate of its own, under one name (ARCHITECTURE.md):
+//! - [`navfield_math`]: worlds, geometry, the fields, the flow, the Jacobians;
+//! - [`navfield_engine`]: the `Backend` trait, the scalar, SIMD and GPU backends, the shaders;
+//! - [`navfield_analysis`]: basin maps, equilibria, continuation, eval, sweeps;
+//! - [`navfield_files`]: input, output, provenance, manifests, figures.
+//!
 //! The f64 CPU path (`field`, `flow`, `engine::cpu`) is the reference every faster path is
 //! tested against.
 
-// The math is written as index loops over components on purpose: they spell out the order
-// of operations, which the shaders and the fast CPU kernel reproduce.
-#![allow(clippy::needless_range_loop)]
+pub use navfield_analysis::{attractors, basin, continuation, equilibria, eval, refine, refinement, stops};
+pub use navfield_engine as engine;
+pub use navfield_engine::shaders;
+pub use navfield_files::{error, input, maps, output, provenance, render, starts, view};
+pub use navfield_math::{consts, field, flow, geometry, jacobian, world};
 
-pub mod basin;
-pub mod consts;
-pub mod continuation;
-pub mod engine;
-pub mod equilibria;
-pub mod error;
-pub mod eval;
-pub mod field;
-pub mod flow;
-pub mod geometry;
-pub mod input;
-pub mod jacobian;
-pub mod output;
-pub mod provenance;
-pub mod refine;
-pub mod render;
-pub mod shaders;
-pub mod starts;
-pub mod stops;
-pub mod sweep;
-pub mod tiles;
-pub mod view;
-pub mod world;
+/// The paper's random worlds and Monte Carlo sweeps: the computations
+/// (`navfield_analysis::sweep`) and their files (`navfield_files::sweep`).
+pub mod sweep {
+    pub use navfield_analysis::sweep::*;
+    pub use navfield_files::sweep::*;
+}
+
+/// Basin maps in tiles: a band's computation (`navfield_analysis::tiles`) and its files and
+/// merge (`navfield_files::tiles`).
+pub mod tiles {
+    pub use navfield_analysis::tiles::*;
+    pub use navfield_files::tiles::*;
+}
 
 pub use engine::{
-    Agent, Backend, BackendChoice, Batch, Job, cpu::CpuBackend, cpu::CpuKernel, select_backend,
+    Agent, Backend, BackendChoice, Batch, Grid, Job, cpu::CpuBackend, cpu::CpuKernel, select_backend,
 };
 pub use error::{Error, Result};
 pub use field::{Field, FieldKind, Scene};

@@ -16,7 +16,7 @@ Long calls release the GIL and stop with ``KeyboardInterrupt`` on Ctrl-C. Bad in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field as _field
+from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -55,12 +55,19 @@ __all__ = [
 class Evaluation:
     """The field at N points: the table ``navfield eval`` writes, with named views.
 
-    ``table`` is the float64 (N, len(columns)) array of ``navfield eval --out V.npy`` and
-    ``columns`` its column names; ``ev["log_p"]`` is one column. Views: ``free`` (bool, (N,)),
-    ``g``, ``h`` and ``direction`` ((N, dim): the field g = P h, the factored field h, g/|g|),
-    ``log_p`` (ln P), ``log10_norm_g``, ``log_phi`` (ln phi_k; NaN for the corrected field) and,
-    when evaluated with ``jacobian=True``, ``jacobian_g`` and ``jacobian_h`` ((N, dim, dim),
-    ``[:, a, b]`` = d g_a / d x_b). Outside the free space every value but ``free`` is NaN.
+    Made by :func:`eval`; not usually constructed by hand.
+
+    Parameters:
+        columns: the column names, in the order of ``navfield eval --out V.npy.json``'s
+            ``columns`` (``free``, ``g_x``, ..., ``log_phi``, and with ``jacobian=True`` the
+            ``jg_*`` and ``jh_*`` columns). No default.
+        table: the float64 (N, len(columns)) array of ``navfield eval --out V.npy``, one row
+            per point. No default.
+        dim: the world's dimension, 2 or 3. No default.
+
+    ``ev["log_p"]`` is one column (``KeyError`` for an unknown name); ``len(ev)`` is N.
+    Lengths are in the world's units; outside the free space every value but ``free`` is
+    NaN.
     """
 
     def __init__(self, columns: List[str], table: np.ndarray, dim: int) -> None:
@@ -69,6 +76,7 @@ class Evaluation:
         self.dim = dim
 
     def __getitem__(self, name: str) -> np.ndarray:
+        """The column ``name`` (a name of ``columns``), shape (N,)."""
         try:
             return self.table[:, self.columns.index(name)]
         except ValueError:
@@ -87,38 +95,50 @@ class Evaluation:
 
     @property
     def free(self) -> np.ndarray:
+        """True where the point lies in the free space; bool, (N,)."""
         return self["free"] == 1.0
 
     @property
     def g(self) -> np.ndarray:
+        """The field g = P h at each point; float64, (N, dim)."""
         return self._vector("g")
 
     @property
     def h(self) -> np.ndarray:
+        """The factored field h (g = P h); float64, (N, dim)."""
         return self._vector("h")
 
     @property
     def direction(self) -> np.ndarray:
+        """g / |g|, the unit direction of the flow's step; float64, (N, dim)."""
         return self._vector("dir")
 
     @property
     def log_p(self) -> np.ndarray:
+        """ln P, P the product of the obstacle functions; float64, (N,)."""
         return self["log_p"]
 
     @property
     def log10_norm_g(self) -> np.ndarray:
+        """log10 |g|; float64, (N,)."""
         return self["log10_norm_g"]
 
     @property
     def log_phi(self) -> np.ndarray:
+        """ln phi_k, the navigation function (NaN for the corrected field, which has no
+        potential); float64, (N,)."""
         return self["log_phi"]
 
     @property
     def jacobian_g(self) -> np.ndarray:
+        """The Jacobian of g, ``[:, a, b]`` = d g_a / d x_b; float64, (N, dim, dim). Raises
+        ``AttributeError`` unless evaluated with ``jacobian=True``."""
         return self._matrix("jg")
 
     @property
     def jacobian_h(self) -> np.ndarray:
+        """The Jacobian of h, ``[:, a, b]`` = d h_a / d x_b; float64, (N, dim, dim). Raises
+        ``AttributeError`` unless evaluated with ``jacobian=True``."""
         return self._matrix("jh")
 
     def __len__(self) -> int:
@@ -137,9 +157,23 @@ def eval(
     outer_barrier: Optional[bool] = None,
     jacobian: bool = False,
 ) -> Evaluation:
-    """The field at each row of ``points`` (an (N, dim) array) as ``navfield eval`` computes
-    it: an :class:`Evaluation`. ``field``, ``k`` and ``outer_barrier`` default to the world's
-    ``[run]`` table (else the corrected field; its outer barrier off, the navigation field's on).
+    """The field at each row of ``points``, as ``navfield eval --points P.npy --out V.npy``
+    computes it (f64, on the CPU).
+
+    Parameters:
+        world: the :class:`World`. No default.
+        points: an (N, dim) array (or nested sequence) of positions, in the world's units.
+            No default.
+        field: "navigation" or "corrected". Default None: the world's ``[run]`` field, else
+            "corrected" (the command line asks for ``--field`` then).
+        k: the navigation function's exponent (dimensionless, > 0). Default None: the world's
+            ``[run]`` k; without one, ``ValueError`` ("no k: pass --k K").
+        outer_barrier: include the workspace's outer barrier. Default None: the world's
+            ``[run]`` value, else on for the navigation field and off for the corrected one.
+        jacobian: also compute the Jacobians of g and h (``--jacobian``). Default False.
+
+    Returns an :class:`Evaluation`. Raises ``ValueError`` (the command line's message) for
+    bad input, such as points of the wrong dimension.
     """
     columns, table = _native.eval(
         world, points, field=field, k=k, outer_barrier=outer_barrier, jacobian=jacobian
@@ -147,24 +181,65 @@ def eval(
     return Evaluation(columns, table, world.dim)
 
 
-@dataclass
-class SweepResult:
-    """A sweep's rows and statistics.
+def _parameters(manifest: Dict[str, Any]) -> Dict[str, Any]:
+    return dict(
+        m=list(manifest["m"]),
+        k=list(manifest["k"]),
+        trials=manifest["trials"],
+        fields=list(manifest["fields"]),
+        seed=manifest["seed"],
+        eta=list(manifest["eta"]),
+        eps=manifest["eps"],
+        max_steps=manifest["max_steps"],
+        tol=manifest["tol"],
+        stall=manifest["stall_detection"],
+    )
 
-    ``trials``: the columns of ``trials.csv`` as arrays, in its row order (m, trial, field, k,
-    eta): ``m`` (uint32), ``k`` (float64), ``field`` (str), ``trial`` (uint32), ``outcome``
-    (str, a name of ``navfield.OUTCOMES``), ``steps`` (uint32), ``obstacle`` (int32, -1 for
-    none), ``start_x``, ``start_y``, ``target_x``, ``target_y``, ``lambda`` (float64) and
-    ``eta`` (float64; a column of ``trials.csv`` only when the sweep has several).
-    ``summary``: the columns of ``summary.csv`` (m, k, eta, field, trials, converged,
-    success_ratio, ci_low, ci_high (Wilson 95%), then each failure's share), unrounded.
-    ``shard``: the ``(i, n)`` this result holds, or None for the whole sweep.
+
+@dataclass(eq=False)
+class SweepResult:
+    """A sweep's rows and statistics, with the manifest that says what made them.
+
+    Made by :func:`sweep` and :func:`merge_sweeps`; pickles (to send between Dask workers).
+
+    Parameters:
+        trials: the columns of ``trials.csv`` as arrays, in its row order (m, trial, field,
+            k, eta): ``m`` (uint32), ``k`` (float64), ``field`` (str), ``trial`` (uint32),
+            ``outcome`` (str, a name of ``navfield.OUTCOMES``), ``steps`` (uint32),
+            ``obstacle`` (int32, -1 for none), ``start_x``, ``start_y``, ``target_x``,
+            ``target_y`` (float64, world units), ``lambda`` (float64) and ``eta`` (float64,
+            world units; a column of ``trials.csv`` only when the sweep has several). No
+            default.
+        summary: the columns of ``summary.csv`` (m, k, eta, field, trials, converged,
+            success_ratio, ci_low, ci_high (Wilson 95%), then each failure's share, as
+            fractions in [0, 1]), unrounded. No default.
+        manifest: the manifest ``navfield sweep`` writes beside ``trials.csv`` (``OUT.json``),
+            as a dict: navfield's version, the seed, the plan (``m``, ``trials``, ``fields``,
+            ``k``, ``eta``), the flow parameters (``eps``, ``max_steps``, ``tol``,
+            ``stall_detection``), the ``backend``, the ``shard`` (``{"index", "count"}`` or
+            None), ``units`` and ``rows``; with no ``command`` and ``sha256`` None (no command
+            line, no file). A merged result's lists the parts in ``merged_from``. No default.
+
+    Derived: ``shard`` and ``parameters``; ``len(result)`` is the number of rows. Results
+    compare by identity (their arrays have no single truth value).
     """
 
     trials: Dict[str, np.ndarray]
     summary: Dict[str, np.ndarray]
-    shard: Optional[Tuple[int, int]] = None
-    parameters: Dict[str, Any] = _field(default_factory=dict)
+    manifest: Dict[str, Any]
+
+    @property
+    def shard(self) -> Optional[Tuple[int, int]]:
+        """The ``(i, n)`` this result holds, or None for the whole sweep."""
+        s = self.manifest.get("shard")
+        return None if s is None else (s["index"], s["count"])
+
+    @property
+    def parameters(self) -> Dict[str, Any]:
+        """The sweep's parameters, from the manifest, as :func:`sweep` takes them: ``m``,
+        ``k``, ``trials``, ``fields`` (lists in the plan's order), ``seed``, ``eta``, ``eps``,
+        ``max_steps``, ``tol`` (None: each eta) and ``stall``."""
+        return _parameters(self.manifest)
 
     def __len__(self) -> int:
         return len(self.trials["m"])
@@ -187,55 +262,61 @@ def sweep(
     precision: Optional[str] = None,
     progress: Any = None,
 ) -> SweepResult:
-    """The paper's Monte Carlo study, as ``navfield sweep`` runs it with the same flags.
+    """The paper's Monte Carlo study, as ``navfield sweep`` runs it with the same flags: for
+    every m and trial the paper's random world ``World.random(m, seed, trial)`` with its start,
+    run with every field, k and eta. Runs with the GIL released; Ctrl-C raises
+    ``KeyboardInterrupt``.
 
-    ``m`` (default ``"2..7"``), ``k`` (default ``(20, 40, 60)``) and ``eta`` (default 0.01)
-    each take a number, a sequence or the command line's form (``"2..7"``, ``"10..200:10"``);
-    ``fields`` (default all three) names from "navigation", "corrected" and
-    "corrected+outer"; ``trials`` worlds per m, each the paper's random world
-    ``World.random(m, seed, trial)`` with its start. ``shard=(i, n)`` runs every n-th
-    (m, trial) from the i-th (``--shard i/n``); :func:`merge_sweeps` joins all n into the
-    unsharded result. ``backend``: "auto", "cpu" or "gpu"; ``precision``: "f32" or "f64" for
-    the GPU's flows (``--precision``); ``progress``: True for a tqdm bar,
-    or ``progress(done, total)`` in worlds.
+    Parameters (keyword-only; each is the flag of the same name):
+        m: obstacle counts: a number, a sequence (numpy arrays too) or the command line's
+            list or range (``"2,4"``, ``"2..7"``). Default None: ``"2..7"``.
+        k: values of k (dimensionless, > 0), in the same forms (``"10..200:10"``). Default
+            None: ``(20, 40, 60)``.
+        trials: worlds per m: trials 0 .. trials - 1. Default 100.
+        fields: names from "navigation", "corrected" and "corrected+outer" (the corrected
+            field with the outer barrier), as a sequence or a comma-separated string. Default
+            None: all three.
+        seed: the generator's seed. Default 1.
+        eta: step sizes (world units), in the forms of ``k``. Default None: 0.01.
+        eps: the normalization constant of the step x <- x + eta g / (|g| + eps). Default
+            1e-4.
+        max_steps: each flow's step budget. Default 50 000.
+        tol: the success radius around the target (world units). Default None: each eta.
+        stall: stall detection (``stall=False`` is ``--no-stall``). Default True.
+        shard: ``(i, n)`` or ``"i/n"``: every n-th (m, trial) from the i-th
+            (``--shard i/n``); :func:`merge_sweeps` joins all n into the unsharded result.
+            Default None: the whole sweep.
+        backend: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
+        precision: "f32" or "f64", the GPU's arithmetic (``--precision``). Default None: f32
+            on the GPU (the CPU is always f64).
+        progress: True for a tqdm bar, or a callable ``progress(done, total)`` counting
+            (m, trial) units. Default None: no progress.
+
+    Returns a :class:`SweepResult`. Raises ``ValueError`` with the command line's message for
+    bad values, ``navfield.GpuError`` when the GPU fails.
     """
-    parameters = dict(
-        m=m, k=k, trials=trials, fields=fields, seed=seed, eta=eta, eps=eps,
-        max_steps=max_steps, tol=tol, stall=stall,
-    )
     out = _native.sweep(
-        backend=backend, precision=precision, progress=progress, shard=shard, **parameters
+        m=m, k=k, trials=trials, fields=fields, seed=seed, eta=eta, eps=eps,
+        max_steps=max_steps, tol=tol, stall=stall, shard=shard, backend=backend,
+        precision=precision, progress=progress,
     )
-    if isinstance(shard, str):
-        i, n = (int(v) for v in shard.split("/"))
-        shard = (i, n)
-    return SweepResult(
-        out["trials"], out["summary"], tuple(shard) if shard is not None else None, parameters
-    )
+    return SweepResult(out["trials"], out["summary"], out["manifest"])
 
 
 def merge_sweeps(parts: Sequence[SweepResult]) -> SweepResult:
-    """Joins the shards ``(0, n)`` .. ``(n - 1, n)`` of one sweep (in any order) into the
-    result one unsharded run gives: the same rows in the same order, the summary recomputed.
-    Raises ``ValueError`` for shards of different sweeps, a missing or repeated shard.
+    """Joins the shards of one sweep into the result one unsharded run gives: the same rows
+    in the same order, the summary recomputed, as ``navfield merge`` joins their files.
+
+    Parameters:
+        parts: the :class:`SweepResult` of every shard ``(0, n)`` .. ``(n - 1, n)`` of one
+            sweep, each exactly once, in any order (or one whole sweep alone). No default.
+
+    Returns a :class:`SweepResult` with no shard; its manifest's ``merged_from`` names the
+    parts ``part 0``, ``part 1``, ... in the order given. Raises ``ValueError`` with the
+    message of ``navfield merge`` (the same rules, in the library; the parts named ``part 0``,
+    ``part 1``, ... where the command line names files) for parts of different sweeps (any
+    parameter, the backend or the shard count differs), a missing or repeated shard, a whole
+    sweep among shards, or a part that does not hold exactly its shard's rows.
     """
-    parts = list(parts)
-    if not parts:
-        raise ValueError("merge_sweeps needs at least one part")
-    first = parts[0].parameters
-    for p in parts[1:]:
-        if p.parameters != first:
-            raise ValueError(
-                f"the parts are of different sweeps: {p.parameters} and {first}"
-            )
-    shards = sorted(p.shard for p in parts if p.shard is not None)
-    if shards:
-        n = shards[0][1]
-        if len(shards) != len(parts) or shards != [(i, n) for i in range(n)]:
-            raise ValueError(
-                f"merge_sweeps needs each of the shards 0/{n} .. {n - 1}/{n} once, found {shards}"
-            )
-    elif len(parts) > 1:
-        raise ValueError("merge_sweeps joins shards: these parts are whole sweeps")
-    out = _native.merge_trials([p.trials for p in parts])
-    return SweepResult(out["trials"], out["summary"], None, dict(first))
+    out = _native.merge_sweeps([(p.trials, p.manifest) for p in parts])
+    return SweepResult(out["trials"], out["summary"], out["manifest"])

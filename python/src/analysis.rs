@@ -1,9 +1,8 @@
 //! `navfield.simulate`, `navfield.eval`, `navfield.equilibria` and `navfield.continuation`.
 
+use navfield::attractors::{basin_seed_map, clusters_record, match_attractors};
 use navfield::continuation::{continue_in_k, parse_k_range};
-use navfield::equilibria::{
-    SearchOptions, basin_seed_map, clusters_record, find_equilibria, match_attractors,
-};
+use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::eval::{columns, evaluate_points};
 use navfield::flow::TracedPath;
 use navfield::{Agent, AgentResult, Batch, Job, Scene};
@@ -15,9 +14,26 @@ use crate::convert::{RunArgs, backend_choice, from_json, points as to_points, py
 use crate::long::{On, run};
 use crate::world::World;
 
-/// Runs the paper's discrete flow x <- x + eta g / (|g| + eps) from each row of ``starts`` (an
-/// (N, dim) array) in ``world`` until each agent's outcome: the same run as ``navfield
-/// simulate`` with the same flags (the keywords and their defaults are ``basin``'s).
+/// Runs the paper's discrete flow x <- x + eta g / (|g| + eps) from each row of ``starts`` in
+/// ``world`` until each agent's outcome: the same run as ``navfield simulate`` with the same
+/// flags.
+///
+/// - ``world``: the ``World``. No default.
+/// - ``starts``: an (N, dim) array of start positions, world units. No default.
+/// - ``field``, ``k``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``:
+///   the field and flow (the flags of the same name); each None is the world's ``[run]``
+///   value, else the default: the corrected field (the command line asks for ``--field``
+///   then), no default k (``ValueError``), the outer barrier on for the navigation field
+///   only, eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta (world units), stall detection on
+///   (off when either ``stall`` or ``[run]`` turns it off).
+/// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
+/// - ``precision``: "f32" or "f64", the GPU's arithmetic. Default None: f32 on the GPU (the
+///   CPU is always f64).
+/// - ``trajectories``: also return each agent's path. Default False.
+/// - ``every``: with ``trajectories``, keep every ``every``-th step (>= 1; the start and the
+///   end always). Default 10.
+/// - ``progress``: True for a tqdm bar, or ``progress(done, total)`` counting agents.
+///   Default None.
 ///
 /// Returns a dict of arrays in the order of ``starts``: ``outcome`` (uint8 codes, (N,); names in
 /// ``navfield.OUTCOMES``), ``steps`` (uint32), ``obstacle`` (int32, the obstacle entered, -1 for
@@ -92,11 +108,20 @@ pub fn simulate<'py>(
     Ok(d)
 }
 
-/// The field at each row of ``points`` (an (N, dim) array): the table ``navfield eval
-/// --points P.npy --out V.npy`` writes. Returns ``(columns, values)``: the column names
-/// (``free``, ``g_x``, ..., ``log_phi``, with ``jacobian=True`` also ``jg_*`` and ``jh_*``) and
-/// a float64 (N, len(columns)) array, one row per point (every column but ``free`` is NaN
-/// outside the free space). ``navfield.eval`` wraps them in an ``Evaluation``.
+/// The field at each row of ``points``: the table ``navfield eval --points P.npy --out
+/// V.npy`` writes (f64, on the CPU).
+///
+/// - ``world``: the ``World``. No default.
+/// - ``points``: an (N, dim) array of positions, world units. No default.
+/// - ``field``, ``k``, ``outer_barrier``: each None is the world's ``[run]`` value, else the
+///   corrected field (the command line asks for ``--field`` then), no default k
+///   (``ValueError``), the outer barrier on for the navigation field only.
+/// - ``jacobian``: also the Jacobians' columns (``--jacobian``). Default False.
+///
+/// Returns ``(columns, values)``: the column names (``free``, ``g_x``, ..., ``log_phi``, with
+/// ``jacobian=True`` also ``jg_*`` and ``jh_*``) and a float64 (N, len(columns)) array, one row
+/// per point (every column but ``free`` is NaN outside the free space). ``navfield.eval``
+/// wraps them in an ``Evaluation``.
 #[pyfunction]
 #[pyo3(signature = (world, points, *, field = None, k = None, outer_barrier = None, jacobian = false))]
 pub fn eval<'py>(
@@ -113,7 +138,7 @@ pub fn eval<'py>(
     let (field, _) = RunArgs { field, k, outer_barrier, ..RunArgs::default() }.resolve(w)?;
     let pts: Vec<Vec<f64>> = to_points(points, dim, "points")?.iter().map(|p| p[..dim].to_vec()).collect();
     let scene = Scene::from_world(w);
-    let values = run(py, On::Cpu, None, "eval", |_, _| evaluate_points(&pts, &scene, &field))?;
+    let values = run(py, On::Cpu, None, "eval", |_, _| Ok(evaluate_points(&pts, &scene, &field)?))?;
     let names = columns(dim, jacobian);
     let data: Vec<f64> = values.iter().flat_map(|v| v.row(dim, jacobian)).collect();
     let table = PyArray1::from_vec(py, data).reshape([values.len(), names.len()])?;
@@ -124,9 +149,22 @@ pub fn eval<'py>(
 /// and reports them (without the provenance): a dict with ``equilibria`` (each with
 /// ``position``, ``target``, ``type``, ``unstable``, eigenvalues of grad g and grad h as
 /// [re, im] pairs, ``log_p``, ``residual_h``), ``counts``, ``poincare_hopf``, ``search``,
-/// ``grid``, ``basin_res`` and ``basin_clusters``. ``grid``: seed points per side (default 48
-/// in 2-D, 16 in 3-D); ``basin_res``: the resolution of the basin map whose stall clusters are
-/// also seeds (0 for none; the flow keywords and ``backend`` apply to it).
+/// ``grid``, ``basin_res`` and ``basin_clusters``.
+///
+/// - ``world``: the ``World``. No default.
+/// - ``field``, ``k``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``:
+///   the field and flow (the flags of the same name); each None is the world's ``[run]``
+///   value, else the default: the corrected field (the command line asks for ``--field``
+///   then), no default k (``ValueError``), the outer barrier on for the navigation field
+///   only, eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta (world units), stall detection on
+///   (off when either ``stall`` or ``[run]`` turns it off).
+/// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
+/// - ``precision``: "f32" or "f64", the GPU's arithmetic. Default None: f32 on the GPU (the
+///   CPU is always f64).
+/// - The flow keywords, ``backend`` and ``precision`` apply to the seed basin map.
+/// - ``grid``: seed points per side. Default None: 48 in 2-D, 16 in 3-D.
+/// - ``basin_res``: the resolution (pixels a side) of the basin map whose stall clusters are
+///   also seeds; 0 for none. Default 64.
 #[pyfunction]
 #[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
     max_steps = None, tol = None, stall = None, grid = None, basin_res = 64, backend = None, precision = None))]
@@ -176,12 +214,28 @@ pub fn equilibria<'py>(
     from_json(py, &value)
 }
 
-/// Follows the equilibria of the field over the increasing values ``ks`` (a sequence, or the
-/// command line's form such as ``"1..100:1"``), as ``navfield continue --json`` reports them
-/// (without the provenance): a dict with ``ks``, ``branches`` (id, target, born, died, points
-/// with k, position, type, unstable, basin_fraction), ``critical_k`` and, with ``res`` (a basin
-/// map of res x res pixels per k, with the flow keywords and ``backend``), the boundary
-/// fractions. ``progress(done, total)`` counts values of k.
+/// Follows the equilibria of the field over increasing values of k, as ``navfield continue
+/// --json`` reports them (without the provenance): a dict with ``ks``, ``branches`` (id,
+/// target, born, died, points with k, position, type, unstable, basin_fraction),
+/// ``critical_k`` and, with ``res``, the boundary fractions.
+///
+/// - ``world``: the ``World``. No default.
+/// - ``ks``: the values of k, increasing: a sequence, or the command line's range
+///   "A..B:STEP" (e.g. ``"1..100:1"``). No default.
+/// - ``res``: a basin map of res x res pixels at each k, for the basin fractions. Default
+///   None: no maps.
+/// - ``field``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``:
+///   the field and flow (the flags of the same name); each None is the world's ``[run]``
+///   value, else the default: the corrected field (the command line asks for ``--field``
+///   then), the outer barrier on for the navigation field only, eta = 0.01, eps = 1e-4,
+///   50 000 steps, tol = eta (world units), stall detection on
+///   (off when either ``stall`` or ``[run]`` turns it off).
+/// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
+/// - ``precision``: "f32" or "f64", the GPU's arithmetic. Default None: f32 on the GPU (the
+///   CPU is always f64).
+/// - The flow keywords, ``backend`` and ``precision`` apply to the basin maps.
+/// - ``progress``: True for a tqdm bar, or ``progress(done, total)`` counting values of k.
+///   Default None.
 #[pyfunction]
 #[pyo3(signature = (world, ks, *, field = None, outer_barrier = None, res = None, eta = None,
     eps = None, max_steps = None, tol = None, stall = None, backend = None, precision = None, progress = None))]

@@ -2,11 +2,11 @@
 
 use std::path::PathBuf;
 
+use navfield::attractors::name_attractors;
 use navfield::basin::BasinMap as CoreMap;
-use navfield::equilibria::name_attractors;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
-use navfield::refine::RefineParams;
+use navfield::refinement::RefineParams;
 use navfield::render::basin::basin_picture;
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
@@ -55,7 +55,7 @@ impl BasinMap {
         let record = Provenance::new(output, None)
             .with("world", world_record(&self.world, &self.source))
             .with("attractor_positions", self.naming.clone());
-        self.map.summary(record)
+        navfield::maps::summary(&self.map, record)
     }
 }
 
@@ -166,19 +166,30 @@ fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
     })
 }
 
-/// The basin map of ``world``: the flow from every pixel centre of a ``res`` = N or (W, H)
-/// grid over ``box`` = (umin, umax, vmin, vmax) (default: the workspace's bounding square,
-/// widened to square pixels), in 3-D on the plane ``slice`` (e.g. ``"xz@0,0,0"``; default the
-/// x-y plane through the target). The same map as ``navfield basin`` with the same flags:
-/// ``field`` ("navigation" or "corrected"), ``k``, ``outer_barrier``, ``eta``, ``eps``,
-/// ``max_steps``, ``tol`` and ``stall`` default to the world's ``[run]`` table, else to the
-/// command's defaults (the corrected field; eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta,
-/// stall detection on). ``refine=True`` is ``--refine`` with its default spacing and margin.
-/// ``stop_at_equilibria`` is ``--stop-at-equilibria``: stop an agent as stalled once it is
-/// within tol of a stable spurious equilibrium located first (default: with ``refine`` only).
-/// ``backend``: "auto", "cpu" or "gpu" (default: ``NAVFIELD_BACKEND``, else auto);
-/// ``precision``: "f32" or "f64" for the GPU's flows (``--precision``; the CPU is f64).
-/// ``progress``: True for a tqdm bar, or ``progress(done, total)`` in pixels.
+/// The basin map of ``world``: the same map as ``navfield basin`` with the same flags, the
+/// flow from every pixel centre of a grid.
+///
+/// - ``world``: the ``World``. No default.
+/// - ``field`` ("navigation" or "corrected"), ``k``, ``outer_barrier``, ``eta``, ``eps``,
+///   ``max_steps``, ``tol``, ``stall``: each None is the world's ``[run]`` value, else the
+///   default: the corrected field (the command line asks for ``--field`` then), no default k
+///   (``ValueError``), the outer barrier on for the navigation field only, eta = 0.01, eps =
+///   1e-4, 50 000 steps, tol = eta (world units), stall detection on (off when either
+///   ``stall`` or ``[run]`` turns it off).
+/// - ``res``: N or (W, H) pixels, 1 to 8192 a side. Default None: 256 x 256.
+/// - ``box``: (umin, umax, vmin, vmax), world units. Default None: the workspace's bounding
+///   square, widened about its centre to square pixels.
+/// - ``slice``: 3-D worlds only, the plane ``"ab@x,y,z"`` (e.g. ``"xz@0,0,0"``). Default
+///   None: the x-y plane through the target.
+/// - ``refine``: ``--refine`` with its default spacing (8) and margin (1). Default False.
+/// - ``stop_at_equilibria``: ``--stop-at-equilibria``: stop an agent as stalled once it is
+///   within tol of a stable spurious equilibrium located first. Default None: with
+///   ``refine`` only.
+/// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
+/// - ``precision``: "f32" or "f64", the GPU's arithmetic (``--precision``). Default None:
+///   f32 on the GPU (the CPU is always f64).
+/// - ``progress``: True for a tqdm bar, or ``progress(done, total)`` counting pixels.
+///   Default None.
 ///
 /// Runs with the GIL released; Ctrl-C raises ``KeyboardInterrupt`` within a fraction of a
 /// second. Raises ``ValueError`` for bad input, ``navfield.GpuError`` when the GPU fails.

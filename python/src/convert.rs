@@ -13,14 +13,16 @@ use crate::GpuError;
 /// A core error as the Python exception a caller expects, with the command line's message:
 /// `ValueError` for bad input, `OSError` for files, `GpuError` for the GPU, `RuntimeError`
 /// for what should not happen. `Interrupted` is re-raised by the caller (`long`).
-pub fn py_err(e: Error) -> PyErr {
+pub fn py_err(e: impl Into<Error>) -> PyErr {
+    use navfield::engine::Error as Run;
+    let e = e.into();
     let message = e.to_string();
     match e {
-        Error::Gpu(_) | Error::NoGpu(_) => GpuError::new_err(message),
+        Error::Run(Run::Gpu(_) | Run::NoGpu(_)) => GpuError::new_err(message),
         Error::Io { .. } => PyOSError::new_err(message),
-        Error::Internal(_) => PyRuntimeError::new_err(message),
-        Error::Interrupted => PyKeyboardInterrupt::new_err(message),
-        Error::World { .. } | Error::Input(_) => PyValueError::new_err(message),
+        Error::Run(Run::Internal(_)) => PyRuntimeError::new_err(message),
+        Error::Run(Run::Interrupted) => PyKeyboardInterrupt::new_err(message),
+        Error::World { .. } | Error::Run(Run::Input(_)) => PyValueError::new_err(message),
     }
 }
 
@@ -39,9 +41,10 @@ pub fn to_json(obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
         return Ok(Value::Bool(obj.extract()?));
     }
     if obj.is_instance_of::<PyInt>() {
-        return Ok(match obj.extract::<i64>() {
-            Ok(i) => Value::from(i),
-            Err(_) => Value::from(obj.extract::<f64>()?),
+        return Ok(match (obj.extract::<i64>(), obj.extract::<u64>()) {
+            (Ok(i), _) => Value::from(i),
+            (_, Ok(u)) => Value::from(u),
+            _ => Value::from(obj.extract::<f64>()?),
         });
     }
     if obj.is_instance_of::<PyFloat>() {
@@ -70,6 +73,12 @@ pub fn to_json(obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
         return to_json(&obj.call_method0("tolist")?);
     }
     Err(value_error(format!("cannot use {} here: expected numbers, lists or dicts", obj.get_type().name()?)))
+}
+
+/// `obj` as plain Python values: a numpy array or scalar through `tolist` (so arrays are
+/// lists, and scalars numbers), anything else as it is.
+pub fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    if obj.hasattr("tolist")? { obj.call_method0("tolist") } else { Ok(obj.clone()) }
 }
 
 /// JSON as Python values (through the `json` module, so numbers and nesting are as

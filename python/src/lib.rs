@@ -33,6 +33,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::continuation, m)?)?;
     m.add_function(wrap_pyfunction!(basin::basin, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::merge_trials, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::merge_sweeps, m)?)?;
     Ok(())
 }

@@ -1,21 +1,24 @@
 //! `navfield.sweep`: the paper's Monte Carlo study, and the merge of its shards.
 
+use navfield::sweep::manifest::SweepManifest;
+use navfield::sweep::merge::{Part, merge_shards};
 use navfield::sweep::plan::{SweepField, SweepPlan, obstacle_counts, parse_shard, parse_values};
 use navfield::sweep::summary::{Cell, cells};
-use navfield::sweep::trials::{Row, TrialRow, run_units};
+use navfield::sweep::trials::{TrialRow, run_units};
 use navfield::{FlowParams, Outcome};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{backend_choice, py_err, value_error};
+use crate::convert::{backend_choice, from_json, plain, py_err, to_json, value_error};
 use crate::long::{On, run};
 
 /// Values given as a number, a sequence, or the command line's list or range (`"2..7"`,
 /// `"10..200:10"`); `default` in that form.
 fn values(obj: Option<&Bound<'_, PyAny>>, what: &str, default: &str) -> PyResult<Vec<f64>> {
-    match obj {
+    match obj.map(plain).transpose()? {
         None => parse_values(what, default).map_err(py_err),
+        Some(o) if o.is_none() => parse_values(what, default).map_err(py_err),
         Some(o) => {
             if let Ok(s) = o.extract::<String>() {
                 parse_values(what, &s).map_err(py_err)
@@ -34,15 +37,19 @@ fn values(obj: Option<&Bound<'_, PyAny>>, what: &str, default: &str) -> PyResult
 
 /// `fields=`: a sequence of names or the command line's comma-separated list.
 fn fields(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<SweepField>> {
-    let names: Vec<String> = match obj {
-        None => vec!["navigation".into(), "corrected".into(), "corrected+outer".into()],
-        Some(o) => match o.extract::<String>() {
+    let names: Vec<String> = match obj.map(plain).transpose()? {
+        Some(o) if !o.is_none() => match o.extract::<String>() {
             Ok(s) => s.split(',').map(|f| f.trim().to_string()).collect(),
-            Err(_) => o.extract()?,
+            Err(_) => o.extract().map_err(|_| {
+                value_error(
+                    "fields: expected a sequence of names or a string such as \"navigation,corrected\"",
+                )
+            })?,
         },
+        _ => vec!["navigation".into(), "corrected".into(), "corrected+outer".into()],
     };
     let mut fields: Vec<SweepField> =
-        names.iter().map(|f| SweepField::parse(f)).collect::<navfield::Result<_>>().map_err(py_err)?;
+        names.iter().map(|f| SweepField::parse(f)).collect::<Result<_, _>>().map_err(py_err)?;
     // The plan's canonical order, as the command line sorts them.
     fields.sort();
     fields.dedup();
@@ -51,15 +58,15 @@ fn fields(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<SweepField>> {
 
 /// `shard=`: (i, n) or "i/n".
 fn shard(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u32, u32)>> {
-    let Some(o) = obj else { return Ok(None) };
+    let Some(o) = obj.map(plain).transpose()? else { return Ok(None) };
     if o.is_none() {
         return Ok(None);
     }
     let text = match o.extract::<String>() {
         Ok(s) => s,
         Err(_) => {
-            let (i, n): (i64, i64) =
-                o.extract().map_err(|_| value_error("shard must be (i, n) or \"i/n\""))?;
+            let pair: Vec<i64> = o.extract().map_err(|_| value_error("shard must be (i, n) or \"i/n\""))?;
+            let [i, n] = pair[..] else { return Err(value_error("shard must be (i, n) or \"i/n\"")) };
             format!("{i}/{n}")
         }
     };
@@ -117,24 +124,50 @@ fn summary_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyD
     Ok(d)
 }
 
-fn result<'py>(py: Python<'py>, rows: &[TrialRow]) -> PyResult<Bound<'py, PyDict>> {
+/// What a sweep or a merge returns: the trials, the summary recomputed from them, and the
+/// manifest (as a dict, the JSON of the manifest the command line writes beside trials.csv).
+fn result<'py>(py: Python<'py>, rows: &[TrialRow], manifest: &SweepManifest) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("trials", trials_dict(py, rows)?)?;
     d.set_item("summary", summary_dict(py, &cells(rows))?)?;
+    d.set_item("manifest", from_json(py, &manifest.to_json())?)?;
     Ok(d)
 }
 
 /// The paper's Monte Carlo study, as ``navfield sweep`` runs it with the same flags: for every
 /// m and trial, the paper's random world and start (``World.random(m, seed, trial)``), run
-/// with every field and k. ``m``, ``k`` and ``eta`` each take a number, a sequence or the
-/// command line's form (``"2..7"``, ``"10..200:10"``); ``fields`` names from "navigation",
-/// "corrected" and "corrected+outer". ``shard=(i, n)`` runs every n-th (m, trial) from the
-/// i-th, as ``--shard i/n``; ``navfield.merge_sweeps`` joins the shards.
+/// with every field, k and eta.
 ///
-/// Returns a dict with ``trials`` (columns of ``trials.csv`` as arrays, in its row order: m,
-/// k, field, trial, outcome (names), steps, obstacle (-1 for none), start_x, start_y,
-/// target_x, target_y, lambda, and eta always) and ``summary`` (the columns of
-/// ``summary.csv``, shares unrounded). ``navfield.sweep`` wraps it in a ``SweepResult``.
+/// Parameters (keyword-only; each is the flag of the same name, with its default):
+///
+/// - ``m``: obstacle counts; a number, a sequence (numpy arrays too) or the command line's
+///   list or range (``"2,4"``, ``"2..7"``). Default ``"2..7"``.
+/// - ``k``: values of k (dimensionless, positive), in the same forms (``"10..200:10"``).
+///   Default ``"20,40,60"``.
+/// - ``trials``: worlds per m, trials 0 .. trials - 1. Default 100.
+/// - ``fields``: a sequence of names from "navigation", "corrected" and "corrected+outer",
+///   or their comma-separated list. Default all three.
+/// - ``seed``: the generator's seed. Default 1.
+/// - ``eta``: step sizes (world units), in the forms of ``k``. Default 0.01.
+/// - ``eps``: the normalization constant of the step x <- x + eta g / (|g| + eps). Default
+///   1e-4.
+/// - ``max_steps``: the step budget of each flow. Default 50 000.
+/// - ``tol``: the success radius (world units) around the target. Default None: each eta.
+/// - ``stall``: stall detection (``--no-stall`` is ``stall=False``). Default True.
+/// - ``shard``: ``(i, n)`` or ``"i/n"``: run every n-th (m, trial) from the i-th, as
+///   ``--shard i/n``. Default None: the whole sweep.
+/// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
+/// - ``precision``: "f32" or "f64", the GPU's arithmetic (``--precision``). Default None: f32
+///   on the GPU (the CPU is always f64).
+/// - ``progress``: True for a tqdm bar, or a callable ``progress(done, total)`` counting
+///   (m, trial) units. Default None: none.
+///
+/// Returns a dict with ``trials`` (the columns of ``trials.csv`` as arrays, in its row order:
+/// m, k, field, trial, outcome (names), steps, obstacle (-1 for none), start_x, start_y,
+/// target_x, target_y, lambda, and eta always), ``summary`` (the columns of ``summary.csv``,
+/// shares unrounded) and ``manifest`` (the manifest ``navfield sweep`` writes beside
+/// ``trials.csv``, as a dict, with no ``command`` and ``sha256`` None: no command line, no file).
+/// ``navfield.sweep`` wraps it in a ``SweepResult``; ``merge_sweeps`` joins the shards.
 #[pyfunction]
 #[pyo3(signature = (*, m = None, k = None, trials = 100, fields = None, seed = 1, eta = None,
     eps = navfield::consts::DEFAULT_EPS, max_steps = navfield::consts::DEFAULT_MAX_STEPS, tol = None,
@@ -173,7 +206,9 @@ pub fn sweep<'py>(
     plan.check_worlds(shard).map_err(py_err)?;
     let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let units = plan.shard_units(shard);
-    let rows = run(py, On::Backend(choice), progress, "sweep", |backend, report| {
+    let (rows, manifest) = run(py, On::Backend(choice), progress, "sweep", |backend, report| {
+        // The manifest the command line writes for this sweep on this backend.
+        let mut manifest = SweepManifest::new("sweep trials", &plan, shard, Some(backend), None);
         // Runs as the command line's; units come in canonical order and each run's rows
         // too, so the rows are in canonical order.
         let per_chunk = plan.units_per_run(backend);
@@ -182,79 +217,89 @@ pub fn sweep<'py>(
             rows.extend(run_units(&plan, chunk, &|_| false, backend)?);
             report(((n + 1) * per_chunk).min(units.len()), units.len());
         }
-        Ok(rows)
+        manifest.rows = Some(rows.len() as u64);
+        Ok((rows, manifest))
     })?;
-    result(py, &rows)
+    result(py, &rows, &manifest)
 }
 
-/// Joins the ``trials`` dicts of a sweep's shards into the result of one unsharded run: the
-/// rows in canonical order (m, trial, field, k, eta) and the summary recomputed. Raises
-/// ``ValueError`` when a row appears twice.
-#[pyfunction]
-pub fn merge_trials<'py>(py: Python<'py>, parts: Vec<Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyDict>> {
-    let mut rows = Vec::new();
-    for part in &parts {
-        let get = |name: &str| -> PyResult<Bound<'py, PyAny>> {
-            let v = part
-                .get_item(name)?
-                .ok_or_else(|| value_error(format!("a part's trials lack the column '{name}'")))?;
-            if v.hasattr("tolist")? { v.call_method0("tolist") } else { Ok(v) }
-        };
-        let m: Vec<u32> = get("m")?.extract()?;
-        let k: Vec<f64> = get("k")?.extract()?;
-        let field: Vec<String> = get("field")?.extract()?;
-        let trial: Vec<u32> = get("trial")?.extract()?;
-        let outcome: Vec<String> = get("outcome")?.extract()?;
-        let steps: Vec<u32> = get("steps")?.extract()?;
-        let obstacle: Vec<i64> = get("obstacle")?.extract()?;
-        let f = |name: &str| -> PyResult<Vec<f64>> { get(name)?.extract() };
-        let (sx, sy, tx, ty, lambda, eta) =
-            (f("start_x")?, f("start_y")?, f("target_x")?, f("target_y")?, f("lambda")?, f("eta")?);
-        let n = m.len();
-        let lens = [
-            k.len(),
-            field.len(),
-            trial.len(),
-            outcome.len(),
-            steps.len(),
-            obstacle.len(),
-            sx.len(),
-            sy.len(),
-            tx.len(),
-            ty.len(),
-            lambda.len(),
-            eta.len(),
-        ];
-        if lens.iter().any(|&l| l != n) {
-            return Err(value_error("a part's trials columns differ in length"));
-        }
-        for i in 0..n {
-            rows.push(TrialRow {
+/// The rows of a ``trials`` dict (the columns ``sweep`` returns); `name` names it in messages.
+fn trial_rows(part: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<TrialRow>> {
+    let get = |column: &str| -> PyResult<Bound<'_, PyAny>> {
+        let v = part
+            .get_item(column)
+            .map_err(|_| value_error(format!("{name}: its trials lack the column '{column}'")))?;
+        plain(&v)
+    };
+    let bad = |column: &str| value_error(format!("{name}: its trials column '{column}' is not of its type"));
+    let ints = |column: &str| -> PyResult<Vec<u32>> { get(column)?.extract().map_err(|_| bad(column)) };
+    let floats = |column: &str| -> PyResult<Vec<f64>> { get(column)?.extract().map_err(|_| bad(column)) };
+    let names = |column: &str| -> PyResult<Vec<String>> { get(column)?.extract().map_err(|_| bad(column)) };
+    let (m, trial, steps) = (ints("m")?, ints("trial")?, ints("steps")?);
+    let (field, outcome) = (names("field")?, names("outcome")?);
+    let obstacle: Vec<i64> = get("obstacle")?.extract().map_err(|_| bad("obstacle"))?;
+    let (k, eta, lambda) = (floats("k")?, floats("eta")?, floats("lambda")?);
+    let (sx, sy, tx, ty) = (floats("start_x")?, floats("start_y")?, floats("target_x")?, floats("target_y")?);
+    let n = m.len();
+    let lens = [
+        k.len(),
+        field.len(),
+        trial.len(),
+        outcome.len(),
+        steps.len(),
+        obstacle.len(),
+        sx.len(),
+        sy.len(),
+        tx.len(),
+        ty.len(),
+        lambda.len(),
+        eta.len(),
+    ];
+    if lens.iter().any(|&l| l != n) {
+        return Err(value_error(format!("{name}: its trials columns differ in length")));
+    }
+    (0..n)
+        .map(|i| {
+            Ok(TrialRow {
                 m: m[i],
                 k: k[i],
                 eta: eta[i],
-                field: SweepField::parse(&field[i]).map_err(py_err)?,
+                field: SweepField::parse(&field[i]).map_err(|e| value_error(format!("{name}: {e}")))?,
                 trial: trial[i],
-                outcome: outcome[i].parse::<Outcome>().map_err(value_error)?,
+                outcome: outcome[i].parse::<Outcome>().map_err(|e| value_error(format!("{name}: {e}")))?,
                 steps: steps[i],
                 obstacle: u32::try_from(obstacle[i]).ok(),
                 start: [sx[i], sy[i]],
                 target: [tx[i], ty[i]],
                 lambda: lambda[i],
-            });
-        }
+            })
+        })
+        .collect()
+}
+
+/// Joins the shards of one sweep into the result of one unsharded run, by the rules and with
+/// the messages of ``navfield merge`` (the library's ``merge_shards``), the parts named
+/// ``part 0``, ``part 1``, ... in the order given where the command line names files.
+///
+/// ``parts``: a sequence of ``(trials, manifest)`` pairs, each the ``trials`` and ``manifest``
+/// of a ``sweep`` result (or of a ``SweepResult``), in any order. Raises ``ValueError`` unless
+/// they are every shard of one sweep exactly once, each with exactly its shard's rows.
+///
+/// Returns a dict like ``sweep``'s: ``trials`` in canonical order (m, trial, field, k, eta),
+/// ``summary`` recomputed, and ``manifest`` the merged sweep's (no shard, ``merged_from``
+/// naming the parts).
+#[pyfunction]
+pub fn merge_sweeps<'py>(py: Python<'py>, parts: Vec<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    let mut shards = Vec::with_capacity(parts.len());
+    for (i, part) in parts.iter().enumerate() {
+        let name = format!("part {i}");
+        let (trials, manifest): (Bound<'py, PyAny>, Bound<'py, PyAny>) =
+            part.extract().map_err(|_| value_error(format!("{name}: expected a (trials, manifest) pair")))?;
+        let manifest: SweepManifest = serde_json::from_value(to_json(&manifest)?)
+            .map_err(|e| value_error(format!("{name}: not a sweep manifest ({e})")))?;
+        shards.push(Part { rows: trial_rows(&trials, &name)?, name, manifest });
     }
-    rows.sort_by(|a, b| a.key().canonical_cmp(&b.key()));
-    if let Some(w) = rows.windows(2).find(|w| w[0].key().canonical_cmp(&w[1].key()).is_eq()) {
-        let r = &w[0];
-        return Err(value_error(format!(
-            "the parts overlap: m = {}, trial {}, {} k = {} eta = {} appears twice",
-            r.m,
-            r.trial,
-            r.field.name(),
-            r.k,
-            r.eta
-        )));
-    }
-    result(py, &rows)
+    let mut merged = merge_shards(shards, None).map_err(py_err)?;
+    merged.manifest.rows = Some(merged.rows.len() as u64);
+    result(py, &merged.rows, &merged.manifest)
 }

@@ -10,7 +10,7 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use crate::convert::{py_err, to_json, value_error};
 
 /// A world: a spherical workspace, a quadratic potential and ellipsoidal obstacles, validated
-/// in full (DESIGN.md §2). Lengths are in the world's units; the dimension ``dim`` (2 or 3) is
+/// in full (docs/guide/src/world-format.md). Lengths are in the world's units; the dimension ``dim`` (2 or 3) is
 /// the length of the workspace's centre.
 ///
 /// ``World(workspace=..., potential=..., obstacles=[...], name=None, run=None)`` takes the
@@ -18,7 +18,10 @@ use crate::convert::{py_err, to_json, value_error};
 /// ``workspace={"center": [0, 0], "radius": 20}``, ``potential={"target": [0, 0], "Q": ...}``
 /// (``Q`` optional), each obstacle either ``{"center", "A", "r"}`` or ``{"center",
 /// "semi_axes", "rotation_deg"}`` (2-D) / ``"rotation"`` (3-D), and ``run`` the ``[run]``
-/// table of defaults. Raises ``ValueError`` with the reason (naming the obstacle) for a bad
+/// table of defaults (``field``, ``k``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``,
+/// ``tol``, ``stall``, ``start``). ``obstacles`` defaults to none, ``name`` to unnamed,
+/// ``run`` to an empty table; ``workspace`` and ``potential`` have no default (``Q`` defaults
+/// to the identity). Raises ``ValueError`` with the reason (naming the obstacle) for a bad
 /// world.
 #[pyclass(module = "navfield", name = "World", frozen)]
 pub struct World {
@@ -70,7 +73,7 @@ impl World {
     /// a valid world.
     #[staticmethod]
     fn from_toml(path: std::path::PathBuf) -> PyResult<World> {
-        let world = navfield::World::load(&path).map_err(py_err)?;
+        let world = navfield::input::load_world(&path).map_err(py_err)?;
         Ok(World { world, source: path.display().to_string() })
     }
 
@@ -84,9 +87,10 @@ impl World {
         Ok(World { world, source: "<string>".into() })
     }
 
-    /// The paper's random world number ``trial`` with ``m`` obstacles for ``seed``: the world
-    /// ``navfield random --m M --seed SEED --trial TRIAL`` writes, and the one trial
-    /// ``trial`` of a sweep over ``m`` runs. Its ``[run]`` start is the trial's start.
+    /// The paper's random world number ``trial`` (default 0) with ``m`` obstacles (no
+    /// default) for ``seed`` (no default): the world ``navfield random --m M --seed SEED
+    /// --trial TRIAL`` writes, and the one trial ``trial`` of a sweep over ``m`` runs. Its
+    /// ``[run]`` start is the trial's start.
     #[staticmethod]
     #[pyo3(signature = (m, seed, trial = 0))]
     fn random(m: u32, seed: u64, trial: u32) -> PyResult<World> {

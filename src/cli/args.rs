@@ -2,7 +2,7 @@
 //! world's `[run]` table: a flag wins over the table, the table over the built-in default.
 
 use clap::{Args, ValueEnum};
-use navfield::refine::RefineParams;
+use navfield::refinement::RefineParams;
 use navfield::stops::StopPoints;
 use navfield::world::RunSpec;
 use navfield::{
@@ -72,6 +72,7 @@ impl FlowArgs {
             stall: self.no_stall.then_some(false),
             start: None,
         })
+        .map_err(Into::into)
     }
 }
 
@@ -107,7 +108,7 @@ impl RefineArgs {
             margin: self.refine_margin,
             ..RefineParams::default()
         };
-        p.check().map_err(|e| Error::Input(format!("--refine: {e}")))?;
+        p.check().map_err(|e| Error::input(format!("--refine: {e}")))?;
         Ok(Some(p))
     }
 
@@ -120,6 +121,7 @@ impl RefineArgs {
             self.stop_at_equilibria.map(|o| matches!(o, OnOff::On)),
             self.refine,
         )
+        .map_err(Into::into)
     }
 }
 

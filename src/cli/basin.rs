@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::basin::{BasinMap, npy_files};
-use navfield::equilibria::name_attractors;
+use navfield::attractors::name_attractors;
+use navfield::basin::BasinMap;
+use navfield::maps::npy_files;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
@@ -143,7 +144,7 @@ pub fn summary_text(title: &str, map: &BasinMap) -> String {
 }
 
 pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
-    let world = World::load(&args.world)?;
+    let world = navfield::input::load_world(&args.world)?;
     let (field, flow) = args.flow.resolve(&world.run_defaults())?;
     let grid = args.view.grid(&world)?;
     let refine = args.refine.params()?;
@@ -173,7 +174,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
             bar.set_position(done as u64)
         })?;
         bar.finish_and_clear();
-        band.stage(&mut outputs, prefix, record("basin tile"), &world)?;
+        navfield::tiles::stage_tile(&band, &mut outputs, prefix, record("basin tile"), &world)?;
         outputs.commit()?;
         println!(
             "{}: tile {}/{}, rows {}..{} of {}, {} pixels, {:.2} s on {}",
@@ -207,16 +208,16 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
 /// What a tile may be asked for: its arrays, nothing that belongs to the whole map.
 fn check_tile_flags(args: &BasinArgs, refine: bool) -> navfield::Result<()> {
     if refine {
-        return Err(Error::Input(
-            "--tile with --refine: a refined map's blocks, margins and audit reach across the bands, so a band refined alone is not the map's; tile the exact map, or refine on one machine".into(),
+        return Err(Error::input(
+            "--tile with --refine: a refined map's blocks, margins and audit reach across the bands, so a band refined alone is not the map's; tile the exact map, or refine on one machine",
         ));
     }
     if args.npy.is_none() {
-        return Err(Error::Input("--tile writes the band's arrays: it needs --npy PREFIX".into()));
+        return Err(Error::input("--tile writes the band's arrays: it needs --npy PREFIX"));
     }
     if args.out.is_some() || args.json.is_some() {
-        return Err(Error::Input(
-            "--tile writes only the band's arrays (--npy): the picture (--out) and summary (--json) are written by navfield merge-basin from all the tiles".into(),
+        return Err(Error::input(
+            "--tile writes only the band's arrays (--npy): the picture (--out) and summary (--json) are written by navfield merge-basin from all the tiles",
         ));
     }
     Ok(())
@@ -258,7 +259,7 @@ impl MapOutputs<'_> {
         }
         if let Some(prefix) = self.npy {
             if prefix.is_empty() {
-                return Err(Error::Input("--npy needs a prefix".into()));
+                return Err(Error::input("--npy needs a prefix"));
             }
             for f in arrays(prefix) {
                 outputs.declare("--npy", &f)?;
@@ -282,15 +283,15 @@ pub fn stage_map(
     record: &dyn Fn(&str) -> Provenance,
 ) -> navfield::Result<()> {
     if let Some(prefix) = paths.npy {
-        map.stage_npy(outputs, prefix, record("basin arrays"))?;
+        navfield::maps::stage_npy(&map, outputs, prefix, record("basin arrays"))?;
     }
     if let Some(path) = paths.json {
-        outputs.write_json(path, &map.summary(record("basin summary")))?;
+        outputs.write_json(path, &navfield::maps::summary(&map, record("basin summary")))?;
     }
     let Some(out) = paths.out else { return Ok(()) };
     map.finals = Vec::new();
     map.obstacle = Vec::new();
-    let summary = map.summary(record("basin picture"));
+    let summary = navfield::maps::summary(&map, record("basin picture"));
     let figure = basin_picture(world, &map, &map_title(world, &map)).svg();
     drop(map);
     write_figure(outputs, out, &figure, &summary)

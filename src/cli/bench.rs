@@ -4,7 +4,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Args;
-use navfield::basin::Grid;
+use navfield::Grid;
 use navfield::engine::simd::Isa;
 use navfield::sweep::paper_world;
 use navfield::world::embedded;
@@ -120,7 +120,7 @@ fn gpu(_precision: Precision) -> navfield::Result<Box<dyn Backend>> {
 
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     if !(args.k.is_finite() && args.k > 0.0) {
-        return Err(Error::Input(format!("--k must be a positive number, found {}", args.k)).into());
+        return Err(Error::input(format!("--k must be a positive number, found {}", args.k)).into());
     }
     let world = match args.m {
         Some(m) => paper_world(args.seed, m, 0)?.world,
@@ -135,7 +135,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let batch = Batch::new(vec![Scene::from_world(&world)], vec![Job { field, flow }], agents)?;
     let isa = args.isa.map_or_else(Isa::best, Isa::from);
     if !isa.available() {
-        return Err(Error::Input(format!("--isa {}: this machine cannot run it", isa.name())).into());
+        return Err(Error::input(format!("--isa {}: this machine cannot run it", isa.name())).into());
     }
     let mut precisions: Vec<Precision> = args.precision.iter().map(|&p| p.into()).collect();
     precisions.dedup();

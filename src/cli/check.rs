@@ -58,7 +58,7 @@ fn fmt_run(run: Option<&RunSpec>) -> String {
 }
 
 pub fn run(args: CheckArgs) -> anyhow::Result<ExitCode> {
-    let w = World::load(&args.world)?;
+    let w = navfield::input::load_world(&args.world)?;
     let stdout = std::io::stdout();
     // A closed pipe (`navfield check w.toml | head`) is an error to report, not a panic.
     report(&mut stdout.lock(), &args, &w).map_err(|e| Error::io("standard output", e))?;

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use navfield::Field;
 use navfield::continuation::{continue_in_k, parse_k_range};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::continuation::plot_continuation;
 use navfield::render::formats::Format;
-use navfield::{Field, World};
 
 use super::args::{BackendArgs, FieldArg, FlowArgs, OnOff, command_line};
 use super::view::progress_in;
@@ -56,7 +56,7 @@ pub struct ContinueArgs {
     #[arg(long, value_parser = parse_ks)]
     pub k: Ks,
     /// Basin maps of N x N pixels at each k, for basin fractions
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    #[arg(long)]
     pub res: Option<u32>,
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -84,7 +84,7 @@ fn parse_ks(s: &str) -> Result<Ks, String> {
 }
 
 pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
-    let world = World::load(&args.world)?;
+    let world = navfield::input::load_world(&args.world)?;
     let flags = FlowArgs {
         field: args.field,
         outer_barrier: args.outer_barrier,
@@ -105,6 +105,9 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.plot {
         Format::of("--plot", path)?;
         outputs.declare("--plot", path)?;
+    }
+    if let Some(res) = args.res {
+        navfield::continuation::check_res(res)?;
     }
     let selected = args.backend.select()?;
     let backend = selected.backend.as_ref();

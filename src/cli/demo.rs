@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Args;
-use navfield::basin::{BasinMap, Grid};
-use navfield::equilibria::name_attractors;
+use navfield::Grid;
+use navfield::attractors::name_attractors;
+use navfield::basin::BasinMap;
 use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
@@ -98,7 +99,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         "basin-corrected.json".to_string(),
     ];
     if args.out.exists() && !args.out.is_dir() {
-        return Err(Error::Input(format!("--out {}: not a folder", args.out.display())).into());
+        return Err(Error::input(format!("--out {}: not a folder", args.out.display())).into());
     }
     // The folder is made only when the outputs are about to be staged, so a refused or failed
     // run leaves no empty folder behind; until then its files are checked through its parent.
@@ -147,11 +148,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let traced = paths.len();
         let record = |output: &str| {
             run_record(output, Some(&command), (&world, "embedded: eight"), &field, Some(&flow), backend)
-                .with("grid", grid.record(world.dim))
+                .with("grid", navfield::maps::grid_record(&grid, world.dim))
         };
         field_inputs.push((samples, paths, title.clone(), record("demo field picture")));
         let summary = |output: &str| {
-            map.summary(
+            navfield::maps::summary(
+                &map,
                 Provenance::new(output, Some(&command))
                     .with("world", world_record(&world, "embedded: eight"))
                     .with("attractor_positions", naming.record(&map)),

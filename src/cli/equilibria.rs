@@ -6,10 +6,8 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::Scene;
-use navfield::World;
-use navfield::equilibria::{
-    SearchOptions, basin_seed_map, clusters_record, find_equilibria, match_attractors,
-};
+use navfield::attractors::{basin_seed_map, clusters_record, match_attractors};
+use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::field::{Overlays, field_picture};
@@ -54,11 +52,11 @@ pub struct EquilibriaArgs {
     #[command(flatten)]
     pub backend: BackendArgs,
     /// Seed grid points per side [default: 48 in 2-D, 16 in 3-D]
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long)]
     pub grid: Option<u32>,
     /// Resolution of the basin map whose stall clusters are seeds (in 3-D, the x-y plane
     /// through the target); 0 for none
-    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(0..=8192))]
+    #[arg(long, default_value_t = 64)]
     pub basin_res: u32,
     /// Write the equilibria as JSON
     #[arg(long)]
@@ -76,7 +74,7 @@ fn fmt_point(p: &[f64]) -> String {
 }
 
 pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
-    let world = World::load(&args.world)?;
+    let world = navfield::input::load_world(&args.world)?;
     let (field, flow) = args.flow.resolve(&world.run_defaults())?;
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
@@ -91,13 +89,16 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
-    let selected = args.backend.select()?;
-    let backend = selected.backend.as_ref();
     let mut options = SearchOptions::for_dim(world.dim);
     if let Some(g) = args.grid {
         options.grid = g as usize;
     }
     options.check(world.dim)?;
+    if args.basin_res > 0 {
+        navfield::attractors::check_seed_res(args.basin_res)?;
+    }
+    let selected = args.backend.select()?;
+    let backend = selected.backend.as_ref();
     let map = if args.basin_res > 0 {
         selected.announce();
         Some(basin_seed_map(&world, &field, flow, args.basin_res, backend)?)
@@ -129,7 +130,7 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
         let source = args.world.display().to_string();
         let record =
             run_record("equilibria picture", Some(&command_line()), (&world, &source), &field, None, backend)
-                .with("grid", grid.record(dim))
+                .with("grid", navfield::maps::grid_record(grid, dim))
                 .extend(set.to_json());
         write_figure(&mut outputs, path, &picture.svg(), &record.value())?;
     }

@@ -8,7 +8,7 @@ use navfield::eval::{columns, evaluate_points};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::starts::read_points;
-use navfield::{CpuBackend, Scene, World};
+use navfield::{CpuBackend, Scene};
 
 use super::args::{FlowArgs, command_line};
 
@@ -59,7 +59,7 @@ fn is_npy(path: &Path) -> bool {
 }
 
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
-    let world = World::load(&args.world)?;
+    let world = navfield::input::load_world(&args.world)?;
     let (field, _) = args.flow.resolve(&world.run_defaults())?;
     let points = read_points(&args.points, world.dim)?;
     let mut outputs = OutputSet::new();

@@ -10,7 +10,7 @@ use navfield::provenance::run_record;
 use navfield::render::field::{Overlays, field_picture};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
-use navfield::{Error, Scene, World};
+use navfield::{Error, Scene};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
 use super::view::ViewArgs;
@@ -46,12 +46,12 @@ pub struct FieldArgs {
 }
 
 pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
-    let world = World::load(&args.world)?;
+    let world = navfield::input::load_world(&args.world)?;
     let (field, _) = args.flow.resolve(&world.run_defaults())?;
     if args.potential
         && let Some(why) = field.no_potential()
     {
-        return Err(Error::Input(format!("--potential: {why}")).into());
+        return Err(Error::input(format!("--potential: {why}")).into());
     }
     let grid = args.view.grid(&world)?;
     let mut outputs = OutputSet::new();
@@ -67,7 +67,7 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let output = if args.potential { "potential picture" } else { "field picture" };
     let source = args.world.display().to_string();
     let record = run_record(output, Some(&command_line()), (&world, &source), &field, None, backend)
-        .with("grid", grid.record(world.dim));
+        .with("grid", navfield::maps::grid_record(&grid, world.dim));
     // The potential's critical points are the navigation field's equilibria.
     let set = if args.potential || args.equilibria {
         Some(find_equilibria(&world, &field, &SearchOptions::for_dim(world.dim))?)

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::Error;
-use navfield::basin::npy_files;
+use navfield::maps::npy_files;
 use navfield::output::OutputSet;
 use navfield::tiles::{MergedBasin, merge_tiles, merged_record, tile_files};
 
@@ -45,7 +45,7 @@ pub struct MergeBasinArgs {
 
 pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
     if args.out.is_none() && args.npy.is_none() && args.json.is_none() {
-        return Err(Error::Input("merge-basin writes nothing without --npy, --out or --json".into()).into());
+        return Err(Error::input("merge-basin writes nothing without --npy, --out or --json").into());
     }
     let mut outputs = OutputSet::new();
     for prefix in &args.tiles {

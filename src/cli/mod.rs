@@ -66,7 +66,7 @@ fn parse() -> anyhow::Result<Result<Cli, ExitCode>> {
                 e.print()?;
                 Ok(Err(ExitCode::from(2)))
             }
-            _ => Err(navfield::Error::Input(one_line(&e.render().to_string())).into()),
+            _ => Err(navfield::Error::input(one_line(&e.render().to_string())).into()),
         },
     }
 }

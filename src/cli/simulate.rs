@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::flow::TracedPath;
-use navfield::{Agent, AgentResult, Batch, Error, Job, Scene, World};
+use navfield::{Agent, AgentResult, Batch, Error, Job, Scene};
 
 use super::args::{BackendArgs, FlowArgs, command_line, parse_point};
 use super::view::ViewArgs;
@@ -75,7 +75,7 @@ fn write_results(w: &mut dyn Write, results: &[AgentResult], dim: usize) -> std:
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
-    let world = World::load(&args.world)?;
+    let world = navfield::input::load_world(&args.world)?;
     let dim = world.dim;
     let run_defaults = world.run_defaults();
     let (field, flow) = args.flow.resolve(&run_defaults)?;
@@ -87,11 +87,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     } else if let Some(s) = run_defaults.start {
         vec![s]
     } else {
-        return Err(Error::Input("no starts: pass --start X,Y or --starts FILE.csv".into()).into());
+        return Err(Error::input("no starts: pass --start X,Y or --starts FILE.csv").into());
     };
     if let Some((i, s)) = starts.iter().enumerate().find(|(_, s)| s.len() != dim) {
         return Err(
-            Error::Input(format!("start {i} has {} coordinates, the world is {dim}-D", s.len())).into()
+            Error::input(format!("start {i} has {} coordinates, the world is {dim}-D", s.len())).into()
         );
     }
     let plot_grid = args.plot.as_ref().map(|_| args.view.grid(&world)).transpose()?;
@@ -154,7 +154,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             &mut outputs,
             path,
             &picture.svg(),
-            &record("trajectory picture").with("grid", grid.record(dim)).value(),
+            &record("trajectory picture").with("grid", navfield::maps::grid_record(grid, dim)).value(),
         )?;
     }
     if let Some(path) = &args.trajectory {

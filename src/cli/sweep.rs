@@ -277,7 +277,7 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
 pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let ms = obstacle_counts(&parse_values("m", &args.m)?)?;
     let mut fields: Vec<SweepField> =
-        args.fields.split(',').map(|f| SweepField::parse(f.trim())).collect::<Result<_>>()?;
+        args.fields.split(',').map(|f| SweepField::parse(f.trim())).collect::<Result<_, _>>()?;
     fields.sort();
     fields.dedup();
     let k = args.k.as_deref().unwrap_or(if args.critical_k { CRITICAL_KS } else { "20,40,60" });
@@ -301,7 +301,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let out = &args.outputs.out;
     if args.resume && is_special(out) {
-        return Err(Error::Input(format!(
+        return Err(Error::input(format!(
             "--resume needs --out to be a regular file, not {}",
             out.display()
         ))
@@ -313,7 +313,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         let manifest = SweepManifest::new("sweep trials", &plan, shard, None, Some(command_line()));
         let (rows, journal) =
             journaled(&args, &plan, shard, &manifest, CRITICAL_CHUNK, &|| {}, &|units, skip| {
-                run_critical_units(&plan, units, skip)
+                run_critical_units(&plan, units, skip).map_err(Into::into)
             })?;
         let cells = critical_cells(&rows, &plan.ks)?;
         args.outputs.stage_critical(&mut outputs, &rows, &cells, &manifest)?;
@@ -327,7 +327,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let announce = || selected.announce();
     let per_chunk = plan.units_per_run(backend);
     let (rows, journal) = journaled(&args, &plan, shard, &manifest, per_chunk, &announce, &|units, skip| {
-        run_units(&plan, units, skip, backend)
+        run_units(&plan, units, skip, backend).map_err(Into::into)
     })?;
     let cells = cells(&rows);
     args.outputs.stage(&mut outputs, &rows, &cells, &manifest)?;
@@ -447,7 +447,7 @@ pub fn merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let manifests = part_manifests(&args.inputs)?;
     if manifests[0].critical_k {
         if args.outputs.plot.is_some() {
-            return Err(Error::Input("--plot: a critical-k sweep has no success plot".into()).into());
+            return Err(Error::input("--plot: a critical-k sweep has no success plot").into());
         }
         let merged = merge_parts::<CriticalRow>(&args.inputs, manifests, Some(command_line()))?;
         let cells = critical_cells(&merged.rows, &merged.manifest.k)?;

@@ -3,7 +3,7 @@
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use navfield::basin::Grid;
+use navfield::Grid;
 use navfield::view::{MAX_RES, bad_res, view_grid};
 use navfield::{Result, World};
 

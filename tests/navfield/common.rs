@@ -39,7 +39,7 @@ pub fn to3(x: &DVector<f64>) -> [f64; 3] {
 
 /// The paper's fields exactly as written, with products formed directly:
 /// navigation `-B grad f0 + (f0/k) grad B`, corrected `-beta (x - x*) + (f0/k) sum barbeta_i (x - c_i)`
-/// (and DESIGN.md's outer-barrier variants).
+/// (and the outer-barrier variants of docs/guide/src/math.md).
 pub fn direct_field(world: &World, field: &Field, x: &DVector<f64>) -> DVector<f64> {
     let d = x - &world.target;
     let f0 = d.dot(&(&world.q * &d));
@@ -96,7 +96,9 @@ pub fn all_fields(k: f64) -> Vec<Field> {
 pub fn test_worlds() -> Vec<World> {
     let mut worlds: Vec<World> =
         (0..4).map(|t| paper_world(11, 2 + t, t).expect("paper world").world).collect();
-    worlds.push(World::load(std::path::Path::new("worlds/ellipsoids3d.toml")).expect("3-D world"));
+    worlds.push(
+        navfield::input::load_world(std::path::Path::new("worlds/ellipsoids3d.toml")).expect("3-D world"),
+    );
     worlds
 }
 

@@ -9,7 +9,7 @@ use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::{CpuBackend, Field, FieldKind, FlowParams, World};
 
 fn load(name: &str) -> World {
-    World::load(Path::new(&format!("worlds/{name}.toml"))).unwrap()
+    navfield::input::load_world(Path::new(&format!("worlds/{name}.toml"))).unwrap()
 }
 
 #[test]
@@ -130,4 +130,29 @@ fn k_ranges_parse_and_bad_ones_are_refused() {
     assert!(text.starts_with("k,id,type,unstable,target,x,y,basin_fraction\n"), "{text}");
     assert_eq!(text.lines().count(), 1 + 3 * 4);
     assert!(String::from_utf8_lossy(&o.stdout).contains("critical k: none up to k_max = 15"));
+}
+
+#[test]
+fn the_library_applies_the_commands_limits_to_every_caller() {
+    // The limits the CLI's flags meet are the library's, so the Python bindings meet them too.
+    let world = navfield::input::load_world(std::path::Path::new("worlds/flat.toml")).unwrap();
+    let field = navfield::Field::new(navfield::FieldKind::Navigation, None, 5.0);
+    let backend = navfield::CpuBackend::default();
+    let flow = navfield::FlowParams::default();
+    let many: Vec<f64> = (1..=navfield::continuation::MAX_K_VALUES + 1).map(|i| i as f64).collect();
+    let e = navfield::continuation::continue_in_k(&world, &field, &many, None, &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("at most 100000"), "{e}");
+    for res in [0, navfield::continuation::MAX_RES + 1] {
+        let e = navfield::continuation::continue_in_k(
+            &world,
+            &field,
+            &[1.0, 2.0],
+            Some((res, flow, &backend)),
+            &|_| {},
+        )
+        .unwrap_err();
+        assert!(matches!(e, navfield::engine::Error::Input(_)) && e.to_string().contains("--res"), "{e}");
+    }
+    let e = navfield::attractors::basin_seed_map(&world, &field, flow, 100_000, &backend).unwrap_err();
+    assert!(matches!(e, navfield::engine::Error::Input(_)) && e.to_string().contains("8192"), "{e}");
 }

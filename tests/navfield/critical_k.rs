@@ -160,7 +160,7 @@ fn the_summary_statistics_of_a_hand_made_input() {
     };
     let manifest = SweepManifest::new("sweep trials", &plan, None, None, None);
     for r in &input {
-        assert_eq!(CriticalRow::parse(&r.line(false), &manifest).as_ref(), Some(r));
+        assert_eq!(CriticalRow::parse(&r.line(false), &manifest.k, &manifest.eta).as_ref(), Some(r));
     }
     assert_eq!(input[1].line(false), "2,navigation,1,none,,1,1.0,-2.5,3.0");
 }

@@ -42,7 +42,7 @@ fn the_generator_gives_a_fixed_world_for_a_fixed_seed() {
 #[test]
 fn a_batch_rejects_mixed_dimensions_and_bad_indices() {
     let w2 = paper_world(1, 2, 0).unwrap().world;
-    let w3 = navfield::World::load(std::path::Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let w3 = navfield::input::load_world(std::path::Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let job = Job { field: Field::new(FieldKind::Corrected, None, 10.0), flow: FlowParams::default() };
     let agent = Agent { scene: 0, job: 0, start: [0.0; 3] };
     assert!(

@@ -6,16 +6,16 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use nalgebra::Complex;
+use navfield::attractors::{basin_seed_map, match_attractors};
 use navfield::equilibria::{
-    EquilibriumSet, Kind, SearchOptions, basin_seed_map, classify, euler_characteristic, find_equilibria,
-    match_attractors, newton,
+    EquilibriumSet, Kind, SearchOptions, classify, euler_characteristic, find_equilibria, newton,
 };
 use navfield::eval::evaluate;
 use navfield::sweep::paper_world;
 use navfield::{CpuBackend, Field, FieldKind, FlowParams, Scene, World};
 
 fn load(name: &str) -> World {
-    World::load(Path::new(&format!("worlds/{name}.toml"))).unwrap()
+    navfield::input::load_world(Path::new(&format!("worlds/{name}.toml"))).unwrap()
 }
 
 /// Every reported equilibrium is a zero of g in free space, its type agrees with its
@@ -144,7 +144,7 @@ fn the_flat_world_has_a_spurious_minimum_for_navigation_only() {
     // Named by it: the attractor's position becomes the exact minimum, where the stall
     // cluster's mean end point was only within a step size or so of it.
     let mut named = map.clone();
-    let naming = navfield::equilibria::name_attractors(&world, &mut named).unwrap();
+    let naming = navfield::attractors::name_attractors(&world, &mut named).unwrap();
     assert_eq!(naming.clusters, vec![map.attractors[0].position]);
     let off = |p: [f64; 3]| ((p[0] - min[0]).powi(2) + (p[1] - min[1]).powi(2)).sqrt();
     assert!(

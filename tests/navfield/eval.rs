@@ -86,7 +86,7 @@ fn eval_matches_the_field_functions_and_central_differences() {
 
 #[test]
 fn eval_marks_points_outside_the_free_space_and_keeps_h_where_p_overflows() {
-    let world = World::load(Path::new("worlds/flat.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/flat.toml")).unwrap();
     let scene = Scene::from_world(&world);
     let field = Field::new(FieldKind::Navigation, None, 10.0);
     for x in [[0.0, -6.0], [0.0, 25.0], [6.0, -6.0]] {
@@ -180,7 +180,7 @@ fn eval_command_writes_csv_and_npy_tables_with_manifests() {
     assert_eq!(lines.len(), 4);
     // The second point is the obstacle's centre.
     assert!(lines[2].starts_with("0.0,NaN"), "{}", lines[2]);
-    let world = World::load(Path::new("worlds/flat.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/flat.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 10.0);
     let expected = evaluate(&[3.0, 4.0], &Scene::from_world(&world), &field).unwrap().row(2, true);
     let got: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
@@ -212,7 +212,7 @@ fn eval_command_writes_csv_and_npy_tables_with_manifests() {
     let f = npyz::NpyFile::new(bytes.as_slice()).unwrap();
     assert_eq!(f.shape(), &[2, columns(3, false).len() as u64]);
     let data: Vec<f64> = f.into_vec().unwrap();
-    let world3 = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let world3 = navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let field3 = Field::new(FieldKind::Corrected, None, 7.0);
     let row = evaluate(&[1.0, -2.0, 3.0], &Scene::from_world(&world3), &field3).unwrap().row(3, false);
     let second = &data[row.len()..];

@@ -4,7 +4,7 @@ use nalgebra::DVector;
 use navfield::field::{
     ScaledProduct, beta_i, eps_over_p, field_h, log_phi, normalized_step, pair_reciprocal, scaled_mul,
 };
-use navfield::{Field, FieldKind, Scene, World};
+use navfield::{Field, FieldKind, Scene};
 
 use crate::common::{Draws, all_fields, direct_field, free_point, test_worlds};
 
@@ -110,7 +110,7 @@ fn the_navigation_field_is_parallel_to_minus_grad_phi() {
 
 #[test]
 fn log_phi_matches_the_direct_formula_where_it_is_finite() {
-    let world = World::load(std::path::Path::new("worlds/spheres.toml")).unwrap();
+    let world = navfield::input::load_world(std::path::Path::new("worlds/spheres.toml")).unwrap();
     let scene = Scene::from_world(&world);
     let mut rng = Draws::new(8);
     for k in [1.0, 4.0, 10.0] {
@@ -162,7 +162,7 @@ fn the_scaled_product_neither_overflows_nor_underflows() {
 fn pairs_out_of_range_divide_factor_by_factor_with_the_same_numbers() {
     // Lengths scaled by s = 2^j scale beta_i by s^2, so pair products leave [2^-200, 2^200]
     // for |j| large; then h' = s h and 1/P' = s^-2m / P, up to rounding.
-    let world = World::load(std::path::Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(std::path::Path::new("worlds/eight.toml")).unwrap();
     let scene = Scene::from_world(&world);
     let field = Field::new(FieldKind::Corrected, Some(true), 15.0);
     let mut rng = Draws::new(9);

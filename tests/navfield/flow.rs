@@ -1,4 +1,4 @@
-//! The discrete flow: outcomes in DESIGN.md's order, the paper's qualitative claims, and
+//! The discrete flow: outcomes in the order of docs/guide/src/math.md, the paper's qualitative claims, and
 //! stall detection that never changes success into failure.
 
 use std::path::Path;
@@ -10,7 +10,7 @@ use navfield::{Agent, Backend, Batch, CpuBackend, Field, FieldKind, FlowParams, 
 use crate::common::{Draws, free_point};
 
 fn load(name: &str) -> World {
-    World::load(Path::new(name)).unwrap()
+    navfield::input::load_world(Path::new(name)).unwrap()
 }
 
 fn run2(world: &World, field: Field, flow: FlowParams, start: [f64; 2]) -> navfield::AgentResult {

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use navfield::basin::Grid;
+use navfield::Grid;
 use navfield::engine::gpu::GpuBackend;
 use navfield::sweep::paper_world;
 use navfield::{
@@ -109,7 +109,7 @@ impl Agreement {
 
 fn random_worlds() -> Vec<World> {
     let mut worlds: Vec<World> = (0..4).map(|t| paper_world(31, 3 + t, t).unwrap().world).collect();
-    worlds.push(World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap());
+    worlds.push(navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap());
     worlds
 }
 
@@ -149,7 +149,7 @@ fn field_values_agree_with_the_f64_path() {
 fn rasters_agree_with_the_f64_path() {
     let Some(gpu) = gpu() else { return };
     let cpu = CpuBackend::default();
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let scene = Scene::from_world(&world);
     let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, 160, 120).unwrap();
     for field in all_fields(15.0) {
@@ -177,7 +177,7 @@ fn outcomes_on_a_grid_agree_with_the_f64_path() {
     let Some(gpu) = gpu() else { return };
     let cpu = CpuBackend::default();
     let worlds = [
-        World::load(Path::new("worlds/eight.toml")).unwrap(),
+        navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap(),
         paper_world(5, 5, 1).unwrap().world,
         paper_world(6, 7, 2).unwrap().world,
     ];
@@ -217,7 +217,10 @@ fn a_world_far_from_the_origin_agrees_with_the_f64_path_as_near_it() {
     // to the target keep the flow's f32 arithmetic as fine as near the origin.
     let Some(gpu) = gpu() else { return };
     let cpu = CpuBackend::default();
-    let worlds = [World::load(Path::new("worlds/eight.toml")).unwrap(), paper_world(5, 5, 1).unwrap().world];
+    let worlds = [
+        navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap(),
+        paper_world(5, 5, 1).unwrap().world,
+    ];
     for (w, world) in worlds.iter().enumerate() {
         let far = translated(world, [3000.0, -4000.0]);
         for kind in [FieldKind::Navigation, FieldKind::Corrected] {
@@ -283,7 +286,7 @@ fn a_batch_of_1000_worlds_equals_the_worlds_run_one_by_one() {
 #[test]
 fn tiles_give_the_same_results_as_one_binding() {
     let Some(mut gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let flow = FlowParams { max_steps: 4_000, ..FlowParams::default() };
     let batch = grid_batch(&world, Field::new(FieldKind::Navigation, None, 15.0), 120, flow);
     let whole = gpu.run(&batch).unwrap();
@@ -308,7 +311,7 @@ fn tiles_give_the_same_results_as_one_binding() {
 #[test]
 fn a_stream_of_batches_gives_each_batch_its_own_results() {
     let Some(mut gpu) = gpu() else { return };
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let paper = paper_world(3, 5, 0).unwrap().world;
     let flow = FlowParams { max_steps: 3_000, ..FlowParams::default() };
     let nav = grid_batch(&eight, Field::new(FieldKind::Navigation, None, 15.0), 60, flow);
@@ -345,12 +348,12 @@ fn a_stream_of_batches_gives_each_batch_its_own_results() {
     let failed = gpu.run_stream(&mut || Ok(given.next()), &mut |_| {
         calls += 1;
         match calls {
-            2 => Err(navfield::Error::Interrupted),
+            2 => Err(navfield::engine::Error::Interrupted),
             _ => Ok(()),
         }
     });
-    assert!(matches!(failed, Err(navfield::Error::Interrupted)) && calls == 2, "{failed:?}");
-    let three = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    assert!(matches!(failed, Err(navfield::engine::Error::Interrupted)) && calls == 2, "{failed:?}");
+    let three = navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let job = Job { field: Field::new(FieldKind::Navigation, None, 4.0), flow };
     let one3 = Batch::new(
         vec![Scene::from_world(&three)],
@@ -360,13 +363,16 @@ fn a_stream_of_batches_gives_each_batch_its_own_results() {
     .unwrap();
     let mut given = [parts[0].clone(), one3].into_iter();
     let mixed = gpu.run_stream(&mut || Ok(given.next()), &mut |_| Ok(()));
-    assert!(matches!(mixed, Err(navfield::Error::Input(ref e)) if e.contains("dimension")), "{mixed:?}");
+    assert!(
+        matches!(mixed, Err(navfield::engine::Error::Input(ref e)) if e.contains("dimension")),
+        "{mixed:?}"
+    );
 }
 
 #[test]
 fn three_d_worlds_run_on_the_gpu() {
     let Some(gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let mut rng = Draws::new(42);
     let agents: Vec<Agent> = (0..500)
         .map(|_| Agent { scene: 0, job: 0, start: to3(&free_point(&world, &mut rng, 0.0)) })
@@ -433,7 +439,7 @@ fn a_sweep_on_the_gpu_agrees_with_the_cpu() {
 #[test]
 fn gpu_trajectories_follow_the_cpu_ones() {
     let Some(gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let starts = [[0.5, 16.0, 0.0], [9.0, -15.0, 0.0], [-11.0, -12.5, 0.0], [16.0, 5.0, 0.0]];
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
         let job = Job { field: Field::new(kind, None, 15.0), flow: FlowParams::default() };
@@ -465,7 +471,7 @@ fn gpu_trajectories_follow_the_cpu_ones() {
 #[test]
 fn the_gpu_decides_convergence_exactly_for_tiny_and_huge_tol() {
     let Some(gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Corrected, None, 15.0);
     // In f32, tol^2 underflows below about 1e-19; tols below f32's range ask for |x - x*| = 0.
     let mut cases = Vec::new();
@@ -500,7 +506,7 @@ fn the_gpu_decides_convergence_exactly_for_tiny_and_huge_tol() {
 
 /// A long job: a grid of agents with a large step budget.
 fn long_batch() -> Batch {
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let flow = FlowParams { max_steps: 50_000, stall: false, ..FlowParams::default() };
     grid_batch(&world, Field::new(FieldKind::Navigation, None, 15.0), 256, flow)
 }
@@ -510,7 +516,7 @@ fn a_wait_past_the_timeout_is_a_gpu_error() {
     let Some(mut gpu) = gpu() else { return };
     gpu.set_timeout(std::time::Duration::from_millis(1));
     let e = gpu.run(&long_batch()).unwrap_err();
-    assert!(matches!(e, navfield::Error::Gpu(_)), "{e:?}");
+    assert!(matches!(e, navfield::engine::Error::Gpu(_)), "{e:?}");
     assert!(e.to_string().contains("NAVFIELD_GPU_TIMEOUT_MS"), "{e}");
 }
 
@@ -545,7 +551,7 @@ fn the_cli_exits_1_when_the_gpu_times_out_and_2_on_a_bad_timeout() {
 #[test]
 fn a_lost_device_is_a_gpu_error_not_a_panic() {
     let Some(gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let small = grid_batch(&world, field, 8, FlowParams { max_steps: 100, ..FlowParams::default() });
     gpu.run(&small).unwrap();
@@ -559,7 +565,7 @@ fn a_lost_device_is_a_gpu_error_not_a_panic() {
         )
         .unwrap_err(),
     ] {
-        assert!(matches!(e, navfield::Error::Gpu(_)) && e.to_string().contains("lost"), "{e:?}");
+        assert!(matches!(e, navfield::engine::Error::Gpu(_)) && e.to_string().contains("lost"), "{e:?}");
     }
 }
 
@@ -580,7 +586,10 @@ fn worlds_beyond_f32_are_refused_on_the_gpu_not_run_to_nan() {
         let field = Field::new(FieldKind::Corrected, None, 10.0);
         let batch = grid_batch(&world, field, 4, FlowParams { max_steps: 100, ..FlowParams::default() });
         let e = gpu.run(&batch).unwrap_err();
-        assert!(matches!(e, navfield::Error::Input(_)) && e.to_string().contains("--backend cpu"), "{e}");
+        assert!(
+            matches!(e, navfield::engine::Error::Input(_)) && e.to_string().contains("--backend cpu"),
+            "{e}"
+        );
         // The CPU path runs it.
         assert!(CpuBackend::default().run(&batch).is_ok());
     }
@@ -593,7 +602,10 @@ fn the_gpu_stops_at_known_equilibria_as_the_oracle_does() {
     // stops at a point early the GPU stops early too.
     let Some(gpu) = gpu() else { return };
     let oracle = CpuBackend::reference();
-    let worlds = [World::load(Path::new("worlds/eight.toml")).unwrap(), paper_world(1, 6, 0).unwrap().world];
+    let worlds = [
+        navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap(),
+        paper_world(1, 6, 0).unwrap().world,
+    ];
     let mut early = 0;
     for (w, world) in worlds.iter().enumerate() {
         for kind in [FieldKind::Navigation, FieldKind::Corrected] {
@@ -624,7 +636,7 @@ fn the_gpu_stops_at_known_equilibria_as_the_oracle_does() {
 #[test]
 fn phases_add_up_and_timestamps_time_the_kernel_within_the_dispatches() {
     let Some(gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let flow = FlowParams { max_steps: 5_000, ..FlowParams::default() };
     let batch = grid_batch(&world, Field::new(FieldKind::Corrected, None, 15.0), 48, flow);
     let started = std::time::Instant::now();
@@ -652,7 +664,7 @@ fn specialized_pipelines_give_the_general_pipeline_s_results() {
     // detection and its one world's obstacle count, with the obstacles in a uniform buffer;
     // with specialization off the same batch runs the general pipeline (storage).
     let Some(mut gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let flow = FlowParams { max_steps: 6_000, ..FlowParams::default() };
     let fields = [
         Field::new(FieldKind::Navigation, None, 15.0),
@@ -671,7 +683,7 @@ fn specialized_pipelines_give_the_general_pipeline_s_results() {
     }
     // A 3-D world, and 150 worlds of 2 to 7 obstacles in one batch (obstacles from storage
     // either way, the field kind and the rest specialized).
-    let world3 = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let world3 = navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let mut rng = Draws::new(43);
     let agents: Vec<Agent> = (0..400)
         .map(|_| Agent { scene: 0, job: 0, start: to3(&free_point(&world3, &mut rng, 0.0)) })
@@ -703,7 +715,7 @@ fn results_do_not_depend_on_the_dispatch_target() {
     // The dispatch target (NAVFIELD_GPU_DISPATCH_MS) changes how many steps a dispatch takes,
     // never where an agent ends: a run sized to 1 ms dispatches equals one sized to 20 ms.
     let Some(gpu) = gpu() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let flow = FlowParams { max_steps: 5_000, ..FlowParams::default() };
     let batch = grid_batch(&world, Field::new(FieldKind::Corrected, None, 15.0), 48, flow);
     let default = gpu.run(&batch).unwrap();

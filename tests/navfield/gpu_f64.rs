@@ -73,7 +73,7 @@ fn f64_grids_equal_the_oracle_on_both_fields() {
     let Some(gpu) = gpu_f64() else { return };
     let oracle = CpuBackend::reference();
     let worlds = [
-        World::load(Path::new("worlds/eight.toml")).unwrap(),
+        navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap(),
         paper_world(5, 5, 1).unwrap().world,
         // Far from the origin, where f32 needs positions relative to the target.
         translated(&paper_world(6, 7, 2).unwrap().world, [3000.0, -4000.0]),
@@ -94,7 +94,7 @@ fn f64_grids_equal_the_oracle_on_both_fields() {
 #[test]
 fn f64_three_d_worlds_and_the_outer_barrier_equal_the_oracle() {
     let Some(gpu) = gpu_f64() else { return };
-    let world = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let mut rng = Draws::new(43);
     let agents: Vec<Agent> = (0..400)
         .map(|_| Agent {
@@ -120,7 +120,7 @@ fn f64_three_d_worlds_and_the_outer_barrier_equal_the_oracle() {
 fn f64_stops_at_known_equilibria_and_tiny_tol_as_the_oracle_does() {
     let Some(gpu) = gpu_f64() else { return };
     let oracle = CpuBackend::reference();
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let points = navfield::stops::StopPoints::find(&world, &field).unwrap().points;
     let batch = grid_batch(&world, field, 64, FlowParams::default()).with_stops(vec![points]).unwrap();
@@ -145,7 +145,7 @@ fn f64_stops_at_known_equilibria_and_tiny_tol_as_the_oracle_does() {
 #[test]
 fn f64_trajectories_equal_the_oracle_s() {
     let Some(gpu) = gpu_f64() else { return };
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let starts = [[0.5, 16.0, 0.0], [9.0, -15.0, 0.0], [16.0, 5.0, 0.0]];
     let job = Job { field: Field::new(FieldKind::Corrected, None, 15.0), flow: FlowParams::default() };
     let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
@@ -170,7 +170,7 @@ fn f64_results_say_so_and_the_cpu_refuses_f32() {
     let f32_gpu = GpuBackend::new().unwrap();
     assert_ne!(f32_gpu.identity(), gpu.identity());
     let e = navfield::select_backend(navfield::BackendChoice::Cpu, Some(Precision::F32)).err().unwrap();
-    assert!(matches!(e, navfield::Error::Input(_)), "{e}");
+    assert!(matches!(e, navfield::engine::Error::Input(_)), "{e}");
     // f64 on the CPU is the CPU path itself.
     let (cpu, _) = navfield::select_backend(navfield::BackendChoice::Cpu, Some(Precision::F64)).unwrap();
     assert_eq!(cpu.identity(), "cpu");

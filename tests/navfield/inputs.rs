@@ -4,13 +4,13 @@
 use std::path::Path;
 use std::process::Command;
 
+use navfield::Error;
 use navfield::input::{MAX_INPUT_BYTES, read_text, read_text_limited};
 use navfield::starts::{parse_starts, read_starts};
-use navfield::{Error, World};
 
 fn input_message(r: Result<impl std::fmt::Debug, Error>) -> String {
     match r {
-        Err(e @ Error::Input(_)) => e.to_string(),
+        Err(e @ Error::Run(navfield::engine::Error::Input(_))) => e.to_string(),
         other => panic!("expected an input error, got {other:?}"),
     }
 }
@@ -35,7 +35,7 @@ fn endless_inputs_are_refused_at_the_limit() {
         let msg = input_message(read_text(Path::new(endless)));
         assert!(msg.contains(endless) && msg.contains("256 MiB"), "{msg}");
     }
-    let msg = input_message(World::load(Path::new("/dev/zero")));
+    let msg = input_message(navfield::input::load_world(Path::new("/dev/zero")));
     assert!(msg.starts_with("/dev/zero: larger than 256 MiB"), "{msg}");
     let msg = input_message(read_starts(Path::new("/dev/zero"), 2));
     assert!(msg.starts_with("/dev/zero: larger than 256 MiB"), "{msg}");
@@ -53,7 +53,7 @@ fn non_utf8_text_gets_a_clear_message() {
         std::fs::write(&path, bytes).unwrap();
         for msg in [
             input_message(read_text(&path)),
-            input_message(World::load(&path)),
+            input_message(navfield::input::load_world(&path)),
             input_message(read_starts(&path, 2)),
         ] {
             assert!(

@@ -115,7 +115,7 @@ fn lanes_equal_the_oracle_bit_for_bit_in_random_worlds() {
 
 #[test]
 fn lanes_equal_the_oracle_bit_for_bit_in_3d() {
-    let world = World::load(Path::new("worlds/ellipsoids3d.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/ellipsoids3d.toml")).unwrap();
     let mut rng = Draws::new(62);
     let jobs: Vec<Job> = [8.0, 30.0].into_iter().flat_map(jobs).collect();
     let agents: Vec<Agent> = starts(&world, &mut rng, 1500)
@@ -195,7 +195,7 @@ fn lanes_equal_the_oracle_where_pairs_of_factors_leave_the_paired_range() {
 
 #[test]
 fn lanes_decide_convergence_like_the_oracle_for_tiny_and_huge_tol() {
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = navfield::Field::new(navfield::FieldKind::Corrected, None, 15.0);
     let cases = crate::flow::tolerance_cases();
     let mut jobs = Vec::new();

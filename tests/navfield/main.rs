@@ -1,11 +1,13 @@
 //! navfield's tests in one binary: the library's reference math and the command line.
 
+mod architecture;
 mod check_command;
 mod cli;
 mod common;
 mod continuation;
 mod critical_k;
 mod determinism;
+mod docs;
 mod equilibria;
 mod eval;
 mod extremes;

@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use image::Rgb;
-use navfield::basin::{BasinMap, Grid};
+use navfield::Grid;
+use navfield::basin::BasinMap;
 use navfield::render::basin::basin_picture;
 use navfield::render::colormap::{BACKGROUND, OBSTACLE};
 use navfield::render::field::{Overlays, field_picture};
@@ -13,7 +14,7 @@ use navfield::{
 };
 
 fn load(name: &str) -> World {
-    World::load(Path::new(name)).unwrap()
+    navfield::input::load_world(Path::new(name)).unwrap()
 }
 
 fn map(world: &World, kind: FieldKind, k: f64, res: u32) -> BasinMap {
@@ -345,7 +346,7 @@ fn every_picture_command_draws_or_refuses_at_any_size() {
 
 #[test]
 fn pixels_are_square_whatever_the_resolution_or_box() {
-    use navfield::basin::Grid;
+    use navfield::Grid;
     for (box_, w, h) in [
         ([-20.0, 20.0, -20.0, 20.0], 400, 150),
         ([-20.0, 20.0, -20.0, 20.0], 30, 200),

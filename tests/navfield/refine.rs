@@ -4,8 +4,9 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use navfield::basin::{BasinMap, Grid};
-use navfield::refine::RefineParams;
+use navfield::Grid;
+use navfield::basin::BasinMap;
+use navfield::refinement::RefineParams;
 use navfield::sweep::paper_world;
 use navfield::{CpuBackend, Field, FieldKind, FlowParams, Outcome, World};
 
@@ -54,7 +55,7 @@ fn assert_close(exact: &BasinMap, refined: &BasinMap, what: &str) {
 
 #[test]
 fn refined_maps_match_exact_maps_on_shipped_and_generated_worlds() {
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let mut cases = vec![
         (eight.clone(), Field::new(FieldKind::Navigation, None, 15.0), "eight, navigation".to_string()),
         (eight, Field::new(FieldKind::Corrected, None, 15.0), "eight, corrected".to_string()),
@@ -169,7 +170,7 @@ fn the_audit_finds_and_repairs_an_island_between_the_coarse_samples() {
 
 #[test]
 fn inherited_pixels_have_no_steps_or_end_point_of_their_own() {
-    let world = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Corrected, None, 15.0);
     let r = refined(&world, field, 96, &RefineParams::default());
     let mask = r.computed_mask();
@@ -194,7 +195,7 @@ fn inherited_pixels_have_no_steps_or_end_point_of_their_own() {
 /// over a block.
 #[test]
 fn inherited_pixels_are_shaded_closer_to_the_exact_steps_than_their_source_s() {
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     for (kind, seed) in [(FieldKind::Navigation, None), (FieldKind::Corrected, Some(4))] {
         let (world, field) = match seed {
             None => (eight.clone(), Field::new(kind, None, 15.0)),

@@ -179,7 +179,7 @@ static BASES: LazyLock<Vec<Value>> = LazyLock::new(|| {
     texts.iter().map(|t| toml::from_str(t).unwrap()).collect()
 });
 
-/// The README's rule for the numbers of a valid world: A, r^2 and the shape A / r^2 in range,
+/// The guide's rule (world-format.md) for the numbers of a valid world: A, r^2 and the shape A / r^2 in range,
 /// beta_i and f0 finite at the workspace's extreme points.
 fn in_range(w: &World) -> Result<(), TestCaseError> {
     for (i, o) in w.obstacles.iter().enumerate() {

@@ -40,7 +40,7 @@ fn every_shader_module_parses_and_validates() {
             _ => assert_eq!(entries, ["raster", "sample"]),
         }
         for e in &module.entry_points {
-            assert_eq!(e.workgroup_size, [navfield::consts::WORKGROUP_SIZE, 1, 1]);
+            assert_eq!(e.workgroup_size, [navfield::shaders::WORKGROUP_SIZE, 1, 1]);
         }
     }
 }
@@ -148,14 +148,16 @@ fn wgsl_structs_have_the_layout_of_their_rust_twins() {
 
 #[test]
 fn every_field_function_has_a_rust_twin_of_the_same_name() {
-    let rust = [include_str!("../../src/field.rs"), include_str!("../../src/flow.rs")].concat();
+    let rust =
+        [include_str!("../../crates/math/src/field.rs"), include_str!("../../crates/math/src/flow.rs")]
+            .concat();
     let mut names = Vec::new();
     for line in [FIELD, DIM2, DIM3, F32, F64].iter().flat_map(|s| s.lines()) {
         if let Some(rest) = line.strip_prefix("fn ") {
             let name = rest.split('(').next().unwrap();
             assert!(
                 rust.contains(&format!("fn {name}(")) || rust.contains(&format!("fn {name}<")),
-                "shaders/ fn {name} has no twin in src/field.rs or src/flow.rs"
+                "shaders/ fn {name} has no twin in crates/math/src/field.rs or flow.rs"
             );
             names.push(name.to_string());
         }
@@ -178,16 +180,17 @@ fn shader_constants_have_one_source() {
     for (name, source) in sources {
         assert!(
             !source.lines().any(|l| l.trim_start().starts_with("const ")),
-            "shaders/{name}.wgsl declares its own constants; they belong in src/consts.rs"
+            "shaders/{name}.wgsl declares its own constants; they belong in navfield_math::consts or navfield_engine::shaders"
         );
     }
-    let prelude = navfield::consts::wgsl_prelude(Precision::F32);
+    let prelude = navfield::shaders::wgsl_prelude(Precision::F32);
     assert!(
         prelude.contains(&format!("const OUTCOME_STALLED: u32 = {}u;", navfield::consts::OUTCOME_STALLED))
     );
     assert!(prelude.contains(&format!("const STALL_WINDOW: u32 = {}u;", navfield::consts::STALL_WINDOW)));
     // The f32 twins of the f64 constants of `1/P`, and in f64 the CPU path's own.
     use navfield::consts::*;
+    use navfield::shaders::{EXPONENT_CLAMP_F32, PAIR_EXP_F32, PAIR_GROUP_F32, wgsl_prelude};
     for (precision, pair_exp, pair_group, clamp) in [
         (Precision::F32, PAIR_EXP_F32, PAIR_GROUP_F32, EXPONENT_CLAMP_F32),
         (Precision::F64, PAIR_EXP, PAIR_GROUP as u32, EXPONENT_CLAMP),

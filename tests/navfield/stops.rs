@@ -6,9 +6,10 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use navfield::basin::{BasinMap, Grid};
+use navfield::Grid;
+use navfield::basin::BasinMap;
 use navfield::consts::{STALL_WINDOW, STALL_WINDOWS};
-use navfield::refine::RefineParams;
+use navfield::refinement::RefineParams;
 use navfield::stops::StopPoints;
 use navfield::sweep::paper_world;
 use navfield::{Agent, Batch, CpuBackend, Field, FieldKind, FlowParams, Job, Outcome, Scene, World};
@@ -24,7 +25,7 @@ fn grid(world: &World, res: u32) -> Grid {
 /// navigation field 5, seed 6 of m = 4 one for each field, seed 4 of m = 6 one for
 /// navigation, seed 2 of m = 8 two for navigation and one for corrected.
 pub fn stop_worlds() -> Vec<(World, Field, String)> {
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let mut v = Vec::new();
     for kind in [FieldKind::Navigation, FieldKind::Corrected] {
         v.push((eight.clone(), Field::new(kind, None, 15.0), format!("eight, {}", kind.name())));
@@ -90,7 +91,7 @@ fn termination_changes_no_outcome_of_exact_maps_on_the_test_worlds() {
 #[test]
 fn refined_maps_with_termination_equal_refined_maps_without() {
     let cpu = CpuBackend::default();
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let (g, flow, params) = (grid(&eight, 96), FlowParams::default(), RefineParams::default());
     let plain = BasinMap::refine(&eight, field, flow, g, &params, &cpu, &|_| {}).unwrap();
@@ -105,7 +106,7 @@ fn refined_maps_with_termination_equal_refined_maps_without() {
 
 #[test]
 fn an_agent_within_tol_of_a_known_point_stalls_at_once_and_only_there() {
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let stops = StopPoints::find(&eight, &field).unwrap();
     let p = stops.points[0];
@@ -130,7 +131,7 @@ fn an_agent_within_tol_of_a_known_point_stalls_at_once_and_only_there() {
 /// every chunk the batch's points to stop at.
 #[test]
 fn a_batch_split_into_chunks_keeps_its_points_to_stop_at() {
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let stops = StopPoints::find(&eight, &field).unwrap();
     let p = stops.points[0];
@@ -157,7 +158,7 @@ fn a_batch_split_into_chunks_keeps_its_points_to_stop_at() {
 #[test]
 fn an_interruptible_stream_hands_back_whole_batches() {
     use navfield::engine::interrupt::Interruptible;
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let job = Job { field: Field::new(FieldKind::Corrected, None, 10.0), flow: FlowParams::default() };
     let agents: Vec<Agent> =
         (0..23).map(|i| Agent { scene: 0, job: 0, start: [-15.0 + f64::from(i), 14.0, 0.0] }).collect();
@@ -188,12 +189,12 @@ fn an_interruptible_stream_hands_back_whole_batches() {
         &mut || Ok(given.next()),
         &mut |_| Ok(()),
     );
-    assert!(matches!(stopped, Err(navfield::Error::Interrupted)), "{stopped:?}");
+    assert!(matches!(stopped, Err(navfield::engine::Error::Interrupted)), "{stopped:?}");
 }
 
 #[test]
 fn bad_points_to_stop_at_are_refused() {
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let scene = Scene::from_world(&eight);
     let ob = eight.obstacles[0].center.clone();
@@ -239,7 +240,7 @@ fn summary(args: &[&str], dir: &Path, name: &str) -> serde_json::Value {
 #[test]
 fn the_summary_records_the_points_and_tol_and_the_default_follows_refine() {
     let dir = tempfile::tempdir().unwrap();
-    let eight = World::load(Path::new("worlds/eight.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let want = StopPoints::find(&eight, &Field::new(FieldKind::Navigation, None, 15.0)).unwrap();
     let want: Vec<Vec<f64>> = want.points.iter().map(|p| p[..2].to_vec()).collect();
     for (args, on) in [

@@ -115,7 +115,7 @@ fn basin(extra: &[&str]) -> Output {
 fn every_output_records_what_made_it() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let world = navfield::World::load(Path::new("worlds/flat.toml")).unwrap();
+    let world = navfield::input::load_world(Path::new("worlds/flat.toml")).unwrap();
     let world_hash = navfield::provenance::sha256_hex(world.to_toml().as_bytes());
     ok(&basin(&["--res", "24", "--out", &p(d, "b.png"), "--json", &p(d, "b.json"), "--npy", &p(d, "arr")]));
     let check_run = |r: &serde_json::Value, output: &str| {

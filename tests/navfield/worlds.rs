@@ -154,7 +154,7 @@ fn a_refused_file_is_named_with_the_obstacle_and_reason() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
     std::fs::write(&path, with("A = [[1.0, 0.0], [0.0, 25.0]]", "A = [[1.0, 0.0], [0.0, -25.0]]")).unwrap();
-    let err = World::load(&path).unwrap_err();
+    let err = navfield::input::load_world(&path).unwrap_err();
     assert!(matches!(err, Error::World { .. }));
     let msg = err.to_string();
     assert!(
@@ -177,7 +177,7 @@ fn worlds_written_by_navfield_read_back_equal() {
     let mut worlds: Vec<World> = (0..20).map(|t| paper_world(3, 1 + t % 7, t).unwrap().world).collect();
     worlds.push(World::from_toml(BASE).unwrap());
     for f in ["worlds/eight.toml", "worlds/flat.toml", "worlds/spheres.toml", "worlds/ellipsoids3d.toml"] {
-        worlds.push(World::load(std::path::Path::new(f)).unwrap());
+        worlds.push(navfield::input::load_world(std::path::Path::new(f)).unwrap());
     }
     for w in worlds {
         let text = w.to_toml();
@@ -209,7 +209,7 @@ fn the_paper_condition_matches_a_hand_computation() {
 #[test]
 fn the_embedded_world_is_the_shipped_file() {
     let embedded = navfield::world::embedded::eight();
-    let shipped = World::load(std::path::Path::new("worlds/eight.toml")).unwrap();
+    let shipped = navfield::input::load_world(std::path::Path::new("worlds/eight.toml")).unwrap();
     assert_eq!(embedded.spec(), shipped.spec());
     assert_eq!(embedded.obstacles.len(), 8);
 }

@@ -1,0 +1,463 @@
+//! Equilibria followed across a range of k (`navfield continue`): each equilibrium keeps one
+//! id over the range, births and deaths (where a branch appears or ends, a saddle-node) are
+//! located by bisection in k, and the critical k above which the target is the only stable
+//! equilibrium is found by bisection between the scanned values.
+//!
+//! At each scanned k every branch alive at the previous k is continued by Newton's method in
+//! substeps of k (each substep short enough that the zero moves little and keeps its number
+//! of unstable directions, so it stays on its branch), and a full search
+//! (`equilibria::find_equilibria`, seeded also with the continued points) catches new ones.
+//! A zero of the search that no branch reached is a birth; a branch that cannot be continued
+//! is a death.
+
+use serde_json::{Value, json};
+
+use crate::attractors::{basin_seed_map, match_attractors};
+use crate::basin::BasinMap;
+use crate::equilibria::{Kind, STEP_TOL, SearchOptions, classify, find_equilibria, h_and_jacobian};
+use crate::{Error, Result};
+use navfield_engine::Backend;
+use navfield_math::field::{Field, Scene};
+use navfield_math::flow::{FlowParams, Outcome};
+use navfield_math::world::World;
+
+/// Births, deaths and the critical k are located to this relative width in k.
+pub const K_RTOL: f64 = 1e-3;
+/// The most values of k one continuation scans.
+pub const MAX_K_VALUES: usize = 100_000;
+/// The most pixels a side of a continuation's basin maps (one per k).
+pub const MAX_RES: u32 = 4096;
+/// A continuation substep may move the zero at most this fraction of the workspace radius.
+const MAX_JUMP: f64 = 0.02;
+/// Substeps of k shorter than this fraction of k give up: the branch ends there.
+const MIN_SUBSTEP: f64 = 1e-6;
+/// Newton iterations per substep, at most.
+const NEWTON_ITERATIONS: usize = 40;
+/// A continued zero within this times the workspace radius of a searched one is the same.
+const SAME_TOL: f64 = 1e-6;
+
+/// Plain Newton from `x` (no damping: the start is next to the zero, and the nearest zero is
+/// the one wanted). `None` when it leaves free space, jumps more than `jump`, or does not
+/// converge.
+fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec<f64>> {
+    let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
+    let start = nalgebra::DVector::from_column_slice(x);
+    let mut y = start.clone();
+    for _ in 0..NEWTON_ITERATIONS {
+        let (h, j, _) = h_and_jacobian(y.as_slice(), scene, field)?;
+        let step = -(j.try_inverse()? * h);
+        y += &step;
+        if (&y - &start).norm() > jump {
+            return None;
+        }
+        if step.norm() < tol {
+            return h_and_jacobian(y.as_slice(), scene, field).map(|_| y.as_slice().to_vec());
+        }
+    }
+    None
+}
+
+/// The number of unstable directions of the zero `x`, with its type.
+fn kind_at(x: &[f64], scene: &Scene, field: &Field) -> Option<(Kind, usize)> {
+    let (_, j, _) = h_and_jacobian(x, scene, field)?;
+    let eig: Vec<nalgebra::Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
+    Some(classify(&eig))
+}
+
+/// Follows the zero `x` (at `from.k`) to `k`, in substeps halved until each converges near
+/// the previous point with the same number of unstable directions. `None` when a substep
+/// below `MIN_SUBSTEP` relative fails: the branch ends before `k`.
+pub fn continue_zero(x: &[f64], scene: &Scene, from: &Field, k: f64) -> Option<Vec<f64>> {
+    let jump = MAX_JUMP * scene.radius0_sq.sqrt();
+    let (_, u0) = kind_at(x, scene, from)?;
+    let mut at = (from.k, x.to_vec());
+    let mut dk = k - from.k;
+    while at.0 != k {
+        let next = if (k - at.0).abs() <= dk.abs() { k } else { at.0 + dk };
+        let field = Field { k: next, ..*from };
+        let step = newton_near(&at.1, scene, &field, jump).filter(|y| {
+            kind_at(y, scene, &field).is_some_and(|(kind, u)| u == u0 && kind != Kind::Degenerate)
+        });
+        match step {
+            Some(y) => {
+                at = (next, y);
+                // Grow again after a success, up to the whole way.
+                dk *= 2.0;
+            }
+            None => {
+                dk *= 0.5;
+                if dk.abs() < MIN_SUBSTEP * at.0.abs().max(1e-12) {
+                    return None;
+                }
+            }
+        }
+    }
+    Some(at.1)
+}
+
+/// Where a branch alive at `(lo, x)` ends before `hi`, by bisection to `K_RTOL`: the last k
+/// it reaches, and its position there.
+fn bisect_end(x: &[f64], scene: &Scene, field: &Field, lo: f64, hi: f64) -> (f64, Vec<f64>) {
+    let (mut lo, mut hi, mut x) = (lo, hi, x.to_vec());
+    while (hi - lo).abs() > K_RTOL * lo.abs().min(hi.abs()) {
+        let mid = 0.5 * (lo + hi);
+        match continue_zero(&x, scene, &Field { k: lo, ..*field }, mid) {
+            Some(y) => {
+                lo = mid;
+                x = y;
+            }
+            None => hi = mid,
+        }
+    }
+    (lo, x)
+}
+
+/// One equilibrium branch, followed over k.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Branch {
+    /// 0 for the target, 1, 2, ... in order of appearance.
+    pub id: u32,
+    /// Whether this is the target's branch (id 0): the target is an equilibrium at every k.
+    pub target: bool,
+    /// Where the branch begins: `None` when it exists at the first scanned k, else the
+    /// bisected k of its birth.
+    pub born: Option<f64>,
+    /// Where it ends: `None` when it reaches the last scanned k, else the bisected k of its
+    /// death.
+    pub died: Option<f64>,
+    /// Its position, type and `u` at each scanned k where it exists: (index into `ks`, ...).
+    pub points: Vec<BranchPoint>,
+}
+
+/// A branch at one of the scanned values of k where it exists.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BranchPoint {
+    /// The k, as an index into `Continuation::ks`.
+    pub k_index: usize,
+    /// The zero of the field there, padded to 3-D.
+    pub position: [f64; 3],
+    /// Its type there, from the Jacobian's eigenvalues; `Kind::Degenerate` also where they
+    /// could not be computed.
+    pub kind: Kind,
+    /// `u`, its number of unstable directions (eigenvalues with positive real part).
+    /// Continuation keeps it from one scanned k to the next: a branch whose `u` would
+    /// change ends there.
+    pub unstable: usize,
+    /// With a basin map: the fraction of free pixels in this equilibrium's basin (stable
+    /// equilibria only).
+    pub basin_fraction: Option<f64>,
+}
+
+/// The critical k: the smallest k above which the only stable equilibrium in free space is
+/// the target, within the scanned range.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CriticalK {
+    /// Bisected between two scanned values.
+    At(f64),
+    /// Already at the first scanned k.
+    AtOrBelow(f64),
+    /// A spurious stable equilibrium remains at the last scanned k.
+    NoneUpTo(f64),
+}
+
+/// The result of a continuation.
+#[derive(Clone, Debug)]
+pub struct Continuation {
+    /// The world's dimension: how many coordinates of each position count.
+    pub dim: usize,
+    /// The scanned values of k, positive and increasing, as given.
+    pub ks: Vec<f64>,
+    /// Every branch met over the range, indexed by id: the target's first, then the others
+    /// in order of appearance.
+    pub branches: Vec<Branch>,
+    /// k*, the smallest k above which the target is the only stable equilibrium, as far as
+    /// the scanned range tells.
+    pub critical_k: CriticalK,
+    /// With a basin map per k: the fraction of free pixels lost through the workspace
+    /// boundary at each k.
+    pub boundary_fractions: Option<Vec<f64>>,
+    /// The fraction lost through the boundary on a basin map at the critical k (where one was
+    /// computed: the corrected field without the outer barrier).
+    pub boundary_at_critical: Option<f64>,
+    /// Wall-clock seconds of the whole continuation: searches, continuation, bisections and
+    /// basin maps.
+    pub wall_seconds: f64,
+}
+
+/// Parses `A..B:S` (k from A to B in steps of S, B included when the steps land on it).
+pub fn parse_k_range(s: &str) -> std::result::Result<Vec<f64>, String> {
+    let bad =
+        || format!("'{s}' is not a k range: expected A..B:STEP with 0 < A < B and STEP > 0, e.g. 1..100:1");
+    let (range, step) = s.split_once(':').ok_or_else(bad)?;
+    let (a, b) = range.split_once("..").ok_or_else(bad)?;
+    let [a, b, step]: [f64; 3] = [a, b, step].map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN));
+    if !(a.is_finite() && b.is_finite() && step.is_finite() && a > 0.0 && b > a && step > 0.0) {
+        return Err(bad());
+    }
+    let n = ((b - a) / step * (1.0 + 1e-12)).floor() as usize + 1;
+    if n > MAX_K_VALUES {
+        return Err(format!("'{s}' has {n} values of k; at most {MAX_K_VALUES}"));
+    }
+    Ok((0..n).map(|i| a + i as f64 * step).collect())
+}
+
+fn spurious_stable_exists(world: &World, field: &Field, options: &SearchOptions) -> Result<bool> {
+    let set = find_equilibria(world, field, options)?;
+    Ok(set.equilibria.iter().any(|e| e.kind.is_stable() && !e.target))
+}
+
+fn boundary_fraction(map: &BasinMap) -> f64 {
+    map.fractions().iter().find(|(o, _)| *o == Outcome::Boundary).map_or(0.0, |(_, f)| *f)
+}
+
+/// Refuses a resolution for a continuation's basin maps outside `1..=MAX_RES`: the rule
+/// `continue_in_k` applies, for callers that check before choosing a backend.
+pub fn check_res(res: u32) -> Result<()> {
+    if (1..=MAX_RES).contains(&res) {
+        Ok(())
+    } else {
+        Err(Error::Input(format!(
+            "the basin maps' resolution (--res, res) must be 1 to {MAX_RES} pixels a side, found {res}"
+        )))
+    }
+}
+
+/// Follows the equilibria of `field` (its k ignored) over `ks` (increasing). With `basin`,
+/// a basin map per k (`res` pixels a side, the flow parameters, the backend) gives each
+/// stable equilibrium's basin fraction, matched by `attractors::match_attractors`.
+pub fn continue_in_k(
+    world: &World,
+    field: &Field,
+    ks: &[f64],
+    basin: Option<(u32, FlowParams, &dyn Backend)>,
+    progress: &dyn Fn(usize),
+) -> Result<Continuation> {
+    let started = std::time::Instant::now();
+    // Finite first, so that the order test compares numbers.
+    if ks.is_empty() || ks.iter().any(|k| !(k.is_finite() && *k > 0.0)) || ks.windows(2).any(|w| w[0] >= w[1])
+    {
+        return Err(Error::Input("the values of k must be positive and increasing".into()));
+    }
+    if ks.len() > MAX_K_VALUES {
+        return Err(Error::Input(format!("{} values of k; at most {MAX_K_VALUES}", ks.len())));
+    }
+    if let Some((res, ..)) = basin {
+        check_res(res)?;
+    }
+    let scene = Scene::from_world(world);
+    let dim = world.dim;
+    let same = SAME_TOL * world.radius0.max(1.0);
+    let options = SearchOptions::for_dim(dim);
+    let mut branches: Vec<Branch> = Vec::new();
+    // Alive branches: (index into `branches`, position at the previous k).
+    let mut alive: Vec<(usize, Vec<f64>)> = Vec::new();
+    let mut boundary = basin.map(|_| Vec::with_capacity(ks.len()));
+    for (i, &k) in ks.iter().enumerate() {
+        let f = Field { k, ..*field };
+        // Continue every live branch from the previous k.
+        let mut continued: Vec<(usize, Vec<f64>)> = Vec::new();
+        for (b, x) in &alive {
+            let prev = Field { k: ks[i - 1], ..*field };
+            match continue_zero(x, &scene, &prev, k) {
+                Some(y) => continued.push((*b, y)),
+                None => {
+                    let (end, _) = bisect_end(x, &scene, &prev, ks[i - 1], k);
+                    branches[*b].died = Some(end);
+                }
+            }
+        }
+        // Two branches continued onto one zero: the later one ends here.
+        let mut kept: Vec<(usize, Vec<f64>)> = Vec::new();
+        for (b, y) in continued {
+            if kept.iter().any(|(_, z)| dist(z, &y) < same) {
+                branches[b].died = Some(k);
+            } else {
+                kept.push((b, y));
+            }
+        }
+        let mut opts = options.clone();
+        opts.extra_seeds = kept.iter().map(|(_, y)| pad(y)).collect();
+        let set = find_equilibria(world, &f, &opts)?;
+        let mut zeros: Vec<(usize, Vec<f64>)> = kept;
+        for e in &set.equilibria {
+            let p = e.position[..dim].to_vec();
+            if zeros.iter().any(|(_, z)| dist(z, &p) < same) {
+                continue;
+            }
+            let id = branches.len() as u32;
+            let born = if i == 0 {
+                None
+            } else {
+                // Followed backwards, the new branch ends at its birth.
+                let (start, _) = bisect_end(&p, &scene, &f, k, ks[i - 1]);
+                Some(start)
+            };
+            branches.push(Branch { id, target: e.target, born, died: None, points: Vec::new() });
+            zeros.push((branches.len() - 1, p));
+        }
+        let map = match basin {
+            Some((res, flow, backend)) => Some(basin_seed_map(world, &f, flow, res, backend)?),
+            None => None,
+        };
+        let fractions = map.as_ref().map(|m| {
+            let matched = match_attractors(m, &set);
+            (m, matched)
+        });
+        for (b, z) in &zeros {
+            let (kind, unstable) = kind_at(z, &scene, &f).unwrap_or((Kind::Degenerate, 0));
+            let basin_fraction = fractions.as_ref().and_then(|(m, matched)| {
+                if branches[*b].target {
+                    return Some(m.fractions()[0].1);
+                }
+                let e = set.equilibria.iter().position(|e| dist(&e.position[..dim], z) < same)?;
+                let a = matched.iter().position(|&mi| mi == Some(e))?;
+                Some(m.attractor_fraction(&m.attractors[a]))
+            });
+            branches[*b].points.push(BranchPoint {
+                k_index: i,
+                position: pad(z),
+                kind,
+                unstable,
+                basin_fraction,
+            });
+        }
+        if let (Some(list), Some(m)) = (&mut boundary, &map) {
+            list.push(boundary_fraction(m));
+        }
+        alive = zeros;
+        progress(i + 1);
+    }
+    // The target is branch 0 whichever order the first search gave.
+    branches.sort_by_key(|b| (!b.target, b.id));
+    for (n, b) in branches.iter_mut().enumerate() {
+        b.id = n as u32;
+    }
+    let spurious_at = |i: usize| {
+        branches.iter().any(|b| !b.target && b.points.iter().any(|p| p.k_index == i && p.kind.is_stable()))
+    };
+    let last = ks.len() - 1;
+    let critical_k = if spurious_at(last) {
+        CriticalK::NoneUpTo(ks[last])
+    } else {
+        let first_clear = (0..=last).rev().take_while(|&i| !spurious_at(i)).last().unwrap_or(last);
+        if first_clear == 0 {
+            CriticalK::AtOrBelow(ks[0])
+        } else {
+            let (mut lo, mut hi) = (ks[first_clear - 1], ks[first_clear]);
+            while hi - lo > K_RTOL * lo {
+                let mid = 0.5 * (lo + hi);
+                if spurious_stable_exists(world, &Field { k: mid, ..*field }, &options)? {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            CriticalK::At(hi)
+        }
+    };
+    let boundary_at_critical = match (&critical_k, basin, field.kind, field.outer_barrier) {
+        (
+            CriticalK::At(k) | CriticalK::AtOrBelow(k),
+            Some((res, flow, backend)),
+            navfield_math::FieldKind::Corrected,
+            false,
+        ) => Some(boundary_fraction(&basin_seed_map(world, &Field { k: *k, ..*field }, flow, res, backend)?)),
+        _ => None,
+    };
+    Ok(Continuation {
+        dim,
+        ks: ks.to_vec(),
+        branches,
+        critical_k,
+        boundary_fractions: boundary,
+        boundary_at_critical,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+fn pad(x: &[f64]) -> [f64; 3] {
+    let mut p = [0.0; 3];
+    p[..x.len()].copy_from_slice(x);
+    p
+}
+
+impl CriticalK {
+    /// One line for people.
+    pub fn describe(&self) -> String {
+        match self {
+            CriticalK::At(k) => format!("k* = {k:.6} (bisected to {K_RTOL} relative)"),
+            CriticalK::AtOrBelow(k) => {
+                format!("k* <= {k}: the target is the only stable equilibrium over the whole range")
+            }
+            CriticalK::NoneUpTo(k) => {
+                format!("none up to k_max = {k}: a spurious stable equilibrium remains there")
+            }
+        }
+    }
+
+    fn to_json(&self) -> Value {
+        match self {
+            CriticalK::At(k) => json!({ "k_star": k, "status": "found" }),
+            CriticalK::AtOrBelow(k) => json!({ "k_star": k, "status": "at or below the first k" }),
+            CriticalK::NoneUpTo(k) => json!({ "k_star": null, "status": format!("none up to k_max = {k}") }),
+        }
+    }
+}
+
+impl Continuation {
+    /// CSV rows `k,id,type,unstable,target,x,y[,z],basin_fraction` with their header.
+    pub fn write_csv(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        let axes = ["x", "y", "z"][..self.dim].join(",");
+        writeln!(w, "k,id,type,unstable,target,{axes},basin_fraction")?;
+        for (i, k) in self.ks.iter().enumerate() {
+            for b in &self.branches {
+                for p in b.points.iter().filter(|p| p.k_index == i) {
+                    let pos: Vec<String> = p.position[..self.dim].iter().map(|v| format!("{v:?}")).collect();
+                    let frac = p.basin_fraction.map(|f| format!("{f:?}")).unwrap_or_default();
+                    writeln!(
+                        w,
+                        "{k:?},{},{},{},{},{},{frac}",
+                        b.id,
+                        p.kind.name(),
+                        p.unstable,
+                        b.target,
+                        pos.join(",")
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The JSON record: the ks, each branch (id, target, born, died, its type at each k it
+    /// exists), the critical k, and the boundary losses where basin maps were computed.
+    pub fn to_json(&self) -> Value {
+        let branches: Vec<Value> = self
+            .branches
+            .iter()
+            .map(|b| {
+                json!({
+                    "id": b.id,
+                    "target": b.target,
+                    "born": b.born,
+                    "died": b.died,
+                    "first_k": b.points.first().map(|p| self.ks[p.k_index]),
+                    "last_k": b.points.last().map(|p| self.ks[p.k_index]),
+                    "types": b.points.iter().map(|p| p.kind.name()).collect::<std::collections::BTreeSet<_>>(),
+                })
+            })
+            .collect();
+        json!({
+            "ks": self.ks,
+            "branches": branches,
+            "critical_k": self.critical_k.to_json(),
+            "boundary_fractions": self.boundary_fractions,
+            "boundary_fraction_at_critical_k": self.boundary_at_critical,
+            "wall_seconds": self.wall_seconds,
+        })
+    }
+}

@@ -1,0 +1,550 @@
+//! Every equilibrium of a field in free space, located by Newton's method and classified by
+//! the Jacobian's eigenvalues (`navfield equilibria`).
+//!
+//! In free space `P > 0`, so the zeros of `g = P h` are the zeros of `h`, which stays finite
+//! where `P` overflows; Newton's method runs on `h` with its analytic Jacobian (`jacobian`).
+//! At a zero, `grad g = P grad h`: the eigenvalues of `grad h` have the signs of those of
+//! `grad g`, and decide the type.
+//!
+//! Seeds come from a grid over the workspace, rings around every obstacle and inside the
+//! workspace boundary, the target, and any extra points (the stall clusters of a coarse basin
+//! map, `attractors::basin_seed_map`). Each seed is driven to a zero of `h` by Levenberg–Marquardt steps,
+//! which are Newton steps near a zero and gradient steps on `|h|^2` far from one, so rough seeds
+//! converge; a step is taken only when it stays in free space and lowers `|h|`.
+//!
+//! Completeness: where the field points into the free space on every boundary (both fields
+//! with the outer barrier), Poincaré–Hopf gives `sum (-1)^u = chi`, the Euler characteristic of
+//! the free space (`1 - m` in 2-D, `1 + m` in 3-D, `m` obstacles), `u` the number of
+//! eigenvalues with positive real part. A different sum means an equilibrium was missed.
+
+use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
+use rayon::prelude::*;
+use serde_json::{Value, json};
+
+use crate::{Error, Result};
+use navfield_math::field::{Field, Scene};
+use navfield_math::flow::in_free_space;
+use navfield_math::jacobian::{field_jacobian, h_jacobian};
+use navfield_math::world::World;
+
+/// The type of an equilibrium of `x' = g(x)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Kind {
+    /// Every eigenvalue with negative real part, none complex: nearby trajectories run
+    /// straight in.
+    StableNode,
+    /// Every eigenvalue with negative real part, some complex: nearby trajectories spiral
+    /// in.
+    StableFocus,
+    /// Some eigenvalues with positive and some with negative real part; `u` says how many
+    /// unstable directions (in 3-D, 1 or 2).
+    Saddle,
+    /// Every eigenvalue with positive real part, none complex: a source.
+    UnstableNode,
+    /// Every eigenvalue with positive real part, some complex: a source that trajectories
+    /// spiral out of.
+    UnstableFocus,
+    /// An eigenvalue with zero real part (to rounding): a bifurcation point, whose index the
+    /// eigenvalues do not decide.
+    Degenerate,
+}
+
+impl Kind {
+    /// The type as outputs write it (the `type` of the JSON and of `continue`'s CSV), e.g.
+    /// `stable node`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::StableNode => "stable node",
+            Kind::StableFocus => "stable focus",
+            Kind::Saddle => "saddle",
+            Kind::UnstableNode => "unstable node",
+            Kind::UnstableFocus => "unstable focus",
+            Kind::Degenerate => "degenerate",
+        }
+    }
+
+    /// Whether it attracts (a stable node or focus): other than the target, a spurious
+    /// minimum where agents are trapped.
+    pub fn is_stable(self) -> bool {
+        matches!(self, Kind::StableNode | Kind::StableFocus)
+    }
+}
+
+/// One equilibrium.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Equilibrium {
+    /// Padded to 3-D; accurate to about 1e-9 (the last Newton step was below `STEP_TOL`
+    /// times the workspace radius, and Newton's error after it is of the order of its square).
+    pub position: [f64; 3],
+    /// The target `x*`, the equilibrium every start should reach.
+    pub target: bool,
+    /// Its type, from the eigenvalues of `grad h`, which have the signs of those of `grad
+    /// g`.
+    pub kind: Kind,
+    /// The number of eigenvalues with positive real part: unstable directions.
+    pub unstable: usize,
+    /// Eigenvalues of `grad h`, in decreasing order of real part.
+    pub eigenvalues_h: Vec<Complex<f64>>,
+    /// `ln P` there: the eigenvalues of `grad g` are `P` times those of `grad h`.
+    pub log_p: f64,
+    /// `|h|` there.
+    pub residual: f64,
+}
+
+impl Equilibrium {
+    /// Eigenvalues of `grad g = P grad h`, where `P` is a finite f64.
+    pub fn eigenvalues_g(&self) -> Option<Vec<Complex<f64>>> {
+        let p = self.log_p.exp();
+        (p.is_finite() && p > 0.0).then(|| self.eigenvalues_h.iter().map(|l| l * p).collect())
+    }
+}
+
+/// Where the seeds came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SeedCounts {
+    /// Points of the grid over the workspace's bounding box that lie in free space.
+    pub grid: usize,
+    /// Points of the rings around the obstacles and inside the workspace boundary that lie
+    /// in free space.
+    pub rings: usize,
+    /// Extra seeds given (`SearchOptions::extra_seeds`), those with finite coordinates.
+    pub extra: usize,
+}
+
+impl SeedCounts {
+    /// Every seed the search ran: the three kinds, and the target, which always seeds.
+    pub fn total(&self) -> usize {
+        self.grid + self.rings + self.extra + 1
+    }
+}
+
+/// The Poincaré–Hopf check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Completeness {
+    /// `sum (-1)^u` over the equilibria found (degenerate ones excluded).
+    pub signed_count: i64,
+    /// The Euler characteristic of the free space, where the identity applies.
+    pub expected: Option<i64>,
+    /// Why the identity does not apply, or what weakens it.
+    pub note: Option<String>,
+}
+
+impl Completeness {
+    /// Whether the count equals its expected value; `None` where the identity need not hold.
+    pub fn holds(&self) -> Option<bool> {
+        self.expected.map(|e| e == self.signed_count)
+    }
+}
+
+/// Every equilibrium found, with what the search did.
+#[derive(Clone, Debug)]
+pub struct EquilibriumSet {
+    /// The world's dimension: how many coordinates of each position count.
+    pub dim: usize,
+    /// The field searched, with its k and outer barrier.
+    pub field: Field,
+    /// The world's number of obstacles `m`, which decides the expected Euler
+    /// characteristic.
+    pub obstacles: usize,
+    /// The target first, then stable spurious equilibria, saddles (by `u`), unstable and
+    /// degenerate ones; within a type, by distance to the target.
+    pub equilibria: Vec<Equilibrium>,
+    /// Where the seeds came from.
+    pub seeds: SeedCounts,
+    /// Seeds whose Newton iteration converged to a zero in free space.
+    pub converged: usize,
+    /// The Poincaré–Hopf completeness check over `equilibria`.
+    pub check: Completeness,
+    /// Wall-clock seconds the search took.
+    pub wall_seconds: f64,
+}
+
+/// How densely to seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchOptions {
+    /// Grid points per side over the workspace's bounding box.
+    pub grid: usize,
+    /// More seeds (padded to 3-D), e.g. stall clusters of a basin map.
+    pub extra_seeds: Vec<[f64; 3]>,
+}
+
+impl SearchOptions {
+    /// The grid `navfield equilibria` uses: 48 per side in 2-D, 16 in 3-D, besides the rings.
+    pub fn for_dim(dim: usize) -> SearchOptions {
+        SearchOptions { grid: if dim == 2 { 48 } else { 16 }, extra_seeds: Vec::new() }
+    }
+}
+
+impl SearchOptions {
+    /// Refuses a grid of no points, or of more than `MAX_GRID_SEEDS` in `dim` dimensions.
+    pub fn check(&self, dim: usize) -> Result<()> {
+        let cells = (self.grid as u64).saturating_pow(dim as u32);
+        if self.grid == 0 || cells > MAX_GRID_SEEDS {
+            return Err(Error::Input(format!(
+                "a seed grid (--grid, grid) of {} per side is {cells} points in {dim}-D; at least 1 and at most {MAX_GRID_SEEDS} are allowed",
+                self.grid
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A Newton step shorter than this times the workspace radius ends the iteration.
+pub(crate) const STEP_TOL: f64 = 1e-11;
+/// Zeros closer than this times the workspace radius are one equilibrium.
+const SAME_TOL: f64 = 1e-7;
+/// Levenberg–Marquardt iterations per seed, at most.
+const MAX_ITERATIONS: usize = 200;
+/// Damping beyond this means no step lowers `|h|`: a local minimum of `|h|` that is no zero.
+const MAX_DAMPING: f64 = 1e12;
+/// An eigenvalue whose real part is below this times the largest modulus counts as zero.
+const ZERO_EIGENVALUE: f64 = 1e-10;
+/// Rings around each obstacle, as multiples of its size, crowded near its surface: equilibria
+/// sit close to it for large k, and in the narrow gaps between nearly touching obstacles.
+const RING_SCALES: [f64; 8] = [1.0002, 1.001, 1.003, 1.01, 1.03, 1.1, 1.3, 1.7];
+/// Rings inside the workspace boundary, as fractions of its radius.
+const BOUNDARY_SCALES: [f64; 2] = [0.9, 0.98];
+/// Directions per ring: around a circle in 2-D, on a sphere in 3-D.
+const RING_DIRECTIONS_2D: usize = 64;
+const RING_DIRECTIONS_3D: usize = 96;
+/// The most grid seeds a search takes: Newton's iterations cost about 20 s per million seeds
+/// on two cores, so this bounds a search to minutes and its memory to a few hundred MiB.
+const MAX_GRID_SEEDS: u64 = 10_000_000;
+
+/// True when `x` has the scene's dimension and lies in free space.
+fn is_free(x: &[f64], scene: &Scene) -> bool {
+    match (scene.dim, x) {
+        (2, &[a, b]) => in_free_space(&[a, b], scene),
+        (3, &[a, b, c]) => in_free_space(&[a, b, c], scene),
+        _ => false,
+    }
+}
+
+/// `h`, `grad h` and `ln P` at `x`, or `None` where `x` is not a point of the free space.
+pub(crate) fn h_and_jacobian(
+    x: &[f64],
+    scene: &Scene,
+    field: &Field,
+) -> Option<(DVector<f64>, DMatrix<f64>, f64)> {
+    fn pack<const N: usize>(
+        fj: navfield_math::jacobian::FactoredJacobian<N>,
+    ) -> (DVector<f64>, DMatrix<f64>, f64) {
+        (DVector::from_column_slice(&fj.h), DMatrix::from_fn(N, N, |i, k| fj.jh[i][k]), fj.log_p)
+    }
+    match (scene.dim, x) {
+        (2, &[a, b]) => field_jacobian(&[a, b], scene, field).map(pack),
+        (3, &[a, b, c]) => field_jacobian(&[a, b, c], scene, field).map(pack),
+        _ => None,
+    }
+}
+
+/// Drives `x0` to a zero of `h` in free space, or `None` when the iteration leaves no way
+/// down (`|h|` has a local minimum that is no zero) or runs out of iterations.
+pub fn newton(x0: &[f64], scene: &Scene, field: &Field) -> Option<Vec<f64>> {
+    if x0.len() != scene.dim {
+        return None;
+    }
+    match *x0 {
+        [a, b] => newton_fixed([a, b], scene, field).map(|z| z.to_vec()),
+        [a, b, c] => newton_fixed([a, b, c], scene, field).map(|z| z.to_vec()),
+        _ => None,
+    }
+}
+
+/// `h` and `grad h` at `x` as fixed-size vector and matrix, `None` outside the free space.
+fn h_and_grad<const N: usize>(
+    x: &SVector<f64, N>,
+    scene: &Scene,
+    field: &Field,
+) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
+    let (h, jh) = h_jacobian(&(*x).into(), scene, field)?;
+    Some((SVector::from(h), SMatrix::from_fn(|i, k| jh[i][k])))
+}
+
+/// `newton` in `N` dimensions, on the stack: a search runs it for thousands of seeds at
+/// every k, and heap-allocated matrices took half of its time.
+fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> Option<[f64; N]> {
+    let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
+    let mut x = SVector::<f64, N>::from(x0);
+    let (mut h, mut j) = h_and_grad(&x, scene, field)?;
+    let mut damping = 1e-3;
+    for _ in 0..MAX_ITERATIONS {
+        if let Some(inv) = j.try_inverse() {
+            let step = -(inv * h);
+            if step.norm() < tol {
+                let x1 = x + step;
+                return in_free_space(&x1.into(), scene).then(|| x1.into());
+            }
+        }
+        let jtj = j.transpose() * j;
+        let grad = j.transpose() * h;
+        let floor = 1e-12 * jtj.diagonal().max();
+        let r = h.norm();
+        loop {
+            let mut a = jtj;
+            for i in 0..N {
+                a[(i, i)] += damping * jtj[(i, i)].max(floor);
+            }
+            if let Some(c) = a.cholesky() {
+                let x1 = x - c.solve(&grad);
+                // Outside the free space there is no h: the step is too long.
+                if let Some((h1, j1)) = h_and_grad(&x1, scene, field)
+                    && h1.norm() < r
+                {
+                    (x, h, j) = (x1, h1, j1);
+                    damping = (damping * 0.1).max(1e-12);
+                    break;
+                }
+            }
+            damping *= 10.0;
+            if damping > MAX_DAMPING {
+                return None;
+            }
+        }
+    }
+    None
+}
+
+/// Type and number of unstable directions from the eigenvalues of the Jacobian.
+pub fn classify(eigenvalues: &[Complex<f64>]) -> (Kind, usize) {
+    let scale = eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let zero = ZERO_EIGENVALUE * scale;
+    let unstable = eigenvalues.iter().filter(|l| l.re > zero).count();
+    if scale == 0.0 || eigenvalues.iter().any(|l| l.re.abs() <= zero) {
+        return (Kind::Degenerate, unstable);
+    }
+    let rotating = eigenvalues.iter().any(|l| l.im.abs() > zero);
+    let kind = match (unstable, rotating) {
+        (0, false) => Kind::StableNode,
+        (0, true) => Kind::StableFocus,
+        (u, false) if u == eigenvalues.len() => Kind::UnstableNode,
+        (u, true) if u == eigenvalues.len() => Kind::UnstableFocus,
+        _ => Kind::Saddle,
+    };
+    (kind, unstable)
+}
+
+/// The Euler characteristic of a ball with `m` disjoint ellipsoidal holes in `dim` dimensions.
+pub fn euler_characteristic(dim: usize, m: usize) -> i64 {
+    if dim == 2 { 1 - m as i64 } else { 1 + m as i64 }
+}
+
+/// Points of the unit circle (2-D) or a Fibonacci sphere (3-D).
+fn directions(dim: usize) -> Vec<[f64; 3]> {
+    if dim == 2 {
+        return (0..RING_DIRECTIONS_2D)
+            .map(|j| {
+                let a = std::f64::consts::TAU * (j as f64 + 0.25) / RING_DIRECTIONS_2D as f64;
+                [a.cos(), a.sin(), 0.0]
+            })
+            .collect();
+    }
+    let n = RING_DIRECTIONS_3D as f64;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..RING_DIRECTIONS_3D)
+        .map(|j| {
+            let z = 1.0 - (2.0 * j as f64 + 1.0) / n;
+            let rho = (1.0 - z * z).sqrt();
+            let a = golden * j as f64;
+            [rho * a.cos(), rho * a.sin(), z]
+        })
+        .collect()
+}
+
+/// The grid seeds and the ring seeds of a world, free points only.
+fn seeds(world: &World, scene: &Scene, options: &SearchOptions) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let dim = world.dim;
+    let (c0, r0) = (world.center0.as_slice(), world.radius0);
+    let g = options.grid;
+    let cells = g.pow(dim as u32);
+    let grid: Vec<Vec<f64>> = (0..cells)
+        .map(|n| {
+            (0..dim)
+                .map(|d| {
+                    let i = (n / g.pow(d as u32)) % g;
+                    c0[d] - r0 + 2.0 * r0 * (i as f64 + 0.5) / g as f64
+                })
+                .collect()
+        })
+        .filter(|x: &Vec<f64>| is_free(x, scene))
+        .collect();
+    let dirs = directions(dim);
+    let mut rings = Vec::new();
+    for ob in &world.obstacles {
+        // The surface is c + r A^(-1/2) u over unit vectors u.
+        let eig = nalgebra::SymmetricEigen::new(ob.a.clone());
+        let inv_sqrt = &eig.eigenvectors
+            * DMatrix::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l.sqrt()))
+            * eig.eigenvectors.transpose();
+        for u in &dirs {
+            let s = &inv_sqrt * DVector::from_column_slice(&u[..dim]) * ob.r;
+            for scale in RING_SCALES {
+                rings.push((0..dim).map(|d| ob.center[d] + scale * s[d]).collect());
+            }
+        }
+    }
+    for u in &dirs {
+        for scale in BOUNDARY_SCALES {
+            rings.push((0..dim).map(|d| c0[d] + scale * r0 * u[d]).collect());
+        }
+    }
+    rings.retain(|x: &Vec<f64>| is_free(x, scene));
+    (grid, rings)
+}
+
+/// Finds the equilibria of `field` in `world`'s free space.
+pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) -> Result<EquilibriumSet> {
+    let started = std::time::Instant::now();
+    let scene = Scene::from_world(world);
+    let dim = world.dim;
+    options.check(dim)?;
+    let (grid, rings) = seeds(world, &scene, options);
+    let target: Vec<f64> = world.target.as_slice().to_vec();
+    let extra: Vec<Vec<f64>> = options
+        .extra_seeds
+        .iter()
+        .map(|p| p[..dim].to_vec())
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .collect();
+    let counts = SeedCounts { grid: grid.len(), rings: rings.len(), extra: extra.len() };
+    let all: Vec<Vec<f64>> = std::iter::once(target.clone()).chain(grid).chain(rings).chain(extra).collect();
+    let zeros: Vec<Vec<f64>> = all.par_iter().filter_map(|x| newton(x, &scene, field)).collect();
+    let converged = zeros.len();
+    let radius = world.radius0.max(1.0);
+    let same = SAME_TOL * radius;
+    let mut distinct: Vec<Vec<f64>> = Vec::new();
+    for z in zeros {
+        let near = |p: &Vec<f64>| p.iter().zip(&z).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
+        if !distinct.iter().any(near) {
+            distinct.push(z);
+        }
+    }
+    let mut equilibria: Vec<Equilibrium> = distinct
+        .into_iter()
+        .map(|z| {
+            let at_target = z.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
+            // h vanishes at the target exactly (f0 = 0 and grad f0 = 0 there).
+            let z = if at_target { target.clone() } else { z };
+            let (h, j, log_p) = h_and_jacobian(&z, &scene, field)
+                .ok_or_else(|| Error::Internal("a zero of the search is not in free space".into()))?;
+            let mut eigenvalues_h: Vec<Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
+            eigenvalues_h.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+            let (kind, unstable) = classify(&eigenvalues_h);
+            let mut position = [0.0; 3];
+            position[..dim].copy_from_slice(&z);
+            Ok(Equilibrium {
+                position,
+                target: at_target,
+                kind,
+                unstable,
+                eigenvalues_h,
+                log_p,
+                residual: h.norm(),
+            })
+        })
+        .collect::<Result<_>>()?;
+    let distance = |e: &Equilibrium| (0..dim).map(|d| (e.position[d] - target[d]).powi(2)).sum::<f64>();
+    equilibria.sort_by(|a, b| {
+        (!a.target, a.kind != Kind::Degenerate && !a.kind.is_stable(), a.kind == Kind::Degenerate, a.unstable)
+            .cmp(&(
+                !b.target,
+                b.kind != Kind::Degenerate && !b.kind.is_stable(),
+                b.kind == Kind::Degenerate,
+                b.unstable,
+            ))
+            .then(distance(a).total_cmp(&distance(b)))
+    });
+    let signed_count: i64 = equilibria
+        .iter()
+        .filter(|e| e.kind != Kind::Degenerate)
+        .map(|e| if e.unstable % 2 == 0 { 1 } else { -1 })
+        .sum();
+    let degenerate = equilibria.iter().filter(|e| e.kind == Kind::Degenerate).count();
+    let check = if field.outer_barrier {
+        Completeness {
+            signed_count,
+            expected: Some(euler_characteristic(dim, world.obstacles.len())),
+            note: (degenerate > 0).then(|| {
+                format!("{degenerate} degenerate equilibria (an eigenvalue with zero real part) are left out of the count: k is at or near a bifurcation")
+            }),
+        }
+    } else {
+        Completeness {
+            signed_count,
+            expected: None,
+            note: Some(format!(
+                "without the outer barrier the {} field need not point into the free space on the workspace boundary, so the sum of (-1)^u need not equal the Euler characteristic {}",
+                field.kind.name(),
+                euler_characteristic(dim, world.obstacles.len())
+            )),
+        }
+    };
+    Ok(EquilibriumSet {
+        dim,
+        field: *field,
+        obstacles: world.obstacles.len(),
+        equilibria,
+        seeds: counts,
+        converged,
+        check,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn complex_list(v: &[Complex<f64>]) -> Value {
+    Value::Array(v.iter().map(|l| json!([l.re, l.im])).collect())
+}
+
+impl EquilibriumSet {
+    /// How many equilibria are stable (the target included), saddles, unstable, degenerate.
+    pub fn counts(&self) -> [(&'static str, usize); 5] {
+        let n = |f: &dyn Fn(&Equilibrium) -> bool| self.equilibria.iter().filter(|e| f(e)).count();
+        [
+            ("stable", n(&|e| e.kind.is_stable())),
+            ("spurious_stable", n(&|e| e.kind.is_stable() && !e.target)),
+            ("saddle", n(&|e| e.kind == Kind::Saddle)),
+            ("unstable", n(&|e| matches!(e.kind, Kind::UnstableNode | Kind::UnstableFocus))),
+            ("degenerate", n(&|e| e.kind == Kind::Degenerate)),
+        ]
+    }
+
+    /// The JSON record: the equilibria (position, target flag, type, u, eigenvalues of
+    /// `grad g` and of `grad h` as `[re, im]` pairs, `ln P`, `|h|`), the counts, the
+    /// Poincaré–Hopf check and what the search did.
+    pub fn to_json(&self) -> Value {
+        let dim = self.dim;
+        let list: Vec<Value> = self
+            .equilibria
+            .iter()
+            .map(|e| {
+                json!({
+                    "position": &e.position[..dim],
+                    "target": e.target,
+                    "type": e.kind.name(),
+                    "unstable": e.unstable,
+                    "eigenvalues": e.eigenvalues_g().map(|v| complex_list(&v)),
+                    "eigenvalues_h": complex_list(&e.eigenvalues_h),
+                    "log_p": e.log_p,
+                    "residual_h": e.residual,
+                })
+            })
+            .collect();
+        let counts: serde_json::Map<String, Value> =
+            self.counts().iter().map(|(k, v)| ((*k).to_string(), (*v).into())).collect();
+        json!({
+            "equilibria": list,
+            "counts": counts,
+            "poincare_hopf": {
+                "signed_count": self.check.signed_count,
+                "expected": self.check.expected,
+                "holds": self.check.holds(),
+                "note": self.check.note,
+            },
+            "search": {
+                "seeds": { "grid": self.seeds.grid, "rings": self.seeds.rings, "extra": self.seeds.extra, "total": self.seeds.total() },
+                "converged": self.converged,
+                "wall_seconds": self.wall_seconds,
+            },
+        })
+    }
+}

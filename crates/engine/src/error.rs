@@ -1,0 +1,40 @@
+//! The engine layer's error type, which the analyses share: every variant but `Gpu`,
+//! `Interrupted` and `Internal` is the caller's input at fault.
+
+use navfield_math::InputError;
+
+/// What running a batch (or an analysis over batches) can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A bad value from the caller: a flag, a keyword, a batch that cannot run.
+    #[error("{0}")]
+    Input(String),
+    /// `--backend gpu` where no GPU adapter can be had.
+    #[error("{0}")]
+    NoGpu(String),
+    /// The GPU failed while working.
+    #[error("GPU error: {0}")]
+    Gpu(String),
+    /// The caller asked a running computation to stop (`interrupt`).
+    #[error("interrupted")]
+    Interrupted,
+    /// Something that should not happen whatever the input.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl Error {
+    /// True when the caller's input is at fault (exit status 2), false for internal failures.
+    pub fn is_input(&self) -> bool {
+        !matches!(self, Error::Internal(_) | Error::Gpu(_) | Error::Interrupted)
+    }
+}
+
+impl From<InputError> for Error {
+    fn from(e: InputError) -> Self {
+        Error::Input(e.0)
+    }
+}
+
+/// The engine layer's results.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

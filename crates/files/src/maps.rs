@@ -1,0 +1,108 @@
+//! A basin map's files: the arrays `--npy PREFIX` writes with their manifest, and the JSON
+//! summary every map command prints or writes.
+
+use navfield_analysis::basin::BasinMap;
+use navfield_engine::grid::Grid;
+
+use crate::error::Result;
+use crate::output::OutputSet;
+use crate::provenance::{Provenance, field_record, flow_record};
+
+/// The grid as outputs record it: box, resolution, axes, origin (`dim` numbers) and the
+/// pixel-centre rule.
+pub fn grid_record(grid: &Grid, dim: usize) -> serde_json::Value {
+    let axis = |a: usize| ["x", "y", "z"][a];
+    serde_json::json!({
+        "box": [grid.u_range.0, grid.u_range.1, grid.v_range.0, grid.v_range.1],
+        "resolution": [grid.width, grid.height],
+        "axes": [axis(grid.axes.0), axis(grid.axes.1)],
+        "origin": &grid.origin[..dim],
+        "pixel_centers": "pixel (col, row) is the start u = umin + (col + 0.5)(umax - umin)/W, v = vmax - (row + 0.5)(vmax - vmin)/H; row 0 is the top (largest v); the other coordinates are those of origin",
+    })
+}
+
+/// The files `--npy PREFIX` writes: the five arrays and their manifest.
+pub fn npy_files(prefix: &str) -> [std::path::PathBuf; 6] {
+    ["labels.npy", "attractor.npy", "steps.npy", "final.npy", "computed.npy", "manifest.json"]
+        .map(|what| std::path::PathBuf::from(format!("{prefix}.{what}")))
+}
+
+/// Stages `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
+/// `PREFIX.steps.npy` (u32), `PREFIX.final.npy` (f32, H x W x n), `PREFIX.computed.npy`
+/// (u8: 1 where the pixel's own flow was run, 0 where a refined map inherited its label;
+/// see `refine`), row 0 at the top, and `PREFIX.manifest.json`: the summary (with
+/// `record`, what made the map) and each array's file, dtype, shape and SHA-256. All must
+/// have been declared.
+pub fn stage_npy(map: &BasinMap, outputs: &mut OutputSet, prefix: &str, record: Provenance) -> Result<()> {
+    let (h, w) = (u64::from(map.grid.height), u64::from(map.grid.width));
+    let files = npy_files(prefix);
+    let hw = [h, w];
+    let hwn = [h, w, map.dim as u64];
+    let hashes = [
+        outputs.write_npy(&files[0], &map.labels, &hw)?,
+        outputs.write_npy(&files[1], &map.attractor, &hw)?,
+        outputs.write_npy(&files[2], &map.steps, &hw)?,
+        outputs.write_npy(&files[3], &map.finals, &hwn)?,
+        outputs.write_npy_from(&files[4], map.computed_flags(), &hw)?,
+    ];
+    let dtypes = ["uint8", "int32", "uint32", "float32", "uint8"];
+    let arrays: serde_json::Map<String, serde_json::Value> = [
+        "labels",
+        "attractor",
+        "steps",
+        "final",
+        "computed",
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, name)| {
+        let shape: &[u64] = if i == 3 { &hwn } else { &hw };
+        let file = files[i].file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        (
+            (*name).to_string(),
+            serde_json::json!({ "file": file, "dtype": dtypes[i], "shape": shape, "sha256": hashes[i] }),
+        )
+    })
+    .collect();
+    let manifest = summary(map, record.with("output", "basin arrays").with("arrays", arrays));
+    outputs.write_json(&files[5], &manifest)
+}
+
+/// The JSON summary: `record` (version, command, world: see `provenance`), the field and
+/// flow parameters, the backend, the grid, timing, fractions and attractors, how the
+/// map was refined (`null` when every pixel was computed) and the known equilibria its
+/// agents stopped at (`null` for none).
+pub fn summary(map: &BasinMap, record: Provenance) -> serde_json::Value {
+    let g = &map.grid;
+    let fractions: serde_json::Map<String, serde_json::Value> =
+        map.fractions().into_iter().map(|(o, f)| (o.name().to_string(), f.into())).collect();
+    let attractors: Vec<serde_json::Value> = map
+        .attractors
+        .iter()
+        .map(|a| {
+            serde_json::json!({
+                "id": a.id,
+                "position": &a.position[..map.dim],
+                "fraction": map.attractor_fraction(a),
+                "pixels": a.pixels,
+            })
+        })
+        .collect();
+    record
+        .extend(field_record(&map.field))
+        .extend(flow_record(&map.flow))
+        .extend(serde_json::json!({
+            "backend": map.backend,
+            "backend_identity": map.backend_identity,
+            "grid": grid_record(g, map.dim),
+            "wall_seconds": map.wall_seconds,
+            "agent_steps": map.agent_steps(),
+            "pixels": map.labels.len(),
+            "free_pixels": map.free_pixels(),
+            "fractions": fractions,
+            "attractors": attractors,
+            "refinement": map.refinement.as_ref().map(|r| r.record()),
+            "stop_at_equilibria": map.stops.as_ref().map(|s| s.record(map.dim, map.flow.tol)),
+        }))
+        .value()
+}
