@@ -12,8 +12,12 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) => {
             eprintln!("error: {err:#}");
-            let internal =
-                err.chain().any(|c| c.downcast_ref::<navfield::Error>().is_some_and(|e| !e.is_input()));
+            // A layer's error reaches here as itself: the engine's (which the analyses share)
+            // or the files layer's, which wraps it.
+            let internal = err.chain().any(|c| {
+                c.downcast_ref::<navfield::Error>().is_some_and(|e| !e.is_input())
+                    || c.downcast_ref::<navfield::engine::Error>().is_some_and(|e| !e.is_input())
+            });
             ExitCode::from(if internal { 1 } else { 2 })
         }
     }

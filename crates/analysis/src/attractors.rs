@@ -2,16 +2,16 @@
 //! seed the search, and the naming of a map's spurious attractors by the exact equilibria
 //! they are. The search itself (`equilibria`) takes plain seed points and knows no maps.
 
-use navfield_engine::grid::MAX_RES;
+use navfield_engine::grid::{MAX_RES, check_res};
 use navfield_engine::{Backend, Grid};
 use navfield_math::field::Field;
 use navfield_math::flow::FlowParams;
 use navfield_math::world::World;
 use serde_json::{Value, json};
 
+use crate::Result;
 use crate::basin::BasinMap;
 use crate::equilibria::{EquilibriumSet, SearchOptions, find_equilibria};
-use crate::{Error, Result};
 
 /// A basin-map stall cluster names the stable equilibrium within this many step sizes.
 pub const MATCH_ETAS: f64 = 5.0;
@@ -19,13 +19,7 @@ pub const MATCH_ETAS: f64 = 5.0;
 /// Refuses a seed map's resolution outside `1..=MAX_RES`: the rule `basin_seed_map` applies,
 /// for callers that check before choosing a backend.
 pub fn check_seed_res(res: u32) -> Result<()> {
-    if (1..=MAX_RES).contains(&res) {
-        Ok(())
-    } else {
-        Err(Error::Input(format!(
-            "the seed map's resolution (--basin-res, basin_res) must be 1 to {MAX_RES} pixels a side, found {res}"
-        )))
-    }
+    check_res(res, MAX_RES, "the seed map's resolution (--basin-res, basin_res)")
 }
 
 /// A coarse basin map whose stall clusters seed the search: `res x res` pixels over the

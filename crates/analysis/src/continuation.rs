@@ -213,13 +213,7 @@ fn boundary_fraction(map: &BasinMap) -> f64 {
 /// Refuses a resolution for a continuation's basin maps outside `1..=MAX_RES`: the rule
 /// `continue_in_k` applies, for callers that check before choosing a backend.
 pub fn check_res(res: u32) -> Result<()> {
-    if (1..=MAX_RES).contains(&res) {
-        Ok(())
-    } else {
-        Err(Error::Input(format!(
-            "the basin maps' resolution (--res, res) must be 1 to {MAX_RES} pixels a side, found {res}"
-        )))
-    }
+    navfield_engine::grid::check_res(res, MAX_RES, "the basin maps' resolution (--res, res)")
 }
 
 /// Follows the equilibria of `field` (its k ignored) over `ks` (increasing). With `basin`,

@@ -8,6 +8,16 @@ use crate::error::{Error, Result};
 /// The most pixels per side of any grid: of a picture, a basin map, a seed map.
 pub const MAX_RES: u32 = 8192;
 
+/// Refuses `res` pixels a side outside `1..=max` for the grids `what` names (with the flag
+/// and keyword that set it, as the caller spells them).
+pub fn check_res(res: u32, max: u32, what: &str) -> Result<()> {
+    if (1..=max).contains(&res) {
+        Ok(())
+    } else {
+        Err(Error::Input(format!("{what} must be 1 to {max} pixels a side, found {res}")))
+    }
+}
+
 /// `width x height` pixel centres on the plane through `origin` spanned by coordinate axes
 /// `axes.0` (columns, left to right) and `axes.1` (rows, top to bottom: row 0 is the largest
 /// value).
