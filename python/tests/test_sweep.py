@@ -181,6 +181,17 @@ def test_merge_refuses_parts_of_different_backends(tmp_path, shards, shard_files
     assert message == f"part 1: not from the same sweep as part 0 (backend '{gpu}' against 'cpu')"
 
 
+def test_merge_refuses_a_shard_run_on_the_gpu_among_cpu_shards(shards):
+    try:
+        on_gpu = navfield.sweep(backend="gpu", shard=(1, 3), **PLAN)
+    except navfield.GpuError as e:
+        pytest.skip(f"no GPU: {e}")
+    backend = on_gpu.manifest["backend"]
+    assert backend != "cpu"
+    message = merge_error([shards[0], on_gpu, shards[2]])
+    assert message == f"part 1: not from the same sweep as part 0 (backend '{backend}' against 'cpu')"
+
+
 def test_merge_refuses_what_is_not_a_sweeps_trials(shards):
     summary = with_manifest(shards[1], output="sweep summary")
     assert merge_error([shards[0], summary, shards[2]]) == (
