@@ -7,8 +7,8 @@ steps count steps of the discrete flow x <- x + eta g / (|g| + eps); shares are 
 The flow keywords every flow-running function takes, with their defaults (each the command
 line's flag of the same name; None is the world's ``[run]`` value, else the default shown):
 
-- ``field``: "navigation" or "corrected". Default: the world's ``[run]`` field, else
-  "corrected" (the command line asks for ``--field`` then).
+- ``field``: "navigation" or "corrected". Default: the world's ``[run]`` field; without
+  one, ``ValueError`` ("no field: pass --field navigation|corrected"), as on the command line.
 - ``k``: the navigation function's exponent (> 0). Default: the world's ``[run]`` k; without
   one, ``ValueError`` ("no k: pass --k K").
 - ``outer_barrier``: include the workspace's outer barrier. Default: ``[run]``, else on for
@@ -191,7 +191,7 @@ def basin(
     - ``world``: the :class:`World`. No default.
     - ``field``, ``k``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``,
       ``stall``: the flow keywords (module docstring): default the world's ``[run]``, else
-      the corrected field, no default k, eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall
+      no default field or k (``ValueError``), eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall
       detection on.
     - ``res``: N or (W, H) pixels, 1 to 8192 a side. Default None: 256 x 256.
     - ``box``: (umin, umax, vmin, vmax) in world units. Default None: the workspace's
@@ -230,7 +230,7 @@ def simulate(
     - ``world``: the :class:`World`. No default.
     - ``starts``: an (N, dim) array of start positions, world units. No default.
     - the flow keywords, ``backend`` and ``precision``: as for :func:`basin` (module
-      docstring): default the world's ``[run]``, else the corrected field, no default k,
+      docstring): default the world's ``[run]``, else no default field or k (``ValueError``),
       eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall detection on.
     - ``trajectories``: also return each agent's path. Default False.
     - ``every``: with ``trajectories``, keep every ``every``-th step (>= 1; the start and the
@@ -257,7 +257,7 @@ def eval(
     - ``world``: the :class:`World`. No default.
     - ``points``: an (N, dim) array of positions, world units. No default.
     - ``field``, ``k``, ``outer_barrier``: the flow keywords (module docstring): default the
-      world's ``[run]``, else the corrected field, no default k.
+      world's ``[run]``, else no default field or k (``ValueError``).
     - ``jacobian``: also the ``jg_*`` and ``jh_*`` columns (``--jacobian``). Default False.
 
     ``navfield.eval`` wraps the result in an ``Evaluation``."""
@@ -285,8 +285,8 @@ def equilibria(
     ``basin_res``, ``basin_clusters``.
 
     - ``world``: the :class:`World`. No default.
-    - the flow keywords (module docstring): default the world's ``[run]``, else the corrected
-      field, no default k, eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall on; the flow
+    - the flow keywords (module docstring): default the world's ``[run]``, else no default
+      field or k (``ValueError``), eta 0.01, eps 1e-4, 50 000 steps, tol = eta, stall on; the flow
       ones apply to the seed basin map.
     - ``grid``: seed points per side. Default None: 48 in 2-D, 16 in 3-D.
     - ``basin_res``: the resolution (pixels a side) of the basin map whose stall clusters are
@@ -319,7 +319,7 @@ def continuation(
     - ``ks``: the values of k, increasing: a sequence, or the range "A..B:STEP" (e.g.
       "1..100:1"). No default.
     - ``field``, ``outer_barrier``: as for :func:`basin`: default the world's ``[run]``, else
-      the corrected field, with the outer barrier on for the navigation field only.
+      no default field (``ValueError``), with the outer barrier on for the navigation field only.
     - ``res``: a basin map of res x res pixels at each k, for the basin fractions. Default
       None: no maps.
     - ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``, ``backend``, ``precision``: for

@@ -22,8 +22,8 @@ use crate::world::World;
 /// - ``starts``: an (N, dim) array of start positions, world units. No default.
 /// - ``field``, ``k``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``:
 ///   the field and flow (the flags of the same name); each None is the world's ``[run]``
-///   value, else the default: the corrected field (the command line asks for ``--field``
-///   then), no default k (``ValueError``), the outer barrier on for the navigation field
+///   value, else the default: no field (``ValueError``, as the command line
+///   asks for ``--field``), no default k (``ValueError``), the outer barrier on for the navigation field
 ///   only, eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta (world units), stall detection on
 ///   (off when either ``stall`` or ``[run]`` turns it off).
 /// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
@@ -114,8 +114,8 @@ pub fn simulate<'py>(
 /// - ``world``: the ``World``. No default.
 /// - ``points``: an (N, dim) array of positions, world units. No default.
 /// - ``field``, ``k``, ``outer_barrier``: each None is the world's ``[run]`` value, else the
-///   corrected field (the command line asks for ``--field`` then), no default k
-///   (``ValueError``), the outer barrier on for the navigation field only.
+///   no default field or k (``ValueError``, as the command line asks for ``--field`` and
+///   ``--k``), the outer barrier on for the navigation field only.
 /// - ``jacobian``: also the Jacobians' columns (``--jacobian``). Default False.
 ///
 /// Returns ``(columns, values)``: the column names (``free``, ``g_x``, ..., ``log_phi``, with
@@ -154,8 +154,8 @@ pub fn eval<'py>(
 /// - ``world``: the ``World``. No default.
 /// - ``field``, ``k``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``:
 ///   the field and flow (the flags of the same name); each None is the world's ``[run]``
-///   value, else the default: the corrected field (the command line asks for ``--field``
-///   then), no default k (``ValueError``), the outer barrier on for the navigation field
+///   value, else the default: no field (``ValueError``, as the command line
+///   asks for ``--field``), no default k (``ValueError``), the outer barrier on for the navigation field
 ///   only, eta = 0.01, eps = 1e-4, 50 000 steps, tol = eta (world units), stall detection on
 ///   (off when either ``stall`` or ``[run]`` turns it off).
 /// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".
@@ -226,8 +226,8 @@ pub fn equilibria<'py>(
 ///   None: no maps.
 /// - ``field``, ``outer_barrier``, ``eta``, ``eps``, ``max_steps``, ``tol``, ``stall``:
 ///   the field and flow (the flags of the same name); each None is the world's ``[run]``
-///   value, else the default: the corrected field (the command line asks for ``--field``
-///   then), the outer barrier on for the navigation field only, eta = 0.01, eps = 1e-4,
+///   value, else the default: no field (``ValueError``, as the command line
+///   asks for ``--field``), the outer barrier on for the navigation field only, eta = 0.01, eps = 1e-4,
 ///   50 000 steps, tol = eta (world units), stall detection on
 ///   (off when either ``stall`` or ``[run]`` turns it off).
 /// - ``backend``: "auto", "cpu" or "gpu". Default None: ``NAVFIELD_BACKEND``, else "auto".

@@ -172,7 +172,7 @@ fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
 /// - ``world``: the ``World``. No default.
 /// - ``field`` ("navigation" or "corrected"), ``k``, ``outer_barrier``, ``eta``, ``eps``,
 ///   ``max_steps``, ``tol``, ``stall``: each None is the world's ``[run]`` value, else the
-///   default: the corrected field (the command line asks for ``--field`` then), no default k
+///   default: no field (``ValueError``, as the command line asks for ``--field``), no default k
 ///   (``ValueError``), the outer barrier on for the navigation field only, eta = 0.01, eps =
 ///   1e-4, 50 000 steps, tol = eta (world units), stall detection on (off when either
 ///   ``stall`` or ``[run]`` turns it off).

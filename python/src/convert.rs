@@ -128,16 +128,11 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    /// The field and flow for `world`. Without a field here or in the world's `[run]`
-    /// table, the corrected field.
+    /// The field and flow for `world`: the keywords over the world's `[run]` table, by the
+    /// rule the command line uses (`RunSpec::resolve`), refusals included.
     pub fn resolve(&self, world: &World) -> PyResult<(Field, FlowParams)> {
-        let run = world.run_defaults();
-        let field = match &self.field {
-            Some(f) => Some(parse_field(f)?),
-            None => Some(run.field.unwrap_or(FieldKind::Corrected)),
-        };
         let given = RunSpec {
-            field,
+            field: self.field.as_deref().map(parse_field).transpose()?,
             outer_barrier: self.outer_barrier,
             k: self.k,
             eta: self.eta,
@@ -147,16 +142,13 @@ impl RunArgs {
             stall: self.stall,
             start: None,
         };
-        run.resolve(&given).map_err(py_err)
+        world.run_defaults().resolve(&given).map_err(py_err)
     }
 }
 
+/// A field's name, as `FieldKind` parses it for the command line.
 pub fn parse_field(s: &str) -> PyResult<FieldKind> {
-    match s {
-        "navigation" => Ok(FieldKind::Navigation),
-        "corrected" => Ok(FieldKind::Corrected),
-        _ => Err(value_error(format!("unknown field '{s}' (expected navigation or corrected)"))),
-    }
+    s.parse().map_err(value_error)
 }
 
 /// `backend=`: "auto", "cpu" or "gpu"; `None` is `NAVFIELD_BACKEND`, else auto. With

@@ -206,3 +206,17 @@ def test_ctrl_c_interrupts_basin(eight):
     _with_long_switch_interval(body)
     # Stopped between chunks: the grid's one block never finished.
     assert progress == []
+
+
+def test_no_field_is_refused_as_on_the_command_line(tmp_path):
+    # flat.toml has no [run] field: the bindings take no default of their own.
+    flat = navfield.World.from_toml(WORLDS / "flat.toml")
+    expected = cli_error("basin", WORLDS / "flat.toml", "--k", "5", "--out", tmp_path / "x.png")
+    for call in (
+        lambda: navfield.basin(flat, k=5, res=8, backend="cpu"),
+        lambda: navfield.simulate(flat, [[0.0, -3.0]], k=5),
+        lambda: navfield.equilibria(flat, k=5, basin_res=0),
+    ):
+        with pytest.raises(ValueError) as e:
+            call()
+        assert str(e.value) == expected

@@ -44,9 +44,9 @@ def test_simulate_without_paths_gives_the_same_results(flat):
 
 def test_simulate_refuses_bad_starts_and_parameters(flat):
     with pytest.raises(ValueError, match=r"\(N, 2\)"):
-        navfield.simulate(flat, [1.0, 2.0], k=4)
+        navfield.simulate(flat, [1.0, 2.0], field="navigation", k=4)
     with pytest.raises(ValueError, match=r"\(N, 2\)"):
-        navfield.simulate(flat, [[1.0, 2.0, 3.0]], k=4)
+        navfield.simulate(flat, [[1.0, 2.0, 3.0]], field="navigation", k=4)
     with pytest.raises(ValueError) as e:
         navfield.simulate(flat, STARTS, field="navigation", k=4, eps=-1.0)
     assert str(e.value) == cli_error("simulate", WORLDS / "flat.toml", "--field", "navigation", "--k", 4,
