@@ -2,7 +2,10 @@
 
 use navfield::sweep::manifest::SweepManifest;
 use navfield::sweep::merge::{Part, merge_shards};
-use navfield::sweep::plan::{SweepField, SweepPlan, obstacle_counts, parse_shard, parse_values};
+use navfield::sweep::plan::{
+    DEFAULT_ETA, DEFAULT_FIELDS, DEFAULT_K, DEFAULT_M, SweepField, SweepPlan, obstacle_counts, parse_fields,
+    parse_shard, parse_values,
+};
 use navfield::sweep::summary::{Cell, cells};
 use navfield::sweep::trials::{TrialRow, run_units};
 use navfield::{FlowParams, Outcome};
@@ -46,14 +49,9 @@ fn fields(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<SweepField>> {
                 )
             })?,
         },
-        _ => vec!["navigation".into(), "corrected".into(), "corrected+outer".into()],
+        _ => DEFAULT_FIELDS.split(',').map(str::to_string).collect(),
     };
-    let mut fields: Vec<SweepField> =
-        names.iter().map(|f| SweepField::parse(f)).collect::<Result<_, _>>().map_err(py_err)?;
-    // The plan's canonical order, as the command line sorts them.
-    fields.sort();
-    fields.dedup();
-    Ok(fields)
+    parse_fields(names.iter().map(String::as_str)).map_err(py_err)
 }
 
 /// `shard=`: (i, n) or "i/n".
@@ -192,11 +190,11 @@ pub fn sweep<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let plan = SweepPlan {
         seed,
-        ms: obstacle_counts(&values(m, "m", "2..7")?).map_err(py_err)?,
+        ms: obstacle_counts(&values(m, "m", DEFAULT_M)?).map_err(py_err)?,
         trials,
         fields: self::fields(fields)?,
-        ks: values(k, "k", "20,40,60")?,
-        etas: values(eta, "eta", "0.01")?,
+        ks: values(k, "k", DEFAULT_K)?,
+        etas: values(eta, "eta", DEFAULT_ETA)?,
         flow: FlowParams { eps, max_steps, stall, ..FlowParams::default() },
         tol,
         critical_k: false,

@@ -15,7 +15,10 @@ use navfield::sweep::files::{write_summary, write_trials};
 use navfield::sweep::journal::{Journal, RunUnits, resumable_rows, run_sweep};
 use navfield::sweep::manifest::{SweepManifest, journal_path, manifest_path};
 use navfield::sweep::merge::{merge_parts, part_manifests};
-use navfield::sweep::plan::{SweepField, SweepPlan, obstacle_counts, parse_shard, parse_values};
+use navfield::sweep::plan::{
+    DEFAULT_CRITICAL_K, DEFAULT_ETA, DEFAULT_FIELDS, DEFAULT_K, DEFAULT_M, SweepField, SweepPlan,
+    obstacle_counts, parse_fields, parse_shard, parse_values,
+};
 use navfield::sweep::plot::{Against, YRange, plot_success};
 use navfield::sweep::summary::{Cell, cells, smallest_k, summary_csv};
 use navfield::sweep::trials::{Row, TrialRow, run_units};
@@ -58,7 +61,7 @@ world at the first k; a share that those leave undecided is empty). Shards, --re
 merge work as for the flow sweep.")]
 pub struct SweepArgs {
     /// Obstacle counts
-    #[arg(long, default_value = "2..7")]
+    #[arg(long, default_value = DEFAULT_M)]
     pub m: String,
     /// Values of k [default: 20,40,60; with --critical-k, the scanned values 1..100:1]
     #[arg(long)]
@@ -67,12 +70,12 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 100)]
     pub trials: u32,
     /// Fields: navigation, corrected, corrected+outer (the corrected field with the outer barrier, our extension)
-    #[arg(long, default_value = "navigation,corrected,corrected+outer")]
+    #[arg(long, default_value = DEFAULT_FIELDS)]
     pub fields: String,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Step sizes (a list or range, like --k)
-    #[arg(long, default_value = "0.01")]
+    #[arg(long, default_value = DEFAULT_ETA)]
     pub eta: String,
     #[arg(long, default_value_t = navfield::consts::DEFAULT_EPS)]
     pub eps: f64,
@@ -105,7 +108,6 @@ pub struct SweepArgs {
 
 /// The values of k a critical-k sweep scans by default: the paper's range, at a step that
 /// keeps 1000 worlds per m affordable on a cluster.
-const CRITICAL_KS: &str = "1..100:1";
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum AgainstArg {
@@ -276,11 +278,8 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
 
 pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let ms = obstacle_counts(&parse_values("m", &args.m)?)?;
-    let mut fields: Vec<SweepField> =
-        args.fields.split(',').map(|f| SweepField::parse(f.trim())).collect::<Result<_, _>>()?;
-    fields.sort();
-    fields.dedup();
-    let k = args.k.as_deref().unwrap_or(if args.critical_k { CRITICAL_KS } else { "20,40,60" });
+    let fields = parse_fields(args.fields.split(','))?;
+    let k = args.k.as_deref().unwrap_or(if args.critical_k { DEFAULT_CRITICAL_K } else { DEFAULT_K });
     let plan = SweepPlan {
         seed: args.seed,
         ms,

@@ -54,6 +54,27 @@ impl SweepField {
     }
 }
 
+/// A sweep's defaults, for every front end: the paper's obstacle counts, its values of k
+/// (a flow sweep's), the scanned k of a critical-k sweep, its step size, every field.
+pub const DEFAULT_M: &str = "2..7";
+/// The paper's values of k (a flow sweep).
+pub const DEFAULT_K: &str = "20,40,60";
+/// The scanned values of a critical-k sweep.
+pub const DEFAULT_CRITICAL_K: &str = "1..100:1";
+/// The paper's step size.
+pub const DEFAULT_ETA: &str = "0.01";
+/// Every field.
+pub const DEFAULT_FIELDS: &str = "navigation,corrected,corrected+outer";
+
+/// A sweep's fields from their names, in the plan's canonical order without repeats.
+pub fn parse_fields<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Vec<SweepField>> {
+    let mut fields: Vec<SweepField> =
+        names.into_iter().map(|f| SweepField::parse(f.trim())).collect::<Result<_>>()?;
+    fields.sort();
+    fields.dedup();
+    Ok(fields)
+}
+
 /// Parses `a,b,c`, `lo..hi` (integers, inclusive) or `lo..hi:step` (inclusive), sorted and
 /// without repeats.
 pub fn parse_values(what: &str, s: &str) -> Result<Vec<f64>> {
