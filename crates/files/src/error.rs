@@ -51,14 +51,6 @@ impl Error {
             Error::World { .. } | Error::Io { .. } => true,
         }
     }
-
-    /// The engine's error this is, if it is one (an interrupt, say).
-    pub fn as_run(&self) -> Option<&navfield_engine::Error> {
-        match self {
-            Error::Run(e) => Some(e),
-            _ => None,
-        }
-    }
 }
 
 impl From<InputError> for Error {
