@@ -126,3 +126,96 @@ fn the_binary_refuses_endless_and_binary_inputs_in_one_line() {
         assert!(err.starts_with("error: ") && err.contains(mention), "{args:?}: {err}");
     }
 }
+
+/// Issue 25: the one parser of value lists and ranges, which sweep's and continue's flags use.
+mod ranges {
+    use navfield::continuation::parse_k_range;
+    use navfield::numbers::{MAX_VALUES, parse_values};
+    use navfield::sweep::plan;
+
+    #[test]
+    fn range_values_are_the_decimals_as_typed() {
+        // Each value the f64 nearest its decimal, not lo + i * step rounded at every operation.
+        assert_eq!(parse_values("0.1..0.3:0.1").unwrap(), vec![0.1, 0.2, 0.3]);
+        assert_eq!(parse_values("0.7..1:0.1").unwrap(), vec![0.7, 0.8, 0.9, 1.0]);
+        let v = parse_values("0..1:0.01").unwrap();
+        assert_eq!(v.len(), 101);
+        for (i, x) in v.iter().enumerate() {
+            assert_eq!(*x, format!("{i}e-2").parse::<f64>().unwrap(), "{i}");
+        }
+        assert_eq!(parse_values("1e-3..3e-3:1e-3").unwrap(), vec![0.001, 0.002, 0.003]);
+        assert_eq!(parse_values("-0.3..0.3:0.3").unwrap(), vec![-0.3, 0.0, 0.3]);
+        assert_eq!(parse_values("2..2:5").unwrap(), vec![2.0]);
+        assert_eq!(plan::parse_values("k", "0.1..0.3:0.1").unwrap(), vec![0.1, 0.2, 0.3]);
+        assert_eq!(parse_k_range("1.1..1.3:0.1").unwrap(), vec![1.1, 1.2, 1.3]);
+    }
+
+    #[test]
+    fn a_step_that_misses_the_end_is_refused_naming_step_and_span() {
+        for (s, step, span) in [("1..2:5", "5", "1"), ("1..2:0.3", "0.3", "1"), ("0.5..3", "1", "2.5")] {
+            let e = parse_values(s).unwrap_err();
+            assert!(
+                e.contains(&format!("a step of {step} ")) && e.contains(&format!("span is {span})")),
+                "{e}"
+            );
+        }
+        let e = parse_k_range("1..2:5").unwrap_err();
+        assert!(e.contains("does not land on 2 from 1"), "{e}");
+        let e = plan::parse_values("k", "10,1..2:5").unwrap_err().to_string();
+        assert!(e.contains("--k '10,1..2:5': in 1..2:5: a step of 5"), "{e}");
+    }
+
+    #[test]
+    fn a_step_too_small_is_refused_naming_the_limit() {
+        for s in ["1..2:1e-100", "1..2:1e-320", "0..1e300:1", "1..100001:1"] {
+            let e = parse_values(s).unwrap_err();
+            assert!(e.contains(&format!("at most {MAX_VALUES}")), "{s}: {e}");
+            let e = parse_k_range(&s.replacen("0..", "1..", 1)).unwrap_err();
+            assert!(e.contains(&format!("at most {MAX_VALUES}")), "{s}: {e}");
+        }
+        assert_eq!(parse_values("0..99999:1").unwrap().len(), MAX_VALUES);
+        // A step below the spacing of f64 there: the values would repeat.
+        let e = parse_values("1e17..1.0000000000000001e17:1").unwrap_err();
+        assert!(e.contains("spacing of f64"), "{e}");
+    }
+}
+
+/// Issue 25: numbers for people, in the shortest form that reads back, with an exponent at
+/// the extremes; user text with its control characters escaped.
+mod display {
+    use navfield::numbers::{fmt, fmt_sig};
+    use navfield::text::printable;
+
+    #[test]
+    fn numbers_print_short_and_read_back() {
+        for (x, s) in [
+            (1e300, "1e300"),
+            (-2.5e-300, "-2.5e-300"),
+            (1e16, "1e16"),
+            (9999999999999998.0, "9999999999999998"),
+            (1e-4, "0.0001"),
+            (9e-5, "9e-5"),
+            (0.30000000000000004, "0.30000000000000004"),
+            (0.3, "0.3"),
+            (20.0, "20"),
+            (0.0, "0"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(fmt(x), s);
+            assert_eq!(s.parse::<f64>().unwrap(), x);
+        }
+        for x in [f64::MAX, f64::MIN_POSITIVE, 5e-324, std::f64::consts::PI * 1e200] {
+            assert_eq!(fmt(x).parse::<f64>().unwrap(), x);
+            assert!(fmt(x).len() < 26, "{}", fmt(x));
+        }
+        assert_eq!(fmt_sig(12.3456789, 6), "12.3457");
+        assert_eq!(fmt_sig(1.23456789e300, 4), "1.235e300");
+    }
+
+    #[test]
+    fn control_characters_are_escaped_visibly() {
+        assert_eq!(printable("eight"), "eight");
+        assert_eq!(printable("a\x1b[31mred\x07\n\t\u{9b}b\\"), "a\\x1b[31mred\\x07\\n\\t\\u{9b}b\\");
+        assert_eq!(printable("Poincaré–Hopf"), "Poincaré–Hopf");
+    }
+}

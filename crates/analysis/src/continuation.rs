@@ -25,7 +25,7 @@ use navfield_math::world::World;
 /// Births, deaths and the critical k are located to this relative width in k.
 pub const K_RTOL: f64 = 1e-3;
 /// The most values of k one continuation scans.
-pub const MAX_K_VALUES: usize = 100_000;
+pub const MAX_K_VALUES: usize = navfield_math::numbers::MAX_VALUES;
 /// The most pixels a side of a continuation's basin maps (one per k).
 pub const MAX_RES: u32 = 4096;
 /// A continuation substep may move the zero at most this fraction of the workspace radius.
@@ -254,21 +254,20 @@ fn basin_keys(map: &BasinMap, zeros: &[(usize, Vec<f64>)], target: usize, same: 
         .collect()
 }
 
-/// Parses `A..B:S` (k from A to B in steps of S, B included when the steps land on it).
+/// Parses `A..B:S`: k from A to B in steps of S, the steps landing on B (the one range
+/// parser, `navfield_math::numbers::parse_values`, with its limit on the count).
 pub fn parse_k_range(s: &str) -> std::result::Result<Vec<f64>, String> {
     let bad =
         || format!("'{s}' is not a k range: expected A..B:STEP with 0 < A < B and STEP > 0, e.g. 1..100:1");
-    let (range, step) = s.split_once(':').ok_or_else(bad)?;
+    let (range, _) = s.split_once(':').ok_or_else(bad)?;
     let (a, b) = range.split_once("..").ok_or_else(bad)?;
-    let [a, b, step]: [f64; 3] = [a, b, step].map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN));
-    if !(a.is_finite() && b.is_finite() && step.is_finite() && a > 0.0 && b > a && step > 0.0) {
+    let [a, b] = [a, b].map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN));
+    if s.contains(',') || !(a > 0.0 && b > a) {
         return Err(bad());
     }
-    let n = ((b - a) / step * (1.0 + 1e-12)).floor() as usize + 1;
-    if n > MAX_K_VALUES {
-        return Err(format!("'{s}' has {n} values of k; at most {MAX_K_VALUES}"));
-    }
-    Ok((0..n).map(|i| a + i as f64 * step).collect())
+    navfield_math::numbers::parse_values(s).map_err(|e| {
+        if e == navfield_math::numbers::FORM { bad() } else { e }
+    })
 }
 
 fn spurious_stable_exists(world: &World, field: &Field, options: &SearchOptions) -> Result<bool> {

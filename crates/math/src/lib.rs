@@ -17,6 +17,8 @@ pub mod field;
 pub mod flow;
 pub mod geometry;
 pub mod jacobian;
+pub mod numbers;
+pub mod text;
 pub mod world;
 
 pub use error::InputError;

@@ -6,6 +6,7 @@ use std::cmp::Ordering;
 use crate::{Error, Result};
 use navfield_math::field::{Field, FieldKind};
 use navfield_math::flow::FlowParams;
+use navfield_math::numbers::fmt;
 
 /// A field as a sweep names it: the paper's two, and the corrected field with the outer
 /// barrier (our extension, docs/guide/src/math.md).
@@ -75,40 +76,11 @@ pub fn parse_fields<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Vec<
     Ok(fields)
 }
 
-/// Parses `a,b,c`, `lo..hi` (integers, inclusive) or `lo..hi:step` (inclusive), sorted and
-/// without repeats.
+/// Parses `a,b,c`, `lo..hi` (step 1) or `lo..hi:step` (inclusive, the step landing on hi),
+/// sorted and without repeats: the one parser of value ranges
+/// (`navfield_math::numbers::parse_values`), for the flag `--{what}`.
 pub fn parse_values(what: &str, s: &str) -> Result<Vec<f64>> {
-    let bad =
-        || Error::Input(format!("--{what} '{s}': expected a list a,b,c or a range lo..hi or lo..hi:step"));
-    let mut out = Vec::new();
-    for part in s.split(',') {
-        let part = part.trim();
-        if let Some((lo, rest)) = part.split_once("..") {
-            let (hi, step) = match rest.split_once(':') {
-                Some((hi, step)) => (hi, step.trim().parse::<f64>().map_err(|_| bad())?),
-                None => (rest, 1.0),
-            };
-            let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
-            let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
-            if !(lo.is_finite() && hi.is_finite() && step.is_finite() && step > 0.0 && lo <= hi) {
-                return Err(bad());
-            }
-            let n = ((hi - lo) / step + 1e-9).floor() as u64;
-            if n > 100_000 {
-                return Err(Error::Input(format!("--{what} '{s}' has more than 100000 values")));
-            }
-            // Each value from lo by a whole number of steps, so that no error accumulates.
-            out.extend((0..=n).map(|i| lo + i as f64 * step));
-        } else {
-            out.push(part.parse::<f64>().map_err(|_| bad())?);
-        }
-    }
-    if out.iter().any(|v| !v.is_finite()) {
-        return Err(bad());
-    }
-    out.sort_by(f64::total_cmp);
-    out.dedup();
-    Ok(out)
+    navfield_math::numbers::parse_values(s).map_err(|e| Error::Input(format!("--{what} '{s}': {e}")))
 }
 
 /// The sweep: every field x k x eta for every trial of every m.
@@ -168,7 +140,7 @@ impl SweepPlan {
             return Err(Error::Input("--trials must be at least 1".into()));
         }
         if let Some(k) = self.ks.iter().find(|k| k.is_nan() || **k <= 0.0) {
-            return Err(Error::Input(format!("--k values must be positive, found {k}")));
+            return Err(Error::Input(format!("--k values must be positive, found {}", fmt(*k))));
         }
         for &eta in &self.etas {
             if let Some(p) = self.flow_for(eta).problem() {
@@ -268,7 +240,7 @@ pub fn obstacle_counts(values: &[f64]) -> Result<Vec<u32>> {
             if v >= 0.0 && v.fract() == 0.0 && v <= 1000.0 {
                 Ok(v as u32)
             } else {
-                Err(Error::Input(format!("--m values are whole numbers from 0 to 1000, found {v}")))
+                Err(Error::Input(format!("--m values are whole numbers from 0 to 1000, found {}", fmt(v))))
             }
         })
         .collect()
