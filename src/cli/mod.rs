@@ -62,9 +62,11 @@ fn parse() -> anyhow::Result<Result<Cli, ExitCode>> {
                 e.print()?;
                 Ok(Err(ExitCode::SUCCESS))
             }
+            // Bare `navfield` asks what the program does, which is no mistake: the help goes
+            // to stdout (where `navfield | less` finds it) with status 0, as for --help.
             ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-                e.print()?;
-                Ok(Err(ExitCode::from(2)))
+                print!("{}", e.render());
+                Ok(Err(ExitCode::SUCCESS))
             }
             _ => Err(navfield::Error::input(one_line(&e.render().to_string())).into()),
         },

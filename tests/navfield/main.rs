@@ -23,6 +23,7 @@ mod gpu;
 mod gpu_f64;
 mod inputs;
 mod lanes;
+mod manifests;
 mod pictures;
 mod refine;
 mod robustness;

@@ -11,6 +11,7 @@
 pub mod error;
 pub mod input;
 pub mod maps;
+pub mod npy;
 pub mod output;
 pub mod provenance;
 pub mod render;

@@ -7,6 +7,8 @@
 //!   error (a full disk) leaves none of them;
 //! * an output that is not a regular file (`/dev/null`, a FIFO, a terminal) is written into,
 //!   never replaced;
+//! * an output that is a symbolic link, live or dangling, is written where the link leads;
+//!   the link stays;
 //! * the temporary files are listed in one registry, so an interrupted run can remove them
 //!   ([`remove_temporaries`], called by the binary on SIGINT, SIGTERM and SIGHUP).
 
@@ -95,6 +97,26 @@ fn folder(path: &Path) -> &Path {
     }
 }
 
+/// Most links followed before a path counts as a loop (Linux's own limit).
+const MAX_LINKS: usize = 40;
+
+/// The file a path names once its symbolic links are followed, whether or not that file
+/// exists: an output through a link is written where the link leads, live or dangling
+/// alike (as the shell's `>` does), and the link stays. A loop is refused.
+fn through_links(path: &Path) -> Result<PathBuf> {
+    let mut at = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        match std::fs::symlink_metadata(&at) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let to = std::fs::read_link(&at).map_err(|e| Error::io(path, e))?;
+                at = if to.is_absolute() { to } else { folder(&at).join(to) };
+            }
+            _ => return Ok(at),
+        }
+    }
+    Err(Error::io(path, "too many levels of symbolic links"))
+}
+
 /// Where a path leads: its canonical form (links resolved; for a file that does not exist yet,
 /// its folder's canonical form and its name) and, for an existing file, the device and inode,
 /// so that hard links are recognized too.
@@ -106,9 +128,12 @@ struct Place {
 
 impl Place {
     fn of(path: &Path) -> Place {
-        let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| {
-            let dir = std::fs::canonicalize(folder(path)).unwrap_or_else(|_| folder(path).to_path_buf());
-            match path.file_name() {
+        // A loop of links leads nowhere; `check_writable` refuses it as an output.
+        let target = through_links(path).unwrap_or_else(|_| path.to_path_buf());
+        let canonical = std::fs::canonicalize(&target).unwrap_or_else(|_| {
+            let dir =
+                std::fs::canonicalize(folder(&target)).unwrap_or_else(|_| folder(&target).to_path_buf());
+            match target.file_name() {
                 Some(name) => dir.join(name),
                 None => path.to_path_buf(),
             }
@@ -152,7 +177,8 @@ pub fn check_writable(path: &Path) -> Result<()> {
         // opened once, at commit, before any file is renamed into place.
         return Ok(());
     }
-    let dir = folder(path);
+    let target = through_links(path)?;
+    let dir = folder(&target);
     if !dir.is_dir() {
         return Err(Error::io(path, "the folder does not exist"));
     }
@@ -271,13 +297,9 @@ impl OutputSet {
         }
         let special = is_special(path);
         // Through a symbolic link, the file it names is replaced, not the link (so that
-        // `--out /dev/stdout > file` writes the file and leaves /dev/stdout alone).
-        let to = match std::fs::symlink_metadata(path) {
-            Ok(m) if m.file_type().is_symlink() && !special => {
-                std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
-            }
-            _ => path.to_path_buf(),
-        };
+        // `--out /dev/stdout > file` writes the file and leaves /dev/stdout alone), whether
+        // that file exists yet or not.
+        let to = if special { path.to_path_buf() } else { through_links(path)? };
         let dir = if special { std::env::temp_dir() } else { folder(&to).to_path_buf() };
         let (tmp, mut file) = Temporary::create(&dir)
             .map_err(|e| Error::io(path, format!("cannot create a file here: {e}")))?;

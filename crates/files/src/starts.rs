@@ -53,33 +53,27 @@ pub fn read_points(path: &Path, dim: usize) -> Result<Vec<Vec<f64>>> {
     }
 }
 
-/// Parses an N x `dim` f64 `.npy` array into points; `source` names it in errors.
+/// Parses an N x `dim` f64 `.npy` array (C or Fortran order) into points; `source` names it
+/// in errors.
 pub fn parse_npy_points(bytes: &[u8], source: &str, dim: usize) -> Result<Vec<Vec<f64>>> {
     let bad = |msg: String| Error::input(format!("{source}: {msg}"));
-    let npy = npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not a .npy file: {e}")))?;
+    let npy = crate::npy::open(bytes, source)?;
     let shape = npy.shape().to_vec();
-    let order = npy.order();
     if shape.len() != 2 || shape[1] != dim as u64 || shape[0] == 0 {
         return Err(bad(format!(
             "expected an N x {dim} array (N >= 1) for a {dim}-D world, found shape {shape:?}"
         )));
     }
-    let dtype = npy.dtype().descr();
-    let data = npy
-        .data::<f64>()
-        .map_err(|_| bad(format!("expected float64 values, found dtype {dtype}")))?
-        .collect::<std::io::Result<Vec<f64>>>()
-        .map_err(|e| bad(format!("cannot read the values: {e}")))?;
-    let rows = shape[0] as usize;
-    let at = |i: usize, d: usize| match order {
-        npyz::Order::C => data[i * dim + d],
-        npyz::Order::Fortran => data[d * rows + i],
-    };
-    (0..rows)
-        .map(|i| {
-            let p: Vec<f64> = (0..dim).map(|d| at(i, d)).collect();
+    let descr = npy.descr();
+    if !matches!(descr.as_str(), "<f8" | ">f8") {
+        return Err(bad(format!("expected float64 values, found dtype {descr}")));
+    }
+    let data = npy.values::<f64>(Some(bytes.len() as u64))?;
+    data.chunks(dim)
+        .enumerate()
+        .map(|(i, p)| {
             if p.iter().all(|v| v.is_finite()) {
-                Ok(p)
+                Ok(p.to_vec())
             } else {
                 Err(bad(format!("row {i}: not {dim} finite numbers")))
             }

@@ -3,11 +3,11 @@
 //! machine computes, refusing anything but a complete, consistent, unaltered set.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use navfield_analysis::basin::BasinMap;
 use navfield_analysis::stops::StopPoints;
-use navfield_analysis::tiles::{BasinTile, Tile};
+use navfield_analysis::tiles::{BandArrays, BasinTile, Tile, check_band};
 use navfield_engine::Grid;
 use navfield_math::field::{Field, FieldKind};
 use navfield_math::flow::FlowParams;
@@ -106,6 +106,7 @@ struct GridRef {
 
 #[derive(Deserialize)]
 struct ArrayRef {
+    dtype: String,
     shape: Vec<u64>,
     sha256: String,
 }
@@ -139,6 +140,7 @@ struct TileManifest {
     grid: GridRef,
     tile: TileRef,
     wall_seconds: f64,
+    agent_steps: u64,
     arrays: BTreeMap<String, ArrayRef>,
 }
 
@@ -230,38 +232,46 @@ pub struct MergedBasin {
     pub parts: Vec<serde_json::Value>,
 }
 
-/// Reads one of a tile's arrays, refusing a file that is not the one its manifest describes.
-fn read_array<T: npyz::Deserialize>(
-    path: &Path,
-    name: &str,
-    descr: &str,
+/// Reads one of a tile's arrays (`ARRAYS[which]`), refusing a file that is not the one its
+/// manifest describes: every fact the manifest states of it (dtype, shape, SHA-256) must be
+/// the file's (its name may differ: a tile's files may be renamed as a set), and the header's dtype and shape those of the band's rows.
+fn read_array<T: npyz::Deserialize + Copy>(
+    prefix: &str,
+    which: usize,
     m: &TileManifest,
     expected: &[u64],
 ) -> Result<Vec<T>> {
+    let (name, dtype, descr) = ARRAYS[which];
+    let path = &tile_files(prefix)[which];
+    let shown = path.display();
     let a = m.arrays.get(name).ok_or_else(|| {
-        Error::input(format!("{}: the tile's manifest lists no '{name}' array", path.display()))
+        Error::input(format!(
+            "{}: the tile's manifest lists no '{name}' array",
+            tile_files(prefix)[4].display()
+        ))
     })?;
+    let stated = |fact: &str, said: String, is: String| {
+        Error::input(format!("{shown}: the tile's manifest states {fact} {said}, the file's is {is}"))
+    };
+    if a.dtype != dtype {
+        return Err(stated("dtype", a.dtype.clone(), dtype.to_string()));
+    }
+    if a.shape != expected {
+        return Err(stated("shape", format!("{:?}", a.shape), format!("{expected:?} (its rows of the map)")));
+    }
     if !path.exists() {
-        return Err(Error::input(format!("{}: missing (the tile's manifest lists it)", path.display())));
+        return Err(Error::input(format!("{shown}: missing (the tile's manifest lists it)")));
     }
     if file_sha256(path)? != a.sha256 {
         return Err(Error::input(format!(
-            "{}: its SHA-256 does not match the tile's manifest (changed since it was written)",
-            path.display()
+            "{shown}: its SHA-256 does not match the tile's manifest (changed since it was written)"
         )));
     }
-    let bad = |why: String| Error::input(format!("{}: {why}", path.display()));
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let npy = npyz::NpyFile::new(std::io::BufReader::new(file))
-        .map_err(|e| bad(format!("not a .npy file ({e})")))?;
-    let found = npy.dtype().descr();
-    if found.trim_matches('\'') != descr || npy.shape() != expected || a.shape != expected {
-        return Err(bad(format!(
-            "dtype {found} shape {:?}, expected {descr} {expected:?} for its rows of the map",
-            npy.shape()
-        )));
-    }
-    npy.into_vec().map_err(|e| bad(format!("unreadable ({e})")))
+    let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    let npy = crate::npy::open(std::io::BufReader::new(file), &shown.to_string())?;
+    npy.expect(descr, expected, &format!("its rows of the map ({dtype})"))?;
+    npy.values(Some(size))
 }
 
 /// Joins the tiles written under `prefixes` into the whole map, refusing (with the tile and
@@ -340,6 +350,8 @@ pub fn merge_tiles(prefixes: &[String]) -> Result<MergedBasin> {
     for i in owner.into_iter().flatten() {
         let (prefix, m) = (&prefixes[i], &manifests[i]);
         let tile = Tile { index: m.tile.index, count };
+        tile.check(&grid).map_err(|e| Error::input(format!("{prefix}: {e}")))?;
+        // The rows are derived from the tile and the grid; the manifest's must agree.
         let rows = tile.rows(grid.height);
         if m.tile.rows != [rows.start, rows.end] {
             return Err(Error::input(format!(
@@ -348,12 +360,29 @@ pub fn merge_tiles(prefixes: &[String]) -> Result<MergedBasin> {
             )));
         }
         let h = u64::from(rows.end - rows.start);
+        let labels = read_array::<u8>(prefix, 0, m, &[h, w])?;
+        let steps = read_array::<u32>(prefix, 1, m, &[h, w])?;
+        let obstacle = read_array::<u32>(prefix, 2, m, &[h, w])?;
+        let finals = read_array::<f32>(prefix, 3, m, &[h, w, dim])?;
+        let band = BandArrays { labels: &labels, steps: &steps, obstacle: &obstacle, finals: &finals };
+        let refused = |e: String| Error::input(format!("{prefix}: tile {}/{count}, {e}", tile.index));
+        check_band(&world, &grid, rows.clone(), &flow, &band).map_err(refused)?;
+        let total = steps.iter().map(|&s| u64::from(s)).sum::<u64>();
+        if m.agent_steps != total {
+            return Err(refused(format!(
+                "its manifest states {} agent steps, its steps array sums to {total}",
+                m.agent_steps
+            )));
+        }
+        // A time is measured, not derived: only its form can be checked.
+        if !(m.wall_seconds.is_finite() && m.wall_seconds >= 0.0) {
+            return Err(refused(format!("its manifest states wall_seconds {}", m.wall_seconds)));
+        }
+        map.labels.extend(labels);
+        map.steps.extend(steps);
+        map.obstacle.extend(obstacle);
+        map.finals.extend(finals);
         let files = tile_files(prefix);
-        let [(_, _, u8s), (_, _, u32s), _, (_, _, f32s)] = ARRAYS;
-        map.labels.extend(read_array::<u8>(&files[0], "labels", u8s, m, &[h, w])?);
-        map.steps.extend(read_array::<u32>(&files[1], "steps", u32s, m, &[h, w])?);
-        map.obstacle.extend(read_array::<u32>(&files[2], "obstacle", u32s, m, &[h, w])?);
-        map.finals.extend(read_array::<f32>(&files[3], "final", f32s, m, &[h, w, dim])?);
         wall += m.wall_seconds;
         parts.push(serde_json::json!({
             "prefix": prefix,
