@@ -54,3 +54,8 @@ struct AgentState {
 fn mat_vec(m: Sym, v: Vec) -> Vec {
     return Vec(m.xx * v.x + m.xy * v.y, m.xy * v.x + m.yy * v.y);
 }
+
+// The largest component of a vector of non-negative entries (`scaled_norm` in field.wgsl).
+fn largest(v: Vec) -> Real {
+    return max(v.x, v.y);
+}

@@ -54,3 +54,8 @@ struct AgentState {
 fn mat_vec(m: Sym, v: Vec) -> Vec {
     return Vec(dot(m.r0, v), dot(m.r1, v), dot(m.r2, v));
 }
+
+// The largest component of a vector of non-negative entries (`scaled_norm` in field.wgsl).
+fn largest(v: Vec) -> Real {
+    return max(v.x, max(v.y, v.z));
+}

@@ -182,8 +182,35 @@ fn field_h(x: Vec, w: World, job: Job) -> FactoredField {
     return FactoredField(h + coef * rep, inv_p, b0, hit);
 }
 
+// |v| as crates/math/src/field.rs takes it: sqrt(v . v) wherever that sum is a normal Real,
+// else scaled_norm.
+fn norm(v: Vec) -> Real {
+    let ss = dot(v, v);
+    if ss >= NORM_SQ_MIN && ss <= NORM_SQ_MAX {
+        return sqrt(ss);
+    }
+    return scaled_norm(v);
+}
+
+// |v| with v scaled exactly by a power of two chosen from its largest component (the
+// precision's NORM_* constants), so that its squares stay normal.
+fn scaled_norm(v: Vec) -> Real {
+    let m = largest(abs(v));
+    if m == 0.0 {
+        return m;
+    }
+    var scale = Real(NORM_SMALL_SCALE);
+    if m > NORM_BIG {
+        scale = Real(NORM_BIG_SCALE);
+    }
+    let u = v * scale;
+    return sqrt(dot(u, u)) / scale;
+}
+
+// Unlike the Rust twin, no branch for an infinite |h|: WGSL lets an implementation assume
+// that no infinity arises, and the f32 worlds the GPU takes keep h finite in free space.
 fn normalized_step(x: Vec, h: Vec, eps_p: Real, eta: Real) -> Vec {
-    let s = eta / (length(h) + eps_p);
+    let s = eta / (norm(h) + eps_p);
     return x + s * h;
 }
 

@@ -87,7 +87,7 @@ fn field_sample(x: Vec, w: World, job: Job) -> FieldSample {
         return FieldSample(Vec(0.0), 0.0, 0.0, 0u, 0u, 0u);
     }
     let f = field_h(x, w, job);
-    let n = length(f.h);
+    let n = norm(f.h);
     let log_norm = log(n) - (log(f.inv_p.mantissa) + f32(f.inv_p.exponent) * 0.6931471805599453);
     return FieldSample(f.h / n, log_norm, log_phi(x, w, job), 1u, 0u, 0u);
 }

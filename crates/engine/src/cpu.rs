@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use navfield_math::field::{Field, FieldSample, Scene, field_sample};
 use navfield_math::flow::{AgentResult, TracedPath, run_agent_stopping_with, trace_agent_stopping};
+use navfield_math::run_range;
 
 /// How the CPU backend runs the flow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,6 +100,12 @@ fn sample_at(scene: &Scene, field: &Field, x: &[f64; 3]) -> FieldSample {
     }
 }
 
+/// The range rule for `k` (`run_range::k_problem`), which a batch's flows meet in
+/// `Batch::new` and samples of the field meet here.
+fn k_in_range(scene: &Scene, field: &Field) -> Result<()> {
+    run_range::k_problem(scene, field).map_or(Ok(()), |p| Err(Error::Input(p)))
+}
+
 impl Backend for CpuBackend {
     fn identity(&self) -> String {
         // The lanes kernel is bit-identical to the reference flow on every instruction set.
@@ -131,11 +138,13 @@ impl Backend for CpuBackend {
     }
 
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {
+        k_in_range(scene, field)?;
         self.install(|| points.par_iter().map(|x| sample_at(scene, field, x)).collect())
     }
 
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
         grid.check()?;
+        k_in_range(scene, field)?;
         self.install(|| {
             (0..grid.len()).into_par_iter().map(|i| sample_at(scene, field, &grid.pixel_centre(i))).collect()
         })

@@ -26,6 +26,8 @@ pub use select::{BackendChoice, select_backend};
 
 use navfield_math::field::{Field, FieldSample, Scene};
 use navfield_math::flow::{AgentResult, FlowParams, TracedPath};
+use navfield_math::numbers::fmt;
+use navfield_math::run_range;
 
 /// What an agent follows: a field and the flow's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,11 +75,23 @@ impl Batch {
             return Err(Error::Input(problem));
         }
         if let Some(j) = jobs.iter().find(|j| !(j.field.k.is_finite() && j.field.k > 0.0)) {
-            return Err(Error::Input(format!("k must be a positive number, found {}", j.field.k)));
+            return Err(Error::Input(format!("k must be a positive number, found {}", fmt(j.field.k))));
         }
+        // The range rule for each world and job that run together; agents come grouped by
+        // world and job, so each pair is checked about once.
+        let mut last = None;
         for (i, a) in agents.iter().enumerate() {
             if a.scene as usize >= scenes.len() || a.job as usize >= jobs.len() {
                 return Err(Error::Input(format!("agent {i} names a world or job that is not in the batch")));
+            }
+            if last != Some((a.scene, a.job)) {
+                last = Some((a.scene, a.job));
+                let (scene, job) = (&scenes[a.scene as usize], &jobs[a.job as usize]);
+                let problem = run_range::k_problem(scene, &job.field)
+                    .or_else(|| run_range::step_problem(scene, &job.flow));
+                if let Some(problem) = problem {
+                    return Err(Error::Input(problem));
+                }
             }
         }
         let stops = vec![Vec::new(); jobs.len()];

@@ -4,6 +4,7 @@
 //! Kept apart from the GPU backend so that tests can validate them with naga on any machine.
 
 use navfield_math::consts::*;
+use navfield_math::field::pow2;
 
 /// `shaders/f32.wgsl`: `Real = f32`, with its `normalize` and `tolerance`.
 pub const F32: &str = include_str!("../../../shaders/f32.wgsl");
@@ -37,6 +38,14 @@ pub const PAIR_EXP_F32: i32 = 60;
 pub const PAIR_GROUP_F32: u32 = 2;
 /// `EXPONENT_CLAMP` for f32.
 pub const EXPONENT_CLAMP_F32: i32 = 250;
+/// `K_WEIGHT_EXP` for f32 (`run_range::k_problem_in`): the repulsion's weight `f0 / k` stays
+/// below `2^90`, leaving `2^38` of f32's range for the repulsion's terms.
+pub const K_WEIGHT_EXP_F32: i32 = 90;
+/// `NORM_EXP` for f32: `scaled_norm` scales vectors whose largest component lies beyond
+/// `2^±30` ...
+pub const NORM_EXP_F32: i32 = 30;
+/// ... by `2^∓86`, which keeps every square within f32's normal range `2^±126`.
+pub const NORM_SHIFT_F32: i32 = 86;
 
 /// The outcome of an agent that is still moving (GPU state buffers only).
 pub const OUTCOME_LIVE: u32 = u32::MAX;
@@ -73,6 +82,11 @@ pub fn wgsl_prelude(precision: Precision) -> String {
         Precision::F32 => (PAIR_EXP_F32, PAIR_GROUP_F32, EXPONENT_CLAMP_F32),
         Precision::F64 => (PAIR_EXP, PAIR_GROUP as u32, EXPONENT_CLAMP),
     };
+    // The normal range of the module's precision, and scaled_norm's powers of two.
+    let (norm_exp, norm_shift, sq_min, sq_max) = match precision {
+        Precision::F32 => (NORM_EXP_F32, NORM_SHIFT_F32, f32::MIN_POSITIVE as f64, f32::MAX as f64),
+        Precision::F64 => (NORM_EXP, NORM_SHIFT, f64::MIN_POSITIVE, f64::MAX),
+    };
     let u = [
         ("OUTCOME_CONVERGED", OUTCOME_CONVERGED),
         ("OUTCOME_OBSTACLE", OUTCOME_OBSTACLE),
@@ -101,6 +115,13 @@ pub fn wgsl_prelude(precision: Precision) -> String {
     s += &format!("const STALL_RADIUS_ETAS = {STALL_RADIUS_ETAS:?};\n");
     s += &format!("const PAIR_EXP: i32 = {pair_exp}i;\n");
     s += &format!("const EXPONENT_CLAMP: i32 = {exponent_clamp}i;\n");
+    // Abstract floats, written to round-trip: each is a power of two or a bound of the
+    // precision's normal range, held exactly by the type it meets.
+    s += &format!("const NORM_SQ_MIN = {sq_min:e};\n");
+    s += &format!("const NORM_SQ_MAX = {sq_max:e};\n");
+    s += &format!("const NORM_BIG = {:e};\n", pow2(norm_exp));
+    s += &format!("const NORM_BIG_SCALE = {:e};\n", pow2(-norm_shift));
+    s += &format!("const NORM_SMALL_SCALE = {:e};\n", pow2(norm_shift));
     s
 }
 

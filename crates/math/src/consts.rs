@@ -45,6 +45,22 @@ pub const PAIR_GROUP: usize = 4;
 /// change a step, for any `eps` within `2^±900` (f64) or `2^±120` (f32).
 pub const EXPONENT_CLAMP: i32 = 2000;
 
+/// `field::scaled_norm` scales a vector whose largest component lies beyond `2^±NORM_EXP`
+/// (f64) by `2^∓NORM_SHIFT`: its squares, and the sum of three, then stay within f64's normal
+/// range, from the smallest subnormal component to the largest finite one.
+pub const NORM_EXP: i32 = 500;
+/// See `NORM_EXP`.
+pub const NORM_SHIFT: i32 = 600;
+
+/// The range rule for `k` (`run_range::k_problem`): the repulsion's weight `f0 / k` must stay
+/// below `2^K_WEIGHT_EXP` (about 6.7e240) over the workspace, so that `h` has `2^223` of
+/// f64's range left for the repulsion before it overflows.
+pub const K_WEIGHT_EXP: i32 = 800;
+/// The range rule for a step (`run_range::step_problem`): `eta` must be at least this many
+/// spacings of f64 at the workspace's largest coordinate, and `tol` at the target's, so that
+/// a step's largest component is resolved to about 1.5%.
+pub const MIN_STEP_ULPS: f64 = 64.0;
+
 /// A picture's pixel spacing must be at least this many ulps of its box's largest coordinate
 /// magnitude: below it neighbouring pixel centres round to the same f64 or nearly, and the
 /// picture shows rounding, not the field.

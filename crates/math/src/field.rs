@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::consts::{EXPONENT_CLAMP, PAIR_EXP, PAIR_GROUP};
+use crate::consts::{EXPONENT_CLAMP, NORM_EXP, NORM_SHIFT, PAIR_EXP, PAIR_GROUP};
 use crate::world::World;
 
 /// Which field the agent follows.
@@ -171,9 +171,33 @@ fn mat_vec<const N: usize>(m: &[[f64; 3]; 3], v: &[f64; N]) -> [f64; N] {
     })
 }
 
-/// The Euclidean norm `|v|`, as the step's `|h|` takes it (no scaling against overflow).
+/// The Euclidean norm `|v|`, as the step's `|h|` takes it: `sqrt(v . v)` wherever the sum of
+/// squares is a normal f64, else `scaled_norm`. In worlds of ordinary size the first branch is
+/// always taken; the second keeps `|h|` right where its square leaves f64's range (a `Q` of
+/// 1e200, or a tiny `k`, give `|h|` beyond 1e154).
 pub fn norm<const N: usize>(v: &[f64; N]) -> f64 {
-    dot(v, v).sqrt()
+    let ss = dot(v, v);
+    if ss.is_normal() { ss.sqrt() } else { scaled_norm(v) }
+}
+
+/// The largest component of a vector (of absolute values, as `scaled_norm` passes it).
+pub fn largest<const N: usize>(v: &[f64; N]) -> f64 {
+    v.iter().fold(f64::NEG_INFINITY, |m, &c| m.max(c))
+}
+
+/// `|v|` with `v` first scaled by a power of two, exactly, chosen from its largest component
+/// `m`: by `2^-NORM_SHIFT` when `m > 2^NORM_EXP`, by `2^NORM_SHIFT` when `m < 2^-NORM_EXP`.
+/// The squares of the scaled components then neither overflow nor underflow, and where the
+/// plain sum of squares does not either, both give the same bits. 0 for the zero vector;
+/// infinite when a component is.
+pub fn scaled_norm<const N: usize>(v: &[f64; N]) -> f64 {
+    let m = largest(&v.map(f64::abs));
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    let scale = if m > pow2(NORM_EXP) { pow2(-NORM_SHIFT) } else { pow2(NORM_SHIFT) };
+    let scaled: [f64; N] = std::array::from_fn(|d| v[d] * scale);
+    dot(&scaled, &scaled).sqrt() / scale
 }
 
 /// `beta0(x) = R0^2 - |x - c0|^2`, positive inside the workspace.
@@ -353,8 +377,18 @@ pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([
 
 /// The paper's normalized step `x + eta g / (|g| + eps)`, written as
 /// `x + eta h / (|h| + eps / P)`.
+///
+/// Where `|h|` overflows (a component of `h` is infinite: under the range rule for `k`, only
+/// where a term of the repulsion exceeds 2^200, a sliver at an obstacle's surface), the step
+/// takes the limit of `h / |h|`, the direction of the infinite components, not `0 * inf`.
 pub fn normalized_step<const N: usize>(x: &[f64; N], h: &[f64; N], eps_p: f64, eta: f64) -> [f64; N] {
-    let s = eta / (norm(h) + eps_p);
+    let n = norm(h);
+    if n == f64::INFINITY {
+        let u: [f64; N] = std::array::from_fn(|d| if h[d].is_infinite() { h[d].signum() } else { 0.0 });
+        let s = eta / norm(&u);
+        return std::array::from_fn(|d| x[d] + s * u[d]);
+    }
+    let s = eta / (n + eps_p);
     std::array::from_fn(|d| x[d] + s * h[d])
 }
 

@@ -18,6 +18,7 @@ pub mod flow;
 pub mod geometry;
 pub mod jacobian;
 pub mod numbers;
+pub mod run_range;
 pub mod text;
 pub mod world;
 

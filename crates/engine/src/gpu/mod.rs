@@ -26,6 +26,7 @@ use crate::shaders::{NO_OBSTACLE, OUTCOME_LIVE};
 use layout::{AgentRecord, Dim2, Dim3, Real, Records};
 use navfield_math::field::{Field, FieldSample, Scene};
 use navfield_math::flow::{AgentResult, Outcome, TracedPath};
+use navfield_math::run_range;
 
 const MIN_STEPS_PER_DISPATCH: u32 = 1;
 const MAX_STEPS_PER_DISPATCH: u32 = 16_384;
@@ -303,6 +304,18 @@ fn beyond_f32(s: &Scene) -> Option<String> {
         .map(|(what, v, _)| format!("{what} is {v:e}"))
 }
 
+/// Why `field.k` is out of range for `scene` in the GPU's f32 (`run_range::k_problem_in`):
+/// there k itself and the repulsion's weight `f0 / k` must fit f32, far narrower than f64.
+fn f32_k_problem(scene: &Scene, field: &Field) -> Option<String> {
+    const F32: run_range::Arithmetic = run_range::Arithmetic {
+        name: "the GPU's f32",
+        least_normal: f32::MIN_POSITIVE as f64,
+        weight_exp: crate::shaders::K_WEIGHT_EXP_F32,
+    };
+    run_range::k_problem_in(scene, field, &F32)
+        .map(|p| format!("{p}; or run it with --precision f64 or --backend cpu"))
+}
+
 /// The initial states of the batch's agents `ids`, in parallel: with the conversion of the
 /// results, the host's work per agent, which a fast GPU would otherwise wait for.
 fn initial_states<A: AgentRecord>(batch: &Batch, ids: &[usize]) -> Vec<A> {
@@ -406,6 +419,19 @@ impl GpuBackend {
     }
 
     fn batch_buffers<R: Records>(&self, batch: &Batch) -> Result<(SceneBuffers, StopBuffers)> {
+        if R::Real::PRECISION == Precision::F32 {
+            // Agents come grouped by world and job (as `Batch::new` checks them in f64).
+            let mut last = None;
+            for a in batch.agents() {
+                if last != Some((a.scene, a.job)) {
+                    last = Some((a.scene, a.job));
+                    let field = &batch.jobs()[a.job as usize].field;
+                    if let Some(problem) = f32_k_problem(&batch.scenes()[a.scene as usize], field) {
+                        return Err(Error::Input(problem));
+                    }
+                }
+            }
+        }
         let scenes: Vec<&Scene> = batch.scenes().iter().collect();
         let jobs: Vec<R::Job> = batch.jobs().iter().map(R::job).collect();
         let mut buffers = self.scene_buffers::<R>(&scenes, &jobs)?;
@@ -720,6 +746,9 @@ impl GpuBackend {
         // One loop over the obstacles per invocation.
         if self.ctx.loop_limit.is_some_and(|limit| scene.obstacles.len() as u64 + 2 > u64::from(limit)) {
             return Err(self.beyond_loop_limit(scene.obstacles.len() as u32, 0));
+        }
+        if let Some(problem) = f32_k_problem(scene, field) {
+            return Err(Error::Input(problem));
         }
         // Pictures are few and cheap: every world through the 3-D records, in f32.
         let job = Dim3::<f32>::job(&super::Job { field: *field, flow: Default::default() });

@@ -374,6 +374,22 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
         for i in 0..N {
             moved[i] = x[i] + s * h[i];
         }
+        // A lane whose sum of squares left f64's normal range (never in worlds of ordinary
+        // size) steps as the oracle's `normalized_step` does, with `|h|` scaled.
+        let abnormal =
+            c.lanes.active & !(hh.ge(F64s::splat(f64::MIN_POSITIVE)) & hh.le(F64s::splat(f64::MAX)));
+        if abnormal.any() {
+            for l in 0..W {
+                if abnormal.get(l) {
+                    let xl: [f64; N] = std::array::from_fn(|d| x[d].0[l]);
+                    let hl: [f64; N] = std::array::from_fn(|d| h[d].0[l]);
+                    let y = field::normalized_step(&xl, &hl, eps_p.0[l], w.eta.0[l]);
+                    for d in 0..N {
+                        moved[d].0[l] = y[d];
+                    }
+                }
+            }
+        }
 
         let event = c.lanes.active & (converged | near | outside | c.lanes.t.eq(c.lanes.next_event));
         let mut step = c.lanes.active & !event;
