@@ -16,6 +16,7 @@ mod extremes;
 mod field;
 mod figures;
 mod flow;
+mod generator;
 mod geometry;
 #[cfg(feature = "gpu")]
 mod gpu;
