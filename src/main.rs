@@ -6,7 +6,8 @@ mod cli;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    quiet_vulkan_layers();
+    // Before any thread exists: it may set an environment variable.
+    navfield::engine::quiet_vulkan_layers();
     unix_signals();
     match cli::run() {
         Ok(code) => code,
@@ -20,16 +21,6 @@ fn main() -> ExitCode {
             });
             ExitCode::from(if internal { 1 } else { 2 })
         }
-    }
-}
-
-/// Mesa's device-select Vulkan layer prints "error: XDG_RUNTIME_DIR is invalid" on stderr
-/// when there is no desktop session, as on servers and CI; it selects nothing navfield needs
-/// (wgpu picks the adapter), so it is disabled there.
-fn quiet_vulkan_layers() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() && std::env::var_os("NODEVICE_SELECT").is_none() {
-        // SAFETY: called first thing in main, before any other thread exists.
-        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
     }
 }
 

@@ -324,5 +324,11 @@ def merge_sweeps(parts: Sequence[SweepResult]) -> SweepResult:
     parameter, the backend or the shard count differs), a missing or repeated shard, a whole
     sweep among shards, or a part that does not hold exactly its shard's rows.
     """
-    out = _native.merge_sweeps([(p.trials, p.manifest) for p in parts])
+    if isinstance(parts, (SweepResult, str, bytes)) or not hasattr(parts, "__iter__"):
+        raise TypeError(f"merge_sweeps takes a sequence of SweepResults, found {type(parts).__name__}")
+    given = list(parts)
+    for i, p in enumerate(given):
+        if not isinstance(p, SweepResult):
+            raise TypeError(f"part {i}: expected a SweepResult, found {type(p).__name__}")
+    out = _native.merge_sweeps([(p.trials, p.manifest) for p in given])
     return SweepResult(out["trials"], out["summary"], out["manifest"])

@@ -1,7 +1,7 @@
 //! `navfield.simulate`, `navfield.eval`, `navfield.equilibria` and `navfield.continuation`.
 
-use navfield::attractors::{basin_seed_map, clusters_record, match_clusters, seed_clusters};
-use navfield::continuation::{continue_in_k, parse_k_range};
+use navfield::attractors::{basin_seed_map, check_seed_res, clusters_record, match_clusters, seed_clusters};
+use navfield::continuation::{check_res, continue_in_k, parse_k_range};
 use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::eval::{columns, evaluate_points};
 use navfield::flow::TracedPath;
@@ -10,7 +10,9 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{RunArgs, backend_choice, from_json, points as to_points, py_err, value_error};
+use crate::convert::{
+    Real, RunArgs, Whole, backend_choice, from_json, points as to_points, py_err, real, value_error, whole,
+};
 use crate::long::{On, run};
 use crate::world::World;
 
@@ -43,30 +45,41 @@ use crate::world::World;
 #[pyfunction]
 #[pyo3(signature = (world, starts, *, field = None, k = None, outer_barrier = None, eta = None,
     eps = None, max_steps = None, tol = None, stall = None, backend = None, precision = None, trajectories = false,
-    every = 10, progress = None))]
+    every = Whole(10), progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
     world: &World,
     starts: &Bound<'py, PyAny>,
     field: Option<String>,
-    k: Option<f64>,
+    k: Option<Real>,
     outer_barrier: Option<bool>,
-    eta: Option<f64>,
-    eps: Option<f64>,
-    max_steps: Option<u32>,
-    tol: Option<f64>,
+    eta: Option<Real>,
+    eps: Option<Real>,
+    max_steps: Option<Whole<u32>>,
+    tol: Option<Real>,
     stall: Option<bool>,
     backend: Option<String>,
     precision: Option<String>,
     trajectories: bool,
-    every: u32,
+    every: Whole<u32>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let w = &world.world;
     let dim = w.dim;
-    let (field, flow) = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
+    let (field, flow) = RunArgs {
+        field,
+        k: real(k),
+        outer_barrier,
+        eta: real(eta),
+        eps: real(eps),
+        max_steps: whole(max_steps),
+        tol: real(tol),
+        stall,
+    }
+    .resolve(w)?;
     let starts = to_points(starts, dim, "starts")?;
+    let every = every.0;
     if every == 0 {
         return Err(value_error("every must be at least 1"));
     }
@@ -129,13 +142,13 @@ pub fn eval<'py>(
     world: &World,
     points: &Bound<'py, PyAny>,
     field: Option<String>,
-    k: Option<f64>,
+    k: Option<Real>,
     outer_barrier: Option<bool>,
     jacobian: bool,
 ) -> PyResult<(Vec<String>, Bound<'py, PyAny>)> {
     let w = &world.world;
     let dim = w.dim;
-    let (field, _) = RunArgs { field, k, outer_barrier, ..RunArgs::default() }.resolve(w)?;
+    let (field, _) = RunArgs { field, k: real(k), outer_barrier, ..RunArgs::default() }.resolve(w)?;
     let pts: Vec<Vec<f64>> = to_points(points, dim, "points")?.iter().map(|p| p[..dim].to_vec()).collect();
     let scene = Scene::from_world(w);
     let values = run(py, On::Cpu, None, "eval", |_, _| Ok(evaluate_points(&pts, &scene, &field)?))?;
@@ -167,32 +180,47 @@ pub fn eval<'py>(
 ///   also seeds; 0 for none. Default 64.
 #[pyfunction]
 #[pyo3(signature = (world, *, field = None, k = None, outer_barrier = None, eta = None, eps = None,
-    max_steps = None, tol = None, stall = None, grid = None, basin_res = 64, backend = None, precision = None))]
+    max_steps = None, tol = None, stall = None, grid = None, basin_res = Whole(64), backend = None, precision = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn equilibria<'py>(
     py: Python<'py>,
     world: &World,
     field: Option<String>,
-    k: Option<f64>,
+    k: Option<Real>,
     outer_barrier: Option<bool>,
-    eta: Option<f64>,
-    eps: Option<f64>,
-    max_steps: Option<u32>,
-    tol: Option<f64>,
+    eta: Option<Real>,
+    eps: Option<Real>,
+    max_steps: Option<Whole<u32>>,
+    tol: Option<Real>,
     stall: Option<bool>,
-    grid: Option<usize>,
-    basin_res: u32,
+    grid: Option<Whole<usize>>,
+    basin_res: Whole<u32>,
     backend: Option<String>,
     precision: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let w = &world.world;
     let dim = w.dim;
-    let (field, flow) = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
+    let (field, flow) = RunArgs {
+        field,
+        k: real(k),
+        outer_barrier,
+        eta: real(eta),
+        eps: real(eps),
+        max_steps: whole(max_steps),
+        tol: real(tol),
+        stall,
+    }
+    .resolve(w)?;
     let mut options = SearchOptions::for_dim(dim);
+    let basin_res = basin_res.0;
     if let Some(g) = grid {
-        options.grid = g;
+        options.grid = g.0;
     }
     options.check(dim).map_err(py_err)?;
+    // The command line's order: every limit before a backend is chosen.
+    if basin_res > 0 {
+        check_seed_res(basin_res).map_err(py_err)?;
+    }
     let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let value = run(py, On::Backend(choice), None, "equilibria", |backend, _| {
         let clusters = if basin_res > 0 {
@@ -249,24 +277,37 @@ pub fn continuation<'py>(
     ks: &Bound<'py, PyAny>,
     field: Option<String>,
     outer_barrier: Option<bool>,
-    res: Option<u32>,
-    eta: Option<f64>,
-    eps: Option<f64>,
-    max_steps: Option<u32>,
-    tol: Option<f64>,
+    res: Option<Whole<u32>>,
+    eta: Option<Real>,
+    eps: Option<Real>,
+    max_steps: Option<Whole<u32>>,
+    tol: Option<Real>,
     stall: Option<bool>,
     backend: Option<String>,
     precision: Option<String>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let res = whole(res);
     let w = &world.world;
     let ks: Vec<f64> = match ks.extract::<String>() {
         Ok(s) => parse_k_range(&s).map_err(value_error)?,
-        Err(_) => ks.extract()?,
+        Err(_) => ks.extract::<Vec<Real>>()?.into_iter().map(|r| r.0).collect(),
     };
     let first = ks.first().copied();
-    let (field, flow) =
-        RunArgs { field, k: first, outer_barrier, eta, eps, max_steps, tol, stall }.resolve(w)?;
+    let (field, flow) = RunArgs {
+        field,
+        k: first,
+        outer_barrier,
+        eta: real(eta),
+        eps: real(eps),
+        max_steps: whole(max_steps),
+        tol: real(tol),
+        stall,
+    }
+    .resolve(w)?;
+    if let Some(res) = res {
+        check_res(res).map_err(py_err)?;
+    }
     let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let total = ks.len();
     let value = run(py, On::Backend(choice), progress, "continue", |backend, report| {

@@ -15,7 +15,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{RunArgs, backend_choice, from_json, py_err, value_error};
+use crate::convert::{Real, RunArgs, Whole, backend_choice, from_json, py_err, real, value_error, whole};
 use crate::long::{On, run};
 use crate::world::World;
 
@@ -174,12 +174,13 @@ impl BasinMap {
     }
 }
 
-/// `res=`: N or (W, H).
+/// `res=`: N or (W, H), whole numbers (not bools); anything else is the command line's
+/// message for a bad `--res`.
 fn resolution(res: &Bound<'_, PyAny>) -> PyResult<(u32, u32)> {
-    if let Ok(n) = res.extract::<u32>() {
+    if let Ok(Whole(n)) = res.extract::<Whole<u32>>() {
         return Ok((n, n));
     }
-    res.extract::<(u32, u32)>().map_err(|_| {
+    res.extract::<(Whole<u32>, Whole<u32>)>().map(|(w, h)| (w.0, h.0)).map_err(|_| {
         value_error(navfield::view::bad_res(&res.str().map(|s| s.to_string()).unwrap_or_default()))
     })
 }
@@ -222,30 +223,40 @@ pub fn basin(
     py: Python<'_>,
     world: &World,
     field: Option<String>,
-    k: Option<f64>,
+    k: Option<Real>,
     outer_barrier: Option<bool>,
-    eta: Option<f64>,
-    eps: Option<f64>,
-    max_steps: Option<u32>,
-    tol: Option<f64>,
+    eta: Option<Real>,
+    eps: Option<Real>,
+    max_steps: Option<Whole<u32>>,
+    tol: Option<Real>,
     stall: Option<bool>,
     res: Option<&Bound<'_, PyAny>>,
-    r#box: Option<[f64; 4]>,
+    r#box: Option<[Real; 4]>,
     slice: Option<String>,
     refine: bool,
     stop_at_equilibria: Option<bool>,
-    entropy_box: Option<u32>,
+    entropy_box: Option<Whole<u32>>,
     backend: Option<String>,
     precision: Option<String>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<BasinMap> {
-    let args = RunArgs { field, k, outer_barrier, eta, eps, max_steps, tol, stall };
+    let args = RunArgs {
+        field,
+        k: real(k),
+        outer_barrier,
+        eta: real(eta),
+        eps: real(eps),
+        max_steps: whole(max_steps),
+        tol: real(tol),
+        stall,
+    };
     let (field, flow) = args.resolve(&world.world)?;
     let res = res.map(resolution).transpose()?.unwrap_or((256, 256));
-    let grid = view_grid(&world.world, res, r#box, slice.as_deref()).map_err(py_err)?;
+    let grid =
+        view_grid(&world.world, res, r#box.map(|b| b.map(|r| r.0)), slice.as_deref()).map_err(py_err)?;
     let choice = backend_choice(backend.as_deref(), precision.as_deref())?;
     let refine = refine.then(RefineParams::default);
-    let entropy_box = entropy_box.unwrap_or(navfield::entropy::DEFAULT_BOX);
+    let entropy_box = whole(entropy_box).unwrap_or(navfield::entropy::DEFAULT_BOX);
     navfield::entropy::check_box(entropy_box).map_err(py_err)?;
     let w = &world.world;
     let map = run(py, On::Backend(choice), progress, "basin", |backend, report| {

@@ -4,7 +4,7 @@
 use navfield::world::RunSpec;
 use navfield::{BackendChoice, Error, Field, FieldKind, FlowParams, Precision, World};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -87,13 +87,111 @@ pub fn from_json<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bo
     py.import("json")?.call_method1("loads", (value.to_string(),))
 }
 
-/// `obj` as N points of `dim` coordinates (an (N, dim) array or nested sequence), padded to
-/// 3-D as the core's batches take them. `what` names the argument in messages.
+/// A real number where the command line takes one (k, eta, eps, tol, a box's bounds): a
+/// Python or numpy int or float, a 0-d array too. A bool, a complex (whose imaginary part a
+/// cast would drop), a string or anything else is a `TypeError`, named by pyo3 after the
+/// argument.
+pub struct Real(pub f64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Real {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let refuse = || -> PyResult<Self> {
+            Err(PyTypeError::new_err(format!("expected a real number, found {}", type_name(&obj))))
+        };
+        if obj.is_instance_of::<PyBool>() {
+            return refuse();
+        }
+        if obj.is_instance_of::<PyInt>() || obj.is_instance_of::<PyFloat>() {
+            return Ok(Real(obj.extract()?));
+        }
+        // numpy's scalars and 0-d arrays, of a real kind only.
+        if obj.hasattr("dtype")? && obj.getattr("ndim")?.extract::<usize>().is_ok_and(|n| n == 0) {
+            if real_kind(&obj.getattr("dtype")?)? {
+                return Ok(Real(obj.call_method0("item")?.extract()?));
+            }
+        }
+        refuse()
+    }
+}
+
+/// A whole number where the command line takes one (a step budget, a count, a seed, a
+/// resolution): a Python or numpy int. A bool (which Python counts as an int) or a float is
+/// a `TypeError`; a number out of `T`'s range (a negative count) a `ValueError`, as the
+/// command line refuses it.
+pub struct Whole<T>(pub T);
+
+macro_rules! whole {
+    ($($t:ty),*) => {$(
+        impl<'a, 'py> FromPyObject<'a, 'py> for Whole<$t> {
+            type Error = PyErr;
+
+            fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+                let int = !obj.is_instance_of::<PyBool>()
+                    && (obj.is_instance_of::<PyInt>()
+                        || obj.getattr("dtype").is_ok_and(|d| {
+                            d.getattr("kind").and_then(|k| k.extract::<String>()).is_ok_and(|k| k == "i" || k == "u")
+                        }));
+                if !int {
+                    return Err(PyTypeError::new_err(format!(
+                        "expected a whole number, found {}",
+                        type_name(&obj)
+                    )));
+                }
+                let index = obj.call_method0("__index__")?;
+                // Beyond i128 is beyond every `T` too.
+                match index.extract::<i128>().ok().and_then(|n| <$t>::try_from(n).ok()) {
+                    Some(n) => Ok(Whole(n)),
+                    None => Err(value_error(format!(
+                        "expected a whole number from 0 to {}, found {index}",
+                        <$t>::MAX
+                    ))),
+                }
+            }
+        }
+    )*};
+}
+whole!(u32, u64, usize);
+
+/// An optional `Whole` as the number it holds.
+pub fn whole<T>(w: Option<Whole<T>>) -> Option<T> {
+    w.map(|w| w.0)
+}
+
+/// An optional `Real` as the number it holds.
+pub fn real(r: Option<Real>) -> Option<f64> {
+    r.map(|r| r.0)
+}
+
+/// `obj`'s type as Python names it, or its numpy dtype.
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    match obj.getattr("dtype") {
+        Ok(d) => format!("{} of dtype {d}", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()),
+        Err(_) => obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into()),
+    }
+}
+
+/// Whether a numpy dtype holds real numbers (signed or unsigned ints, floats): not bools,
+/// complex numbers, strings, objects, dates or records.
+fn real_kind(dtype: &Bound<'_, PyAny>) -> PyResult<bool> {
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    Ok(matches!(kind.as_str(), "i" | "u" | "f"))
+}
+
+/// `obj` as N points of `dim` coordinates (an (N, dim) array or nested sequence of real
+/// numbers), padded to 3-D as the core's batches take them. As the command line refuses a
+/// points or starts file that holds them, a row with NaN or an infinity is refused, and so
+/// is an array of another kind than ints or floats (bools, complex numbers, strings,
+/// objects: a cast would change them). `what` names the argument in messages.
 pub fn points(obj: &Bound<'_, PyAny>, dim: usize, what: &str) -> PyResult<Vec<[f64; 3]>> {
-    let py = obj.py();
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", "float64")?;
-    let arr = py.import("numpy")?.call_method("ascontiguousarray", (obj,), Some(&kwargs))?;
+    let np = obj.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (obj,))?;
+    let dtype = arr.getattr("dtype")?;
+    if !real_kind(&dtype)? {
+        return Err(value_error(format!("{what} must be an array of real numbers, found dtype {dtype}")));
+    }
+    let arr = np.call_method1("ascontiguousarray", (arr, "float64"))?;
     let arr = arr.cast::<numpy::PyUntypedArray>()?;
     let shape = arr.shape().to_vec();
     if shape.len() != 2 || shape[1] != dim {
@@ -104,13 +202,18 @@ pub fn points(obj: &Bound<'_, PyAny>, dim: usize, what: &str) -> PyResult<Vec<[f
     let flat = arr.call_method0("ravel")?;
     let flat = flat.cast::<PyArray1<f64>>()?;
     let v = flat.to_vec().map_err(|e| value_error(e.to_string()))?;
-    Ok(v.chunks(dim)
-        .map(|c| {
+    v.chunks(dim)
+        .enumerate()
+        .map(|(i, c)| {
+            // The rule and the words of a points file's (`starts::parse_npy_points`).
+            if !c.iter().all(|x| x.is_finite()) {
+                return Err(value_error(format!("{what}: row {i}: not {dim} finite numbers")));
+            }
             let mut p = [0.0; 3];
             p[..dim].copy_from_slice(c);
-            p
+            Ok(p)
         })
-        .collect())
+        .collect()
 }
 
 /// The field and flow keywords every flow-running function takes; `None` is the world's

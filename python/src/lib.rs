@@ -21,6 +21,13 @@ pyo3::create_exception!(
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // numpy's C API is fetched on its first use, by running numpy's Python code: were that
+    // first use the arrays a call returns, a Ctrl-C pending then would fail the fetch, and
+    // the numpy crate panics on that ("Failed to access NumPy array API capsule"). Fetched
+    // here, at import, it is never fetched again.
+    numpy::PyArray1::<u8>::from_slice(m.py(), &[]);
+    // Before any thread of ours exists: see `quiet_vulkan_layers`.
+    navfield::engine::quiet_vulkan_layers();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("GpuError", m.py().get_type::<GpuError>())?;
     let outcomes: Vec<&str> = navfield::Outcome::ALL.iter().map(|o| o.name()).collect();

@@ -12,8 +12,8 @@ use pyo3::prelude::*;
 
 use crate::convert::py_err;
 
-/// Agents per chunk between two checks for Ctrl-C: a fraction of a second of work on a
-/// laptop's CPU, large enough that the chunks keep every core busy.
+/// The most agents per chunk between two checks for Ctrl-C on the CPU, whose chunks are
+/// timed to a fraction of a second each (`Interruptible::run_stream`).
 const CHUNK: usize = 1 << 15;
 
 /// The chunk for `backend`: `CHUNK`, or a sixteenth of the agents a GPU takes per call
@@ -107,6 +107,10 @@ pub fn run<T: Send>(
     if let Some(e) = pending {
         return Err(e);
     }
+    // Ctrl-C during the last chunk, or during work that asks no `stop` (the equilibrium
+    // search): raised here, before the results become Python values, rather than from
+    // whichever Python code first runs while they are converted.
+    py.check_signals()?;
     match result {
         Ok(r) => r.map_err(py_err),
         Err(panic) => {

@@ -1,5 +1,6 @@
 //! `navfield.sweep`: the paper's Monte Carlo study, and the merge of its shards.
 
+use navfield::numbers::{MAX_VALUES, fmt};
 use navfield::sweep::manifest::SweepManifest;
 use navfield::sweep::merge::{Part, merge_shards};
 use navfield::sweep::plan::{
@@ -13,29 +14,42 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{backend_choice, from_json, plain, py_err, to_json, value_error};
+use crate::convert::{Real, Whole, backend_choice, from_json, plain, py_err, real, to_json, value_error};
 use crate::long::{On, run};
 
 /// Values given as a number, a sequence, or the command line's list or range (`"2..7"`,
-/// `"10..200:10"`); `default` in that form.
+/// `"10..200:10"`); `default` in that form. Numbers are taken as the command line takes a
+/// list (`numbers::parse_values`): finite, at most `MAX_VALUES` of them, sorted and without
+/// repeats, so that `[3, 2]`, `"2,3"` and `"2..3"` are one sweep.
 fn values(obj: Option<&Bound<'_, PyAny>>, what: &str, default: &str) -> PyResult<Vec<f64>> {
-    match obj.map(plain).transpose()? {
-        None => parse_values(what, default).map_err(py_err),
-        Some(o) if o.is_none() => parse_values(what, default).map_err(py_err),
+    let given: Vec<f64> = match obj.map(plain).transpose()? {
+        None => return parse_values(what, default).map_err(py_err),
+        Some(o) if o.is_none() => return parse_values(what, default).map_err(py_err),
         Some(o) => {
             if let Ok(s) = o.extract::<String>() {
-                parse_values(what, &s).map_err(py_err)
-            } else if let Ok(v) = o.extract::<f64>() {
-                Ok(vec![v])
+                return parse_values(what, &s).map_err(py_err);
+            } else if let Ok(v) = o.extract::<Real>() {
+                vec![v.0]
             } else {
-                o.extract::<Vec<f64>>().map_err(|_| {
+                let v: Vec<Real> = o.extract().map_err(|_| {
                     value_error(format!(
-                        "{what}: expected a number, a sequence of numbers or a string such as \"2..7\""
+                        "{what}: expected a real number, a sequence of them or a string such as \"2..7\""
                     ))
-                })
+                })?;
+                v.into_iter().map(|r| r.0).collect()
             }
         }
+    };
+    if given.len() > MAX_VALUES {
+        return Err(value_error(format!("{what}: {} values; at most {MAX_VALUES}", given.len())));
     }
+    if let Some(v) = given.iter().find(|v| !v.is_finite()) {
+        return Err(value_error(format!("{what}: {} is not a finite number", fmt(*v))));
+    }
+    let mut given = given;
+    given.sort_by(f64::total_cmp);
+    given.dedup();
+    Ok(given)
 }
 
 /// `fields=`: a sequence of names or the command line's comma-separated list.
@@ -184,21 +198,21 @@ fn result<'py>(py: Python<'py>, rows: &[TrialRow], manifest: &SweepManifest) -> 
 /// and ``sha256`` None: no command line, no file).
 /// ``navfield.sweep`` wraps it in a ``SweepResult``; ``merge_sweeps`` joins the shards.
 #[pyfunction]
-#[pyo3(signature = (*, m = None, k = None, trials = 100, fields = None, seed = 1, eta = None,
-    eps = navfield::consts::DEFAULT_EPS, max_steps = navfield::consts::DEFAULT_MAX_STEPS, tol = None,
+#[pyo3(signature = (*, m = None, k = None, trials = Whole(100), fields = None, seed = Whole(1), eta = None,
+    eps = Real(navfield::consts::DEFAULT_EPS), max_steps = Whole(navfield::consts::DEFAULT_MAX_STEPS), tol = None,
     stall = true, shard = None, backend = None, precision = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
     m: Option<&Bound<'py, PyAny>>,
     k: Option<&Bound<'py, PyAny>>,
-    trials: u32,
+    trials: Whole<u32>,
     fields: Option<&Bound<'py, PyAny>>,
-    seed: u64,
+    seed: Whole<u64>,
     eta: Option<&Bound<'py, PyAny>>,
-    eps: f64,
-    max_steps: u32,
-    tol: Option<f64>,
+    eps: Real,
+    max_steps: Whole<u32>,
+    tol: Option<Real>,
     stall: bool,
     shard: Option<&Bound<'py, PyAny>>,
     backend: Option<String>,
@@ -206,14 +220,14 @@ pub fn sweep<'py>(
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let plan = SweepPlan {
-        seed,
+        seed: seed.0,
         ms: obstacle_counts(&values(m, "m", DEFAULT_M)?).map_err(py_err)?,
-        trials,
+        trials: trials.0,
         fields: self::fields(fields)?,
         ks: values(k, "k", DEFAULT_K)?,
         etas: values(eta, "eta", DEFAULT_ETA)?,
-        flow: FlowParams { eps, max_steps, stall, ..FlowParams::default() },
-        tol,
+        flow: FlowParams { eps: eps.0, max_steps: max_steps.0, stall, ..FlowParams::default() },
+        tol: real(tol),
         critical_k: false,
     };
     plan.check().map_err(py_err)?;

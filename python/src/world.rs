@@ -7,7 +7,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
-use crate::convert::{py_err, to_json, value_error};
+use crate::convert::{Whole, py_err, to_json, value_error};
 
 /// A world: a spherical workspace, a quadratic potential and ellipsoidal obstacles, validated
 /// in full (docs/guide/src/world-format.md). Lengths are in the world's units; the dimension ``dim`` (2 or 3) is
@@ -92,8 +92,9 @@ impl World {
     /// --trial TRIAL`` writes, and the one trial ``trial`` of a sweep over ``m`` runs. Its
     /// ``[run]`` start is the trial's start.
     #[staticmethod]
-    #[pyo3(signature = (m, seed, trial = 0))]
-    fn random(m: u32, seed: u64, trial: u32) -> PyResult<World> {
+    #[pyo3(signature = (m, seed, trial = Whole(0)))]
+    fn random(m: Whole<u32>, seed: Whole<u64>, trial: Whole<u32>) -> PyResult<World> {
+        let (m, seed, trial) = (m.0, seed.0, trial.0);
         let pw = paper_world(seed, m, trial).map_err(py_err)?;
         Ok(World {
             world: pw.world,

@@ -4,6 +4,7 @@ mod architecture;
 mod check_command;
 mod cli;
 mod common;
+mod contract;
 mod continuation;
 mod critical_k;
 mod determinism;

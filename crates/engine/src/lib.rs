@@ -22,7 +22,7 @@ pub mod simd;
 
 pub use error::{Error, Result};
 pub use grid::Grid;
-pub use select::{BackendChoice, select_backend};
+pub use select::{BackendChoice, quiet_vulkan_layers, select_backend};
 
 use navfield_math::field::{Field, FieldSample, Scene};
 use navfield_math::flow::{AgentResult, FlowParams, TracedPath};

@@ -1,6 +1,8 @@
 //! `--backend auto|cpu|gpu` and `--precision f32|f64`: which backend a command runs on.
 
+use std::path::Path;
 use std::str::FromStr;
+use std::sync::Once;
 
 use super::Backend;
 use super::cpu::CpuBackend;
@@ -90,4 +92,36 @@ fn gpu_backend(hardware_only: bool, precision: Precision) -> Result<Box<dyn Back
 #[cfg(not(feature = "gpu"))]
 fn gpu_backend(_hardware_only: bool, _precision: Precision) -> Result<Box<dyn Backend>> {
     Err(Error::NoGpu("navfield was built without the gpu feature".into()))
+}
+
+/// Keeps Mesa's "error: XDG_RUNTIME_DIR is invalid or not set in the environment." off
+/// stderr, where it reads exactly like navfield's own `error:` lines. Mesa's device-select
+/// Vulkan layer, loaded into every Vulkan instance, asks Wayland for the desktop's GPU, and
+/// libwayland prints that line wherever there is no desktop session (servers, CI,
+/// containers: no absolute XDG_RUNTIME_DIR). The layer only reorders the adapters for a
+/// desktop, and navfield picks its adapter itself (`WGPU_ADAPTER_NAME`), so there the layer
+/// is turned off by its own switch, `NODEVICE_SELECT=1`; not if the user set that switch or
+/// `MESA_VK_DEVICE_SELECT`. That changes nothing else in the process: pointing
+/// XDG_RUNTIME_DIR at a private directory instead would also change it for every other
+/// library and every child process.
+///
+/// Setting a variable is unsafe while another thread may read the environment (C's
+/// `getenv` takes no lock), so front ends call this first, before they start threads (the
+/// Python module at import, as the command line sets the same at the top of `main`); the
+/// GPU backend calls it again before it creates a wgpu instance, for other callers of the
+/// library, where a `Once` makes it a no-op after the first call.
+pub fn quiet_vulkan_layers() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let session = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| Path::new(&d).is_absolute());
+        let chosen =
+            ["NODEVICE_SELECT", "MESA_VK_DEVICE_SELECT"].iter().any(|v| std::env::var_os(v).is_some());
+        if !session && !chosen {
+            // SAFETY: first called by the front ends before they start threads (see above);
+            // a later first call (a library caller that made threads) races only with C
+            // code reading the environment in those threads, and Rust's own readers are
+            // locked against it.
+            unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+        }
+    });
 }

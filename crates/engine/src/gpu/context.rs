@@ -103,6 +103,7 @@ fn durations_from_env(dispatch: Duration) -> Result<(Duration, Duration)> {
 }
 
 fn instance() -> wgpu::Instance {
+    crate::select::quiet_vulkan_layers();
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
@@ -370,7 +371,8 @@ impl GpuContext {
         Reading { staging, mapped }
     }
 
-    /// Waits for a submission, at most `timeout`, and returns its read-backs in order.
+    /// Waits for a submission, at most `timeout`, and returns its read-backs in order, or
+    /// `Error::Interrupted` when the caller asks to stop ([`crate::interrupt::check`]).
     pub fn collect(&self, reading: Reading) -> Result<Vec<Vec<u8>>> {
         self.wait()?;
         let mut out = Vec::with_capacity(reading.staging.len());
@@ -386,6 +388,11 @@ impl GpuContext {
             );
             staging.unmap();
         }
+        // Every dispatch ends in a wait here, so a caller's stop (Ctrl-C in Python, through an
+        // `Interruptible` around the backend) is asked between dispatches: a tile of a
+        // 4M-pixel map runs for minutes on a software adapter. Nothing is in flight now, so
+        // the caller can simply drop the tiles' buffers.
+        crate::interrupt::check()?;
         Ok(out)
     }
 }

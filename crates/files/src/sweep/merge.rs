@@ -69,8 +69,9 @@ pub fn merge_parts<R: Row>(
 /// anything but a complete, consistent set: every part must be a sweep's finished trials
 /// (output `sweep trials`), a whole sweep merges only alone, all must be of the same sweep
 /// ([`SweepManifest::differences`]), every shard must be there exactly once, and each must
-/// hold exactly its shard's rows. The merged manifest records `command`, no shard, and the
-/// parts merged; its row count and hash are filled in when it is written.
+/// hold exactly its shard's rows, as many as its manifest says. The merged manifest records
+/// `command`, no shard, and the parts merged; its row count and hash are filled in when it is
+/// written.
 pub fn merge_shards<R: Row>(parts: Vec<Part<R>>, command: Option<Vec<String>>) -> Result<Merged<R>> {
     let mut rows = Vec::with_capacity(parts.len());
     let mut named = Vec::with_capacity(parts.len());
@@ -170,6 +171,16 @@ fn merge<R: Row>(
                 shard_name(m),
                 got.len(),
                 expected.len()
+            )));
+        }
+        // The manifest's count is a fact about the rows: checked against them, never taken
+        // on trust (a part in memory may carry none; the merged count is derived).
+        if let Some(stated) = m.rows
+            && stated != got.len() as u64
+        {
+            return Err(Error::input(format!(
+                "{name}: its manifest says {stated} rows, but it holds {}",
+                got.len()
             )));
         }
         merged_from.push(MergedPart {
