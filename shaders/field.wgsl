@@ -199,9 +199,11 @@ fn scaled_norm(v: Vec) -> Real {
     if m == 0.0 {
         return m;
     }
-    var scale = Real(NORM_SMALL_SCALE);
+    var scale = Real(1.0);
     if m > NORM_BIG {
         scale = Real(NORM_BIG_SCALE);
+    } else if m < NORM_SMALL {
+        scale = Real(NORM_SMALL_SCALE);
     }
     let u = v * scale;
     return sqrt(dot(u, u)) / scale;

@@ -18,7 +18,7 @@ pub use navfield_analysis::{
 pub use navfield_engine as engine;
 pub use navfield_engine::shaders;
 pub use navfield_files::{error, input, maps, npy, output, provenance, render, starts, view};
-pub use navfield_math::{consts, field, flow, geometry, jacobian, numbers, text, world};
+pub use navfield_math::{consts, field, flow, geometry, jacobian, numbers, run_range, text, world};
 
 /// The paper's random worlds and Monte Carlo sweeps: the computations
 /// (`navfield_analysis::sweep`) and their files (`navfield_files::sweep`).

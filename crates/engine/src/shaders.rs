@@ -120,6 +120,7 @@ pub fn wgsl_prelude(precision: Precision) -> String {
     s += &format!("const NORM_SQ_MIN = {sq_min:e};\n");
     s += &format!("const NORM_SQ_MAX = {sq_max:e};\n");
     s += &format!("const NORM_BIG = {:e};\n", pow2(norm_exp));
+    s += &format!("const NORM_SMALL = {:e};\n", pow2(-norm_exp));
     s += &format!("const NORM_BIG_SCALE = {:e};\n", pow2(-norm_shift));
     s += &format!("const NORM_SMALL_SCALE = {:e};\n", pow2(norm_shift));
     s

@@ -186,16 +186,22 @@ pub fn largest<const N: usize>(v: &[f64; N]) -> f64 {
 }
 
 /// `|v|` with `v` first scaled by a power of two, exactly, chosen from its largest component
-/// `m`: by `2^-NORM_SHIFT` when `m > 2^NORM_EXP`, by `2^NORM_SHIFT` when `m < 2^-NORM_EXP`.
-/// The squares of the scaled components then neither overflow nor underflow, and where the
-/// plain sum of squares does not either, both give the same bits. 0 for the zero vector;
-/// infinite when a component is.
+/// `m`: by `2^-NORM_SHIFT` when `m > 2^NORM_EXP`, by `2^NORM_SHIFT` when `m < 2^-NORM_EXP`,
+/// not at all between. The squares of the scaled components then neither overflow nor
+/// underflow, and where the plain sum of squares does not either, both give the same bits. 0
+/// for the zero vector; infinite when a component is.
 pub fn scaled_norm<const N: usize>(v: &[f64; N]) -> f64 {
     let m = largest(&v.map(f64::abs));
     if m == 0.0 || !m.is_finite() {
         return m;
     }
-    let scale = if m > pow2(NORM_EXP) { pow2(-NORM_SHIFT) } else { pow2(NORM_SHIFT) };
+    let scale = if m > pow2(NORM_EXP) {
+        pow2(-NORM_SHIFT)
+    } else if m < pow2(-NORM_EXP) {
+        pow2(NORM_SHIFT)
+    } else {
+        1.0
+    };
     let scaled: [f64; N] = std::array::from_fn(|d| v[d] * scale);
     dot(&scaled, &scaled).sqrt() / scale
 }
@@ -375,6 +381,14 @@ pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([
     (h, inv_p)
 }
 
+/// `h / |h|` where `|h|` is infinite: the limit along the infinite components, each
+/// `±1 / sqrt(count)`.
+pub fn infinite_direction<const N: usize>(h: &[f64; N]) -> [f64; N] {
+    let u: [f64; N] = std::array::from_fn(|d| if h[d].is_infinite() { h[d].signum() } else { 0.0 });
+    let n = norm(&u);
+    u.map(|c| c / n)
+}
+
 /// The paper's normalized step `x + eta g / (|g| + eps)`, written as
 /// `x + eta h / (|h| + eps / P)`.
 ///
@@ -384,9 +398,8 @@ pub fn field_h<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> ([
 pub fn normalized_step<const N: usize>(x: &[f64; N], h: &[f64; N], eps_p: f64, eta: f64) -> [f64; N] {
     let n = norm(h);
     if n == f64::INFINITY {
-        let u: [f64; N] = std::array::from_fn(|d| if h[d].is_infinite() { h[d].signum() } else { 0.0 });
-        let s = eta / norm(&u);
-        return std::array::from_fn(|d| x[d] + s * u[d]);
+        let u = infinite_direction(h);
+        return std::array::from_fn(|d| x[d] + eta * u[d]);
     }
     let s = eta / (n + eps_p);
     std::array::from_fn(|d| x[d] + s * h[d])
@@ -434,10 +447,9 @@ pub fn field_sample<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) 
     }
     let (h, inv_p) = field_h(x, scene, field);
     let n = norm(&h);
+    let unit = if n == f64::INFINITY { infinite_direction(&h) } else { h.map(|c| c / n) };
     let mut direction = [0.0; 3];
-    for d in 0..N {
-        direction[d] = h[d] / n;
-    }
+    direction[..N].copy_from_slice(&unit);
     let log_norm = n.ln() - (inv_p.mantissa.ln() + inv_p.exponent as f64 * std::f64::consts::LN_2);
     FieldSample { free, direction, log_norm, log_phi: log_phi(x, scene, field) }
 }

@@ -61,9 +61,9 @@ pub fn k_problem_in(scene: &Scene, field: &Field, arithmetic: &Arithmetic) -> Op
     let name = arithmetic.name;
     if k < arithmetic.least_normal {
         return Some(format!(
-            "k = {} is below {name}'s normal range: k must be at least {}",
+            "k = {} is below the normal range of {name}: k must be at least {:.3e}",
             fmt(k),
-            fmt(arithmetic.least_normal)
+            arithmetic.least_normal
         ));
     }
     let bound = f0_bound(scene);
