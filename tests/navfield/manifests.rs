@@ -293,12 +293,17 @@ fn npy_files_with_garbage_headers_are_one_error_line() {
         ("length past the end", long_len),
         ("bad version", [&b"\x93NUMPY\x09\x00"[..], &good[8..]].concat()),
         ("not UTF-8", npy_bytes("{'descr': '\u{fffd}'", &[0xff, 0xfe])),
+        // The header parser's grammar backtracks without bound on nested brackets: 18 levels
+        // took minutes before the header was checked first.
+        ("nested brackets", npy_bytes(&format!("{{'descr': {}", "[{(".repeat(6)), &values)),
+        ("nested dicts", npy_bytes(&"{'a':".repeat(40), &values)),
     ];
     let points = dir.path().join("p.npy");
     let out = dir.path().join("v.csv");
     std::fs::write(&points, &good).unwrap();
+    // Each within seconds, or the run is stopped and the case fails.
     let eval = || {
-        navfield(&[
+        within(&[
             "eval",
             "worlds/flat.toml",
             "--field",
@@ -320,6 +325,25 @@ fn npy_files_with_garbage_headers_are_one_error_line() {
         assert_refused(&o, "p.npy");
         assert!(!out.exists(), "{what}: output written");
     }
+}
+
+/// Runs navfield with `args`, stopping it (and failing) after 20 s.
+fn within(args: &[&str]) -> Output {
+    let mut child = Command::new(crate::common::navfield_bin())
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run navfield");
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            panic!("navfield {args:?} still running after 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
 }
 
 /// A sweep small enough that a resume's rerun sample covers every row it keeps.
