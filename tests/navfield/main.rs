@@ -12,6 +12,7 @@ mod docs;
 mod ends;
 mod entropy;
 mod equilibria;
+mod equilibria_edges;
 mod eval;
 mod extremes;
 mod field;

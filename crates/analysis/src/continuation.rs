@@ -15,11 +15,15 @@ use serde_json::{Value, json};
 use crate::attractors::{basin_seed_map, seed_clusters};
 use crate::basin::BasinMap;
 use crate::ends::Ends;
-use crate::equilibria::{Kind, STEP_TOL, SearchOptions, classify, find_equilibria, h_and_jacobian};
+use crate::equilibria::{
+    Kind, STEP_TOL, SearchOptions, classify, eigenvalues, find_equilibria, h_and_jacobian, newton_step,
+};
 use crate::{Error, Result};
 use navfield_engine::Backend;
 use navfield_math::field::{Field, Scene};
 use navfield_math::flow::{FlowParams, Outcome};
+use navfield_math::numbers::{fmt, fmt_sig};
+use navfield_math::run_range::k_problem;
 use navfield_math::world::World;
 
 /// Births, deaths and the critical k are located to this relative width in k.
@@ -46,7 +50,7 @@ fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec
     let mut y = start.clone();
     for _ in 0..NEWTON_ITERATIONS {
         let (h, j, _) = h_and_jacobian(y.as_slice(), scene, field)?;
-        let step = -(j.try_inverse()? * h);
+        let step = newton_step(&h, &j)?;
         y += &step;
         if (&y - &start).norm() > jump {
             return None;
@@ -61,8 +65,7 @@ fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec
 /// The number of unstable directions of the zero `x`, with its type.
 fn kind_at(x: &[f64], scene: &Scene, field: &Field) -> Option<(Kind, usize)> {
     let (_, j, _) = h_and_jacobian(x, scene, field)?;
-    let eig: Vec<nalgebra::Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
-    Some(classify(&eig))
+    Some(classify(&eigenvalues(&j)))
 }
 
 /// Follows the zero `x` (at `from.k`) to `k`, in substeps halved until each converges near
@@ -265,9 +268,11 @@ pub fn parse_k_range(s: &str) -> std::result::Result<Vec<f64>, String> {
     if s.contains(',') || !(a > 0.0 && b > a) {
         return Err(bad());
     }
-    navfield_math::numbers::parse_values(s).map_err(|e| {
-        if e == navfield_math::numbers::FORM { bad() } else { e }
-    })
+    navfield_math::numbers::parse_values(s).map_err(
+        |e| {
+            if e == navfield_math::numbers::FORM { bad() } else { e }
+        },
+    )
 }
 
 fn spurious_stable_exists(world: &World, field: &Field, options: &SearchOptions) -> Result<bool> {
@@ -309,6 +314,12 @@ pub fn continue_in_k(
         check_res(res)?;
     }
     let scene = Scene::from_world(world);
+    // Every k before any work. The bisections for births, deaths and the critical k run
+    // between scanned values, and the range rule's bound on k is a lower one, so they stay
+    // inside it.
+    if let Some(why) = ks.iter().find_map(|&k| k_problem(&scene, &Field { k, ..*field })) {
+        return Err(Error::Input(why));
+    }
     let dim = world.dim;
     let same = SAME_TOL * world.radius0.max(1.0);
     let options = SearchOptions::for_dim(dim);
@@ -507,12 +518,12 @@ impl CriticalK {
     /// One line for people.
     pub fn describe(&self) -> String {
         match self {
-            CriticalK::At(k) => format!("k* = {k:.6} (bisected to {K_RTOL} relative)"),
+            CriticalK::At(k) => format!("k* = {} (bisected to {K_RTOL} relative)", fmt_sig(*k, 6)),
             CriticalK::AtOrBelow(k) => {
-                format!("k* <= {k}: the target is the only stable equilibrium over the whole range")
+                format!("k* <= {}: the target is the only stable equilibrium over the whole range", fmt(*k))
             }
             CriticalK::NoneUpTo(k) => {
-                format!("none up to k_max = {k}: a spurious stable equilibrium remains there")
+                format!("none up to k_max = {}: a spurious stable equilibrium remains there", fmt(*k))
             }
         }
     }
@@ -521,7 +532,9 @@ impl CriticalK {
         match self {
             CriticalK::At(k) => json!({ "k_star": k, "status": "found" }),
             CriticalK::AtOrBelow(k) => json!({ "k_star": k, "status": "at or below the first k" }),
-            CriticalK::NoneUpTo(k) => json!({ "k_star": null, "status": format!("none up to k_max = {k}") }),
+            CriticalK::NoneUpTo(k) => {
+                json!({ "k_star": null, "status": format!("none up to k_max = {}", fmt(*k)) })
+            }
         }
     }
 }

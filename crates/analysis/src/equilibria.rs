@@ -7,10 +7,17 @@
 //! `grad g`, and decide the type.
 //!
 //! Seeds come from a grid over the workspace, rings around every obstacle and inside the
-//! workspace boundary, the target, and any extra points (the stall clusters of a coarse basin
-//! map, `attractors::basin_seed_map`). Each seed is driven to a zero of `h` by Levenberg–Marquardt steps,
+//! workspace boundary, the gaps between near obstacles, the target, and any extra points (the
+//! stall clusters of a coarse basin map, `attractors::basin_seed_map`). Each seed is driven to a zero of `h` by Levenberg–Marquardt steps,
 //! which are Newton steps near a zero and gradient steps on `|h|^2` far from one, so rough seeds
-//! converge; a step is taken only when it stays in free space and lowers `|h|`.
+//! converge; a step is taken only when it stays in free space and lowers `|h|`. Both steps
+//! are unchanged when `h` and `grad h` share a factor, so each iteration first scales them by
+//! one exact power of two (`common_scale`): `grad h^T grad h` would overflow past |grad h| of
+//! 1e154 (a Q of 1e200, a k of 1e-160), and a 2 x 2 inverse past 1e154 came out zero, so that
+//! every seed "converged" where it stood.
+//!
+//! The target is always an equilibrium (`h` vanishes there exactly), so every set holds it,
+//! whatever the seeds do; a search that finds nothing else cannot pass for complete.
 //!
 //! Completeness: where the field points into the free space on every boundary (both fields
 //! with the outer barrier), Poincaré–Hopf gives `sum (-1)^u = chi`, the Euler characteristic of
@@ -22,9 +29,11 @@ use rayon::prelude::*;
 use serde_json::{Value, json};
 
 use crate::{Error, Result};
-use navfield_math::field::{Field, Scene};
+use navfield_math::field::{Field, Scene, norm, pow2};
 use navfield_math::flow::in_free_space;
+use navfield_math::geometry::{Ellipsoid, symmetric_eigenvalues};
 use navfield_math::jacobian::{field_jacobian, h_jacobian};
+use navfield_math::run_range::k_problem;
 use navfield_math::world::World;
 
 /// The type of an equilibrium of `x' = g(x)`.
@@ -104,8 +113,9 @@ impl Equilibrium {
 pub struct SeedCounts {
     /// Points of the grid over the workspace's bounding box that lie in free space.
     pub grid: usize,
-    /// Points of the rings around the obstacles and inside the workspace boundary that lie
-    /// in free space.
+    /// Points of the rings around the obstacles and inside the workspace boundary, of the
+    /// gaps between near obstacles, and the point next to the target where a small k puts a
+    /// saddle, that lie in free space.
     pub rings: usize,
     /// Extra seeds given (`SearchOptions::extra_seeds`), those with finite coordinates.
     pub extra: usize,
@@ -202,6 +212,14 @@ const ZERO_EIGENVALUE: f64 = 1e-10;
 /// Rings around each obstacle, as multiples of its size, crowded near its surface: equilibria
 /// sit close to it for large k, and in the narrow gaps between nearly touching obstacles.
 const RING_SCALES: [f64; 8] = [1.0002, 1.001, 1.003, 1.01, 1.03, 1.1, 1.3, 1.7];
+/// Pairs of obstacles whose contact value (the square of the factor by which both must grow
+/// about their centres to touch) is below this get seeds in their gap: a saddle sits there,
+/// and a gap narrower than the innermost ring (2e-4 of the size) has no ring seed in it.
+const GAP_CONTACT: f64 = 4.0;
+/// Seeds along the segment across a gap, as fractions of it.
+const GAP_FRACTIONS: [f64; 5] = [0.1, 0.3, 0.5, 0.7, 0.9];
+/// Bisection steps for a gap's contact point: enough to reach the rounding of f64.
+const GAP_BISECTIONS: usize = 64;
 /// Rings inside the workspace boundary, as fractions of its radius.
 const BOUNDARY_SCALES: [f64; 2] = [0.9, 0.98];
 /// Directions per ring: around a circle in 2-D, on a sphere in 3-D.
@@ -218,6 +236,42 @@ fn is_free(x: &[f64], scene: &Scene) -> bool {
         (3, &[a, b, c]) => in_free_space(&[a, b, c], scene),
         _ => false,
     }
+}
+
+/// The power of two, exactly, that brings the largest entry of `grad h` into `[1, 2)`
+/// (clamped to `2^-1000..2^1000`, which keeps it a normal number), or 1 where no entry is a
+/// finite non-zero number. Multiplying `h` and `grad h` by it changes no Newton or
+/// Levenberg–Marquardt step and no eigenvalue's sign, and keeps `grad h^T grad h` finite.
+pub(crate) fn common_scale<'a>(jacobian: impl IntoIterator<Item = &'a f64>) -> f64 {
+    let m = jacobian.into_iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(m.is_finite() && m > 0.0) {
+        return 1.0;
+    }
+    let exponent = ((m.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    pow2((-exponent).clamp(-1000, 1000))
+}
+
+/// `|v|` for a 2-D or 3-D vector, without overflow or underflow (`field::norm`).
+pub(crate) fn safe_norm(v: &[f64]) -> f64 {
+    match *v {
+        [a, b] => norm(&[a, b]),
+        [a, b, c] => norm(&[a, b, c]),
+        _ => f64::NAN,
+    }
+}
+
+/// The Newton step `-(grad h)^-1 h`, from `h` and `grad h` scaled by `common_scale`, or
+/// `None` where `grad h` is singular.
+pub(crate) fn newton_step(h: &DVector<f64>, j: &DMatrix<f64>) -> Option<DVector<f64>> {
+    let s = common_scale(j.iter());
+    Some(-((j * s).try_inverse()? * (h * s)))
+}
+
+/// Eigenvalues of `grad h`, computed on it scaled by `common_scale` and scaled back: the
+/// eigen-solver squares entries, which overflow past 1e154.
+pub(crate) fn eigenvalues(j: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    let s = common_scale(j.iter());
+    (j * s).complex_eigenvalues().iter().map(|l| l / s).collect()
 }
 
 /// `h`, `grad h` and `ln P` at `x`, or `None` where `x` is not a point of the free space.
@@ -268,18 +322,21 @@ fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> O
     let mut x = SVector::<f64, N>::from(x0);
     let (mut h, mut j) = h_and_grad(&x, scene, field)?;
     let mut damping = 1e-3;
+    let size = |v: &SVector<f64, N>| norm(&v.data.0[0]);
     for _ in 0..MAX_ITERATIONS {
-        if let Some(inv) = j.try_inverse() {
-            let step = -(inv * h);
-            if step.norm() < tol {
+        let s = common_scale(j.iter());
+        let (hs, js) = (h * s, j * s);
+        if let Some(inv) = js.try_inverse() {
+            let step = -(inv * hs);
+            if size(&step) < tol {
                 let x1 = x + step;
                 return in_free_space(&x1.into(), scene).then(|| x1.into());
             }
         }
-        let jtj = j.transpose() * j;
-        let grad = j.transpose() * h;
+        let jtj = js.transpose() * js;
+        let grad = js.transpose() * hs;
         let floor = 1e-12 * jtj.diagonal().max();
-        let r = h.norm();
+        let r = size(&h);
         loop {
             let mut a = jtj;
             for i in 0..N {
@@ -289,7 +346,7 @@ fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> O
                 let x1 = x - c.solve(&grad);
                 // Outside the free space there is no h: the step is too long.
                 if let Some((h1, j1)) = h_and_grad(&x1, scene, field)
-                    && h1.norm() < r
+                    && size(&h1) < r
                 {
                     (x, h, j) = (x1, h1, j1);
                     damping = (damping * 0.1).max(1e-12);
@@ -351,7 +408,96 @@ fn directions(dim: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// The grid seeds and the ring seeds of a world, free points only.
+/// The ends of a segment across the gap between obstacles `a` and `b`, one on each surface,
+/// where their contact value is below `GAP_CONTACT`; `None` for pairs farther apart.
+///
+/// The point `x(l)` that minimises `(1 - l) q_a + l q_b` (the shape forms `q = (x - c)^T M
+/// (x - c)`) runs from `c_a` to `c_b` as `l` goes from 0 to 1, and where `q_a = q_b` it is the
+/// contact point of Perram and Wertheim: the two grown level sets `q = K` touch there, and
+/// for disjoint obstacles (`K > 1`) it lies outside both, in the gap. `q_b - q_a` decreases
+/// along the way (it is the derivative of the concave contact function), so bisection on its
+/// sign finds it to rounding, where a search for the maximum of the contact function itself
+/// would stop at the square root of the rounding: in a gap of 1e-7 that is the whole gap.
+fn gap_segment(a: &Ellipsoid, b: &Ellipsoid) -> Option<(DVector<f64>, DVector<f64>)> {
+    let q = |e: &Ellipsoid, x: &DVector<f64>| {
+        let y = x - &e.center;
+        y.dot(&(&e.shape * &y))
+    };
+    let point = |l: f64| {
+        let m = &a.shape * (1.0 - l) + &b.shape * l;
+        let rhs = &a.shape * &a.center * (1.0 - l) + &b.shape * &b.center * l;
+        m.cholesky().map(|c| c.solve(&rhs))
+    };
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..GAP_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        let x = point(mid)?;
+        if q(b, &x) > q(a, &x) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let x = point(0.5 * (lo + hi))?;
+    let (qa, qb) = (q(a, &x), q(b, &x));
+    if !(qa > 1.0 && qb > 1.0 && qa.max(qb) < GAP_CONTACT) {
+        return None;
+    }
+    Some((&a.center + (&x - &a.center) / qa.sqrt(), &b.center + (&x - &b.center) / qb.sqrt()))
+}
+
+/// Seeds across the gap between every pair of near obstacles (`gap_segment`), at
+/// `GAP_FRACTIONS` of the segment from one surface to the other.
+fn gap_seeds(world: &World) -> Vec<Vec<f64>> {
+    let shapes: Vec<Ellipsoid> = world.obstacles.iter().map(|o| o.ellipsoid()).collect();
+    // The largest semi-axis. Pairs whose centres are more than twice the sum apart have a
+    // contact value above 4, so they are passed over without a bisection.
+    let reach: Vec<f64> = shapes.iter().map(|e| 1.0 / symmetric_eigenvalues(&e.shape)[0].sqrt()).collect();
+    let mut seeds = Vec::new();
+    for a in 0..shapes.len() {
+        for b in a + 1..shapes.len() {
+            if (&shapes[b].center - &shapes[a].center).norm() > 2.0 * (reach[a] + reach[b]) {
+                continue;
+            }
+            if let Some((pa, pb)) = gap_segment(&shapes[a], &shapes[b]) {
+                for t in GAP_FRACTIONS {
+                    seeds.push((&pa + (&pb - &pa) * t).as_slice().to_vec());
+                }
+            }
+        }
+    }
+    seeds
+}
+
+/// A seed at the saddle that a small k puts next to the target, where no grid or ring point
+/// comes near: at `k = 1e-10` it is 1.6e-9 from the target of worlds/eight.toml.
+///
+/// Near the target `h(x* + d u) = d L u + d^2 (f0(u) / k) R` to leading order, with `L =
+/// grad h(x*)` (`-2 Q`, or `-I` for the corrected field) and `R` the repulsion there, so
+/// `h` vanishes along `u = -L^-1 R` at `d = |L u| / ((f0(u) / k) |R|)`. The repulsion's
+/// part of `h` is `2 (h_k - h_2k)` (it is `f0 / k` times a function of `x` alone), taken at
+/// an offset `rho` small against the obstacles. The point with its distance `d`; `None` where
+/// a value is missing.
+fn target_saddle(world: &World, scene: &Scene, field: &Field) -> Option<(Vec<f64>, f64)> {
+    let target = world.target.clone();
+    let (_, l, _) = h_and_jacobian(target.as_slice(), scene, field)?;
+    let rho = 1e-6 * world.radius0;
+    let repulsion = |u: &DVector<f64>| -> Option<DVector<f64>> {
+        let x = &target + u * rho;
+        let (h1, ..) = h_and_jacobian(x.as_slice(), scene, field)?;
+        let (h2, ..) = h_and_jacobian(x.as_slice(), scene, &Field { k: 2.0 * field.k, ..*field })?;
+        Some((h1 - h2) * 2.0)
+    };
+    let mut e0 = DVector::zeros(world.dim);
+    e0[0] = 1.0;
+    let r = repulsion(&e0)?;
+    let u = newton_step(&r, &l)?;
+    let u = &u / safe_norm(u.as_slice());
+    let d = safe_norm((&l * &u).as_slice()) * rho * rho / safe_norm(repulsion(&u)?.as_slice());
+    d.is_finite().then(|| ((&target + u * d).as_slice().to_vec(), d))
+}
+
+/// The grid seeds and the ring seeds of a world (with the gap seeds), free points only.
 fn seeds(world: &World, scene: &Scene, options: &SearchOptions) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let dim = world.dim;
     let (c0, r0) = (world.center0.as_slice(), world.radius0);
@@ -388,34 +534,66 @@ fn seeds(world: &World, scene: &Scene, options: &SearchOptions) -> (Vec<Vec<f64>
             rings.push((0..dim).map(|d| c0[d] + scale * r0 * u[d]).collect());
         }
     }
+    rings.extend(gap_seeds(world));
     rings.retain(|x: &Vec<f64>| is_free(x, scene));
     (grid, rings)
 }
 
+/// The type and number of unstable directions at `z`, or `None` outside the free space.
+fn type_at(z: &[f64], scene: &Scene, field: &Field) -> Option<(Kind, usize)> {
+    let (_, j, _) = h_and_jacobian(z, scene, field)?;
+    Some(classify(&eigenvalues(&j)))
+}
+
+/// The target's type: `grad h` is `-2 Q` or `-I` there.
+const TARGET_TYPE: (Kind, usize) = (Kind::StableNode, 0);
+
+/// Whether zeros `a` and `b`, of types `ta` and `tb`, are one equilibrium: within `SAME_TOL`
+/// workspace radii, with the same number of unstable directions unless one is degenerate
+/// (there the count turns on rounding). The count keeps the saddle that a small k puts
+/// within 1e-9 of the target apart from it.
+fn same_zero(a: &[f64], ta: (Kind, usize), b: &[f64], tb: (Kind, usize), world: &World) -> bool {
+    let same = SAME_TOL * world.radius0.max(1.0);
+    let types = ta.1 == tb.1 || ta.0 == Kind::Degenerate || tb.0 == Kind::Degenerate;
+    types && a.iter().zip(b).map(|(p, q)| (p - q).powi(2)).sum::<f64>() < same * same
+}
+
 /// The equilibrium at `z`, a zero of `h` in free space that `newton` found: its type from
-/// the eigenvalues there. A zero within `SAME_TOL` workspace radii of the target is the
-/// target itself, where `h` vanishes exactly (`f0 = 0` and `grad f0 = 0`).
+/// the eigenvalues there. A stable zero within `SAME_TOL` workspace radii of the target is
+/// the target itself (a stable node: `grad h` is `-2 Q` or `-I` there), where `h` vanishes
+/// exactly (`f0 = 0` and `grad f0 = 0`).
 pub fn equilibrium_at(z: Vec<f64>, world: &World, scene: &Scene, field: &Field) -> Result<Equilibrium> {
     let dim = world.dim;
     let target = world.target.as_slice();
-    let same = SAME_TOL * world.radius0.max(1.0);
-    let at_target = z.iter().zip(target).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
+    let outside = || Error::Internal("a zero of the search is not in free space".into());
+    let at_target = same_zero(&z, type_at(&z, scene, field).ok_or_else(outside)?, target, TARGET_TYPE, world);
     let z = if at_target { target.to_vec() } else { z };
-    let (h, j, log_p) = h_and_jacobian(&z, scene, field)
-        .ok_or_else(|| Error::Internal("a zero of the search is not in free space".into()))?;
-    let mut eigenvalues_h: Vec<Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
+    let (h, j, log_p) = h_and_jacobian(&z, scene, field).ok_or_else(outside)?;
+    let mut eigenvalues_h = eigenvalues(&j);
     eigenvalues_h.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     let (kind, unstable) = classify(&eigenvalues_h);
     let mut position = [0.0; 3];
     position[..dim].copy_from_slice(&z);
-    Ok(Equilibrium { position, target: at_target, kind, unstable, eigenvalues_h, log_p, residual: h.norm() })
+    Ok(Equilibrium {
+        position,
+        target: at_target,
+        kind,
+        unstable,
+        eigenvalues_h,
+        log_p,
+        residual: safe_norm(h.as_slice()),
+    })
 }
 
-/// Finds the equilibria of `field` in `world`'s free space.
+/// Finds the equilibria of `field` in `world`'s free space. A k outside the range rule
+/// (`run_range::k_problem`) is refused: there `h` is no number everywhere.
 pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) -> Result<EquilibriumSet> {
     let started = std::time::Instant::now();
     let scene = Scene::from_world(world);
     let dim = world.dim;
+    if let Some(why) = k_problem(&scene, field) {
+        return Err(Error::Input(why));
+    }
     options.check(dim)?;
     let (grid, rings) = seeds(world, &scene, options);
     let target: Vec<f64> = world.target.as_slice().to_vec();
@@ -425,21 +603,29 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
         .map(|p| p[..dim].to_vec())
         .filter(|x| x.iter().all(|v| v.is_finite()))
         .collect();
-    let counts = SeedCounts { grid: grid.len(), rings: rings.len(), extra: extra.len() };
-    let all: Vec<Vec<f64>> = std::iter::once(target.clone()).chain(grid).chain(rings).chain(extra).collect();
-    let zeros: Vec<Vec<f64>> = all.par_iter().filter_map(|x| newton(x, &scene, field)).collect();
+    let saddle = target_saddle(world, &scene, field);
+    // Where the saddle's offset rounds away, it cannot be told from the target.
+    let unresolved = saddle.as_ref().and_then(|(x, d)| (x.as_slice() == target.as_slice()).then_some(*d));
+    let near_target: Vec<Vec<f64>> =
+        saddle.map(|(x, _)| x).into_iter().filter(|x| x != &target && is_free(x, &scene)).collect();
+    let counts = SeedCounts { grid: grid.len(), rings: rings.len() + near_target.len(), extra: extra.len() };
+    let all: Vec<Vec<f64>> =
+        std::iter::once(target.clone()).chain(grid).chain(rings).chain(near_target).chain(extra).collect();
+    let zeros: Vec<(Vec<f64>, (Kind, usize))> = all
+        .par_iter()
+        .filter_map(|x| newton(x, &scene, field))
+        .filter_map(|z| type_at(&z, &scene, field).map(|t| (z, t)))
+        .collect();
     let converged = zeros.len();
-    let radius = world.radius0.max(1.0);
-    let same = SAME_TOL * radius;
-    let mut distinct: Vec<Vec<f64>> = Vec::new();
-    for z in zeros {
-        let near = |p: &Vec<f64>| p.iter().zip(&z).map(|(a, b)| (a - b).powi(2)).sum::<f64>() < same * same;
-        if !distinct.iter().any(near) {
-            distinct.push(z);
+    // The target first: it is an equilibrium whether or not a seed's iteration ends there.
+    let mut distinct: Vec<(Vec<f64>, (Kind, usize))> = vec![(target.clone(), TARGET_TYPE)];
+    for (z, t) in zeros {
+        if !distinct.iter().any(|(p, v)| same_zero(p, *v, &z, t, world)) {
+            distinct.push((z, t));
         }
     }
     let mut equilibria: Vec<Equilibrium> =
-        distinct.into_iter().map(|z| equilibrium_at(z, world, &scene, field)).collect::<Result<_>>()?;
+        distinct.into_iter().map(|(z, _)| equilibrium_at(z, world, &scene, field)).collect::<Result<_>>()?;
     let distance = |e: &Equilibrium| (0..dim).map(|d| (e.position[d] - target[d]).powi(2)).sum::<f64>();
     equilibria.sort_by(|a, b| {
         (!a.target, a.kind != Kind::Degenerate && !a.kind.is_stable(), a.kind == Kind::Degenerate, a.unstable)
@@ -457,13 +643,22 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
         .map(|e| if e.unstable % 2 == 0 { 1 } else { -1 })
         .sum();
     let degenerate = equilibria.iter().filter(|e| e.kind == Kind::Degenerate).count();
+    let notes: Vec<String> = [
+        (degenerate > 0).then(|| {
+            format!("{degenerate} degenerate equilibria (an eigenvalue with zero real part) are left out of the count: k is at or near a bifurcation")
+        }),
+        unresolved.map(|d| {
+            format!("k puts a saddle {d:.3e} from the target, below the spacing of f64 at the target's coordinates: it cannot be told from the target, so the count lacks its -1")
+        }),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
     let check = if field.outer_barrier {
         Completeness {
             signed_count,
             expected: Some(euler_characteristic(dim, world.obstacles.len())),
-            note: (degenerate > 0).then(|| {
-                format!("{degenerate} degenerate equilibria (an eigenvalue with zero real part) are left out of the count: k is at or near a bifurcation")
-            }),
+            note: (!notes.is_empty()).then(|| notes.join("; ")),
         }
     } else {
         Completeness {

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use crate::{Error, Result};
 use navfield_math::field::{Field, FieldKind, Scene, log_phi, norm};
 use navfield_math::jacobian::field_jacobian;
+use navfield_math::run_range::k_problem;
 
 /// The field at one point, padded to 3-D. Outside the free space every number is NaN.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,8 +73,19 @@ fn evaluate_n<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> Eva
     e
 }
 
-/// The field at `x` (`scene.dim` coordinates).
+/// The field at `x` (`scene.dim` coordinates). A k outside the range rule
+/// (`run_range::k_problem`) is refused: there `h` and its direction are no numbers.
 pub fn evaluate(x: &[f64], scene: &Scene, field: &Field) -> Result<Evaluation> {
+    check_k(scene, field)?;
+    evaluate_checked(x, scene, field)
+}
+
+fn check_k(scene: &Scene, field: &Field) -> Result<()> {
+    k_problem(scene, field).map_or(Ok(()), |why| Err(Error::Input(why)))
+}
+
+/// `evaluate` with k already checked.
+fn evaluate_checked(x: &[f64], scene: &Scene, field: &Field) -> Result<Evaluation> {
     match (scene.dim, x) {
         (2, &[a, b]) => Ok(evaluate_n(&[a, b], scene, field)),
         (3, &[a, b, c]) => Ok(evaluate_n(&[a, b, c], scene, field)),
@@ -81,9 +93,10 @@ pub fn evaluate(x: &[f64], scene: &Scene, field: &Field) -> Result<Evaluation> {
     }
 }
 
-/// The field at every point, in parallel, in order.
+/// The field at every point, in parallel, in order; k is checked once, as in `evaluate`.
 pub fn evaluate_points(points: &[Vec<f64>], scene: &Scene, field: &Field) -> Result<Vec<Evaluation>> {
-    points.par_iter().map(|x| evaluate(x, scene, field)).collect()
+    check_k(scene, field)?;
+    points.par_iter().map(|x| evaluate_checked(x, scene, field)).collect()
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
