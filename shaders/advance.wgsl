@@ -34,6 +34,7 @@ fn advance_agent(start: AgentState) -> AgentState {
     var stall = StallState(s.anchor, s.quiet_windows);
     let tol = tolerance(job.tol);
     let stops = stop_ranges[s.job];
+    let stop_tol = stop_tolerance(job);
     if s.steps == 0u && !in_free_space(s.pos, w) {
         s.outcome = OUTCOME_INVALID_START;
     }
@@ -46,10 +47,6 @@ fn advance_agent(start: AgentState) -> AgentState {
             s.obstacle = o.y;
             break;
         }
-        if at_known_equilibrium(s.pos, stops, tol) {
-            s.outcome = OUTCOME_STALLED;
-            break;
-        }
         if s.steps == job.max_steps {
             s.outcome = OUTCOME_STEP_LIMIT;
             break;
@@ -57,6 +54,11 @@ fn advance_agent(start: AgentState) -> AgentState {
         if detects_stalls(job) {
             stall = stall_update(stall, s.steps, s.pos, job.eta);
             if stall.quiet_windows >= STALL_WINDOWS {
+                s.outcome = OUTCOME_STALLED;
+                break;
+            }
+            if stops.count > 0u && may_stop(stall.quiet_windows, s.steps, job.max_steps)
+                && at_known_equilibrium(s.pos, stops, stop_tol) {
                 s.outcome = OUTCOME_STALLED;
                 break;
             }

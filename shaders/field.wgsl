@@ -245,9 +245,9 @@ fn outcome_at(x: Vec, w: World, tol: Tolerance, f: FactoredField) -> vec2<u32> {
     return vec2<u32>(OUTCOME_LIVE, NO_OBSTACLE);
 }
 
-// Whether x lies within the success radius of one of a job's known stable spurious
+// Whether x lies within the radius `tol` of one of a job's known stable spurious
 // equilibria (`range`, its stop_ranges entry, of stop_points): the target's test of
-// outcome_at for each.
+// outcome_at for each. Asked only where may_stop allows, with stop_tolerance's radius.
 fn at_known_equilibrium(x: Vec, range: StopRange, tol: Tolerance) -> bool {
     for (var i = 0u; i < range.count; i++) {
         let d = (x - stop_points[range.start + i]) * tol.scale;
@@ -256,6 +256,19 @@ fn at_known_equilibrium(x: Vec, range: StopRange, tol: Tolerance) -> bool {
         }
     }
     return false;
+}
+
+// The radius of a stop at a known equilibrium: tol, never beyond the stall detector's.
+fn stop_tolerance(job: Job) -> Tolerance {
+    return tolerance(min(job.tol, STALL_RADIUS_ETAS * job.eta));
+}
+
+// Whether a stop at a known equilibrium may end an agent at step t (crates/math/src/flow.rs
+// says why): at a stall checkpoint, after a whole quiet window, where the stall detector
+// would say stalled before the step limit.
+fn may_stop(quiet_windows: u32, t: u32, max_steps: u32) -> bool {
+    let wait = (STALL_WINDOWS - min(quiet_windows, STALL_WINDOWS)) * STALL_WINDOW;
+    return t > 0u && t % STALL_WINDOW == 0u && quiet_windows >= 1u && t < max_steps && max_steps - t > wait;
 }
 
 // Returns the updated state; `quiet_windows >= STALL_WINDOWS` means stalled.

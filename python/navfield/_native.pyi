@@ -199,8 +199,10 @@ def basin(
     - ``slice``: 3-D only, the plane "ab@x,y,z" (two axes and a point, e.g. "xz@0,0,0").
       Default None: the x-y plane through the target.
     - ``refine``: ``--refine`` with its default spacing (8) and margin (1). Default False.
-    - ``stop_at_equilibria``: ``--stop-at-equilibria``: stop an agent as stalled within tol
-      of a stable spurious equilibrium located first. Default None: with ``refine`` only.
+    - ``stop_at_equilibria``: ``--stop-at-equilibria``: end an agent stalled once its stall
+      detector's wait has begun within min(tol, 4 eta) of a stable spurious equilibrium
+      located first (the same outcomes, fewer steps; True with ``stall=False`` raises
+      ValueError). Default None: with ``refine`` and stall detection only.
     - ``backend``, ``precision``: default ``NAVFIELD_BACKEND`` else "auto", and f32 on the GPU.
     - ``progress``: counts pixels. Default None.
 

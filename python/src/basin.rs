@@ -262,7 +262,7 @@ pub fn basin(
     let map = run(py, On::Backend(choice), progress, "basin", |backend, report| {
         let total = grid.len();
         let progress = |done: usize| report(done, total);
-        let stops = StopPoints::where_asked(w, &field, stop_at_equilibria, refine.is_some())?;
+        let stops = StopPoints::where_asked(w, &field, &flow, stop_at_equilibria, refine.is_some())?;
         let mut map =
             CoreMap::exact_or_refined(w, (field, flow, stops), grid, refine.as_ref(), backend, &progress)?;
         map.entropy_box = entropy_box;

@@ -91,8 +91,10 @@ pub struct RefineArgs {
     /// another label or an edge
     #[arg(long, requires = "refine", default_value_t = RefineParams::default().margin)]
     pub refine_margin: u32,
-    /// Locate the stable spurious equilibria first (as navfield equilibria does) and stop an
-    /// agent as stalled once it comes within tol of one [default: on with --refine, else off]
+    /// Locate the stable spurious equilibria first (as navfield equilibria does) and end an
+    /// agent stalled once its stall detector's wait has begun within tol (at most 4 eta) of
+    /// one: outcomes as without, fewer steps [default: on with --refine and stall detection,
+    /// else off]
     #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on", value_name = "on|off")]
     pub stop_at_equilibria: Option<OnOff>,
 }
@@ -114,10 +116,11 @@ impl RefineArgs {
 
     /// The known equilibria of `field` in `world` to stop at, where asked for (by default
     /// with `--refine` only: `StopPoints::where_asked`).
-    pub fn stops(&self, world: &World, field: &Field) -> Result<Option<StopPoints>> {
+    pub fn stops(&self, world: &World, field: &Field, flow: &FlowParams) -> Result<Option<StopPoints>> {
         StopPoints::where_asked(
             world,
             field,
+            flow,
             self.stop_at_equilibria.map(|o| matches!(o, OnOff::On)),
             self.refine,
         )

@@ -6,11 +6,13 @@ use std::process::ExitCode;
 use clap::Args;
 use navfield::basin::BasinMap;
 use navfield::maps::npy_files;
+use navfield::numbers::fmt;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::basin_picture;
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
+use navfield::text::printable;
 use navfield::tiles::{BasinTile, Tile, tile_files};
 use navfield::{Error, World};
 
@@ -63,8 +65,11 @@ mismatches.
 
 Termination at known equilibria (--stop-at-equilibria [on|off], on by default with --refine):
 the stable spurious equilibria of the field are located first (as navfield equilibria does),
-and an agent that comes within tol of one is stalled at once instead of after the stall
-detector's 5 000 steps; the JSON's stop_at_equilibria records the rule, tol and the points.
+and an agent is stalled at the first stall checkpoint where its detector has counted a quiet
+window, it lies within min(tol, 4 eta) of one of them, and the detector would say stalled
+before the step limit: the outcomes of the map without, in fewer steps. It needs stall
+detection (refused with --no-stall); the JSON's stop_at_equilibria records the rule, tol and
+the points.
 
 Tiles (--tile I/N, 0-based as sweep's --shard): tile I runs rows [I*H/N, (I+1)*H/N) of the
 full grid and writes only arrays: PREFIX.labels.npy, PREFIX.steps.npy, PREFIX.obstacle.npy
@@ -164,7 +169,7 @@ pub fn summary_text(title: &str, map: &BasinMap) -> String {
             "  stopped at {} known stable spurious equilibri{} (within tol {})",
             s.points.len(),
             if s.points.len() == 1 { "um" } else { "a" },
-            map.flow.tol
+            fmt(map.flow.tol)
         ));
     }
     if map.attractors.is_empty() {
@@ -222,7 +227,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let selected = args.backend.select()?;
     selected.announce();
     let backend = selected.backend.as_ref();
-    let stops = args.refine.stops(&world, &field)?;
+    let stops = args.refine.stops(&world, &field, &flow)?;
     let command = command_line();
     let source = args.world.display().to_string();
     let record =
@@ -238,7 +243,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
         outputs.commit()?;
         println!(
             "{}: tile {}/{}, rows {}..{} of {}, {} pixels, {:.2} s on {}",
-            world.name(),
+            printable(world.name()),
             t.index,
             t.count,
             rows.start,
@@ -258,7 +263,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     map.entropy_box = entropy_box;
     warn_unexplained(&map);
-    let report = summary_text(&format!("{} ({})", world.name(), map_title(&world, &map)), &map);
+    let report = summary_text(&format!("{} ({})", printable(world.name()), map_title(&world, &map)), &map);
     stage_map(&mut outputs, &world, map, &paths, &record)?;
     outputs.commit()?;
     print!("{report}");

@@ -40,7 +40,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "navfield-demo")]
     pub out: PathBuf,
     /// Pixels per side of each panel
-    #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    #[arg(long, default_value_t = 600, value_parser = super::view::square_res(16..=4096))]
     pub res: u32,
     /// The pictures' format
     #[arg(long, value_enum, default_value_t = PictureFormat::Png)]
@@ -126,7 +126,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let field = Field::new(kind, None, k);
         let title = picture_title("field", &field, Some(&flow), &world, &grid);
         let basin_title = picture_title("basins", &field, Some(&flow), &world, &grid);
-        let stops = args.refine.stops(&world, &field)?;
+        let stops = args.refine.stops(&world, &field, &flow)?;
         let bar = progress(args.quiet, grid.len(), kind.name());
         let map =
             BasinMap::exact_or_refined(&world, (field, flow, stops), grid, refine.as_ref(), backend, &|d| {
@@ -228,7 +228,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         }
     };
     for path in &written {
-        println!("wrote {}", path.display());
+        println!("wrote {}", navfield::text::printable_path(path));
     }
     println!("in {:.1} s on {}", started.elapsed().as_secs_f64(), backend.name());
     Ok(ExitCode::SUCCESS)

@@ -25,15 +25,33 @@ pub struct ViewArgs {
 }
 
 fn parse_res(s: &str) -> std::result::Result<(u32, u32), String> {
-    let bad = || bad_res(s);
-    let (w, h) = match s.split_once('x') {
-        Some((w, h)) => (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?),
-        None => {
-            let n = s.parse().map_err(|_| bad())?;
-            (n, n)
+    parse_sides(s)
+        .filter(|&(w, h)| (1..=MAX_RES).contains(&w) && (1..=MAX_RES).contains(&h))
+        .ok_or_else(|| bad_res(s))
+}
+
+/// `N` as (N, N) or `WxH` as (W, H): the one reading of a resolution, for every flag.
+fn parse_sides(s: &str) -> Option<(u32, u32)> {
+    match s.trim().split_once(['x', 'X']) {
+        Some((w, h)) => Some((w.trim().parse().ok()?, h.trim().parse().ok()?)),
+        None => s.trim().parse().ok().map(|n| (n, n)),
+    }
+}
+
+/// The value parser of a flag for square maps (N x N pixels, N in `sides`): the message of a
+/// resolution it refuses says the form it takes, and a WxH that is not square is refused as
+/// such.
+pub fn square_res(
+    sides: std::ops::RangeInclusive<u32>,
+) -> impl Fn(&str) -> std::result::Result<u32, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let expected = format!("expected N for N x N pixels, N from {} to {}", sides.start(), sides.end());
+        match parse_sides(s) {
+            Some((w, h)) if w != h => Err(format!("'{s}': these maps are square, {expected}")),
+            Some((n, _)) if sides.contains(&n) => Ok(n),
+            _ => Err(format!("'{s}' is not a resolution: {expected}")),
         }
-    };
-    if (1..=MAX_RES).contains(&w) && (1..=MAX_RES).contains(&h) { Ok((w, h)) } else { Err(bad()) }
+    }
 }
 
 fn parse_box(s: &str) -> std::result::Result<[f64; 4], String> {

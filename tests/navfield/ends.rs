@@ -127,7 +127,7 @@ fn foci_are_attractors_of_the_exact_refined_and_tiled_maps_alike() {
             .count();
         assert!(trapped > 0);
 
-        let stops = StopPoints::where_asked(&world, &field, None, true).unwrap();
+        let stops = StopPoints::where_asked(&world, &field, &flow, None, true).unwrap();
         let refined = BasinMap::refine_with(
             &world,
             (field, flow),

@@ -123,11 +123,15 @@ fn f64_stops_at_known_equilibria_and_tiny_tol_as_the_oracle_does() {
     let world = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let points = navfield::stops::StopPoints::find(&world, &field).unwrap().points;
-    let batch = grid_batch(&world, field, 64, FlowParams::default()).with_stops(vec![points]).unwrap();
-    let want = oracle.run(&batch).unwrap();
-    let early = want.iter().filter(|r| r.outcome == Outcome::Stalled && r.steps < 5_000).count();
-    assert!(early > 100, "only {early} stopped early");
-    assert_equalish("stops", scale(&world), &want, &gpu.run(&batch).unwrap());
+    // The default tol, and a tol of 9 where the stall detector's radius bounds a stop's.
+    for tol in [FlowParams::default().tol, 9.0] {
+        let flow = FlowParams { tol, ..FlowParams::default() };
+        let batch = grid_batch(&world, field, 64, flow).with_stops(vec![points.clone()]).unwrap();
+        let want = oracle.run(&batch).unwrap();
+        let early = want.iter().filter(|r| r.outcome == Outcome::Stalled && r.steps < 5_000).count();
+        assert!(early > 100, "tol {tol}: only {early} stopped early");
+        assert_equalish(&format!("stops, tol {tol}"), scale(&world), &want, &gpu.run(&batch).unwrap());
+    }
     // Below f32's range tol stays itself in f64 (f32 clamps it): the same outcomes as the
     // oracle's, which reaches the target only where a step lands within it.
     for tol in [1e-12, 1e-200] {

@@ -88,6 +88,37 @@ fn termination_changes_no_outcome_of_exact_maps_on_the_test_worlds() {
     );
 }
 
+/// Termination never moves a basin boundary, whatever tol and eta: a success radius of 0.3
+/// or 9 (larger than the basins' features) and two step sizes, on the flat obstacle's
+/// spurious minimum and the shipped eight-obstacle world, each field with its own points.
+#[test]
+fn termination_changes_no_outcome_at_large_tol_or_eta() {
+    let cpu = CpuBackend::default();
+    let flat = navfield::input::load_world(Path::new("worlds/flat.toml")).unwrap();
+    let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
+    let cases = [
+        (&flat, FieldKind::Navigation, 10.0),
+        (&eight, FieldKind::Navigation, 15.0),
+        (&eight, FieldKind::Corrected, 4.0),
+    ];
+    let mut saved = 0;
+    for (world, kind, k) in cases {
+        let field = Field::new(kind, None, k);
+        let stops = StopPoints::find(world, &field).unwrap();
+        for (tol, eta) in [(0.01, 0.01), (0.3, 0.01), (9.0, 0.01), (0.3, 0.05), (9.0, 0.05)] {
+            let what = format!("{}, {}, k {k}, tol {tol}, eta {eta}", world.name(), kind.name());
+            let flow = FlowParams { tol, eta, ..FlowParams::default() };
+            let g = grid(world, 40);
+            let plain = BasinMap::compute(world, field, flow, g, &cpu, &|_| {}).unwrap();
+            let stopped =
+                BasinMap::compute_with(world, field, flow, g, Some(stops.clone()), &cpu, &|_| {}).unwrap();
+            let (before, after) = assert_same_map(&plain, &stopped, &what);
+            saved += before - after;
+        }
+    }
+    assert!(saved > 0, "no stalled agent stopped early");
+}
+
 #[test]
 fn refined_maps_with_termination_equal_refined_maps_without() {
     let cpu = CpuBackend::default();
@@ -104,27 +135,38 @@ fn refined_maps_with_termination_equal_refined_maps_without() {
     assert_eq!(plain.computed_mask(), stopped.computed_mask());
 }
 
+/// The rule (`flow::may_stop`): a stop waits for the stall detector's first quiet window,
+/// asks for `min(tol, 4 eta)` of the point, and ends only runs that the detector could still
+/// end `stalled` before the step limit.
 #[test]
-fn an_agent_within_tol_of_a_known_point_stalls_at_once_and_only_there() {
+fn an_agent_stops_at_a_known_point_after_one_quiet_window_and_only_near_it() {
     let eight = navfield::input::load_world(Path::new("worlds/eight.toml")).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let stops = StopPoints::find(&eight, &field).unwrap();
     let p = stops.points[0];
-    let flow = FlowParams::default();
     let scene = Scene::from_world(&eight);
-    // Just inside tol of the point, just outside it, and at the point.
-    let starts = [[p[0] + 0.99 * flow.tol, p[1], 0.0], [p[0] + 1.01 * flow.tol, p[1], 0.0], p];
-    let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
-    let batch = Batch::new(vec![scene], vec![Job { field, flow }], agents)
-        .unwrap()
-        .with_stops(vec![stops.points.clone()])
-        .unwrap();
-    let r = navfield::Backend::run(&CpuBackend::reference(), &batch).unwrap();
-    assert_eq!((r[0].outcome, r[0].steps), (Outcome::Stalled, 0));
-    assert_eq!((r[2].outcome, r[2].steps), (Outcome::Stalled, 0));
-    // Outside tol it takes steps, and stops long before the stall detector would.
+    let run = |flow: FlowParams, starts: &[[f64; 3]]| {
+        let agents = starts.iter().map(|&start| Agent { scene: 0, job: 0, start }).collect();
+        let batch = Batch::new(vec![scene.clone()], vec![Job { field, flow }], agents)
+            .unwrap()
+            .with_stops(vec![stops.points.clone()])
+            .unwrap();
+        navfield::Backend::run(&CpuBackend::reference(), &batch).unwrap()
+    };
+    // A large tol: a start inside it but far outside 4 eta is not stopped at step 0, nor
+    // where it first passes; one at the point stops after one window, not five.
+    let flow = FlowParams { tol: 9.0, ..FlowParams::default() };
+    let r = run(flow, &[p, [p[0] + 0.5, p[1], 0.0]]);
+    assert_eq!((r[0].outcome, r[0].steps), (Outcome::Stalled, STALL_WINDOW), "{:?}", r[0]);
     assert_eq!(r[1].outcome, Outcome::Stalled);
-    assert!(r[1].steps > 0 && r[1].steps < STALL_WINDOW * STALL_WINDOWS, "{:?}", r[1]);
+    assert!(r[1].steps >= 2 * STALL_WINDOW && r[1].steps < STALL_WINDOW * STALL_WINDOWS, "{:?}", r[1]);
+    // Where the detector could not finish before the step limit, the step limit stands.
+    for max_steps in [STALL_WINDOW, STALL_WINDOW * STALL_WINDOWS - 1, STALL_WINDOW * STALL_WINDOWS] {
+        let r = run(FlowParams { max_steps, ..flow }, &[p]);
+        assert_eq!(r[0].outcome, Outcome::StepLimit, "max_steps {max_steps}: {:?}", r[0]);
+    }
+    let r = run(FlowParams { max_steps: STALL_WINDOW * STALL_WINDOWS + 1, ..flow }, &[p]);
+    assert_eq!((r[0].outcome, r[0].steps), (Outcome::Stalled, STALL_WINDOW));
 }
 
 /// A backend that splits a batch into chunks (the Python package's interruptible runs) hands
@@ -147,7 +189,7 @@ fn a_batch_split_into_chunks_keeps_its_points_to_stop_at() {
     let chunked =
         navfield::Backend::run(&navfield::engine::interrupt::Interruptible::new(&cpu, 2, &|| false), &batch)
             .unwrap();
-    assert_eq!((whole[0].outcome, whole[0].steps), (Outcome::Stalled, 0));
+    assert_eq!((whole[0].outcome, whole[0].steps), (Outcome::Stalled, STALL_WINDOW));
     for (w, c) in whole.iter().zip(&chunked) {
         assert_eq!((w.outcome, w.steps, w.position), (c.outcome, c.steps, c.position));
     }

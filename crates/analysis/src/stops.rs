@@ -1,10 +1,12 @@
 //! Termination at known equilibria (`--stop-at-equilibria`), an extension off the paper's
 //! path: before a map is run, the stable spurious equilibria of its field are located
-//! (`equilibria::find_equilibria`, exact to about 1e-9 and classified by the Jacobian), and
-//! an agent that comes within the success radius `tol` of one is `stalled` at once, by the
-//! rule the paper uses for the target (`flow::at_known_equilibrium`). The stall detector
-//! needs at least `STALL_WINDOWS` windows of `STALL_WINDOW` steps to say the same, and in
-//! maps with large basins of spurious minima those windows are most of the work.
+//! (`equilibria::find_equilibria`, exact to about 1e-9 and classified by the Jacobian). The
+//! stall detector needs `STALL_WINDOWS` quiet windows of `STALL_WINDOW` steps to call an agent
+//! `stalled`, and in maps with large basins of spurious minima those windows are most of the
+//! work; with the points known, an agent is `stalled` at the first stall checkpoint after one
+//! quiet window that finds it within `min(tol, STALL_RADIUS_ETAS eta)` of one of them, where
+//! the detector would say the same before the step limit (`flow::may_stop`). So a stop ends
+//! early only runs that the detector would end `stalled`, and no outcome changes.
 //!
 //! The points reach a batch per job (`Batch::with_stops`): they depend on the world, the
 //! field and k. A map made with them records them (`StopPoints::record`, the summary's and
@@ -16,6 +18,7 @@ use serde_json::{Value, json};
 use crate::equilibria::{SearchOptions, find_equilibria};
 use crate::{Error, Result};
 use navfield_math::field::Field;
+use navfield_math::flow::FlowParams;
 use navfield_math::world::World;
 
 /// The known equilibria a map's agents stop at.
@@ -29,15 +32,24 @@ pub struct StopPoints {
 
 impl StopPoints {
     /// The points a map of `field` in `world` stops at: where `stop` says so, and where it
-    /// leaves it open (`None`), for a refined map only, as `basin --refine` does (the
-    /// measured default: BENCHMARKS.md, "Termination at known equilibria").
+    /// leaves it open (`None`), for a refined map with the stall detector on, as `basin
+    /// --refine` does (the measured default: BENCHMARKS.md, "Termination at known
+    /// equilibria"). A stop shortens the stall detector's wait, so asking for one with the
+    /// detector off is refused.
     pub fn where_asked(
         world: &World,
         field: &Field,
+        flow: &FlowParams,
         stop: Option<bool>,
         refine: bool,
     ) -> Result<Option<StopPoints>> {
-        stop.unwrap_or(refine).then(|| StopPoints::find(world, field)).transpose()
+        if stop == Some(true) && !flow.stall {
+            return Err(Error::Input(
+                "stopping at known equilibria (--stop-at-equilibria) needs stall detection on: a stop only shortens the stall detector's wait"
+                    .into(),
+            ));
+        }
+        stop.unwrap_or(refine && flow.stall).then(|| StopPoints::find(world, field)).transpose()
     }
 
     /// The stable spurious equilibria of `field` in `world`, as `navfield equilibria` finds
@@ -53,7 +65,7 @@ impl StopPoints {
     pub fn record(&self, dim: usize, tol: f64) -> Value {
         let points: Vec<&[f64]> = self.points.iter().map(|p| &p[..dim]).collect();
         json!({
-            "rule": "an agent within tol of one of these points (|x - p| < tol, the target's test, checked after it) is stalled at once; the points are the stable spurious equilibria of the field that navfield equilibria finds",
+            "rule": "an agent is stalled at a stall checkpoint where its stall detector has counted a quiet window and would say stalled before the step limit, if it lies within min(tol, 4 eta) of one of these points; the points are the stable spurious equilibria of the field that navfield equilibria finds",
             "tol": tol,
             "points": points,
         })

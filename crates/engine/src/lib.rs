@@ -99,16 +99,23 @@ impl Batch {
     }
 
     /// The batch with known equilibria to stop at, one list per job (padded to 3-D; see
-    /// `flow::at_known_equilibrium`): an agent of job `j` that comes within the job's `tol`
-    /// of a point of `stops[j]` is `stalled` at once. The points are those of the job's field
-    /// in one world, so the agents of a job with points must all run in one scene, and every
-    /// point must lie in its free space.
+    /// `flow::may_stop` and `flow::at_known_equilibrium`): an agent of job `j` whose stall
+    /// detector's wait has begun about a point of `stops[j]` is `stalled` there, before the
+    /// detector's five windows are up. A stop shortens that wait, so a job with points needs
+    /// the stall detector on. The points are those of the job's field in one world, so the
+    /// agents of a job with points must all run in one scene, and every point must lie in its
+    /// free space.
     pub fn with_stops(mut self, stops: Vec<Vec<[f64; 3]>>) -> Result<Batch> {
         if stops.len() != self.jobs.len() {
             return Err(Error::Input(format!(
                 "{} lists of equilibria to stop at for a batch of {} jobs",
                 stops.len(),
                 self.jobs.len()
+            )));
+        }
+        if let Some(j) = (0..stops.len()).find(|&j| !stops[j].is_empty() && !self.jobs[j].flow.stall) {
+            return Err(Error::Input(format!(
+                "job {j}: stopping at known equilibria shortens the stall detector's wait, so it needs stall detection on"
             )));
         }
         let mut scene_of: Vec<Option<u32>> = vec![None; self.jobs.len()];

@@ -194,11 +194,11 @@ pub fn outcome_at<const N: usize>(
     None
 }
 
-/// Whether `x` lies within the success radius of one of `points`, known stable spurious
+/// Whether `x` lies within the radius `tol` of one of `points`, known stable spurious
 /// equilibria (padded to 3-D): the target's test of `outcome_at`, `|x - p| < tol` in the same
 /// scaled squares, for each point in turn. An extension off the paper's path
-/// (`--stop-at-equilibria`, `stops`): such an agent is `stalled` at once, where the stall
-/// detector would take at least `STALL_WINDOWS` windows to say so.
+/// (`--stop-at-equilibria`, `stops`), asked only where `may_stop` allows, with
+/// `stop_tolerance`'s radius.
 pub fn at_known_equilibrium<const N: usize>(x: &[f64; N], points: &[[f64; 3]], tol: Tolerance) -> bool {
     points.iter().any(|p| {
         let mut r2 = 0.0;
@@ -208,6 +208,25 @@ pub fn at_known_equilibrium<const N: usize>(x: &[f64; N], points: &[[f64; 3]], t
         }
         r2 < tol.scaled_sq
     })
+}
+
+/// The radius of a stop at a known equilibrium: the job's `tol`, but never beyond the stall
+/// detector's own radius `STALL_RADIUS_ETAS * eta`, so that a stop needs the agent about the
+/// point, not merely near it.
+pub fn stop_tolerance(params: &FlowParams) -> Tolerance {
+    tolerance(params.tol.min(STALL_RADIUS_ETAS * params.eta))
+}
+
+/// Whether a stop at a known equilibrium may end an agent at step `t`, given its stall
+/// detector's count of quiet windows after `stall_update` at `t`. A stop only shortens the
+/// stall detector's wait, so that it never changes an outcome: it is asked at a stall
+/// checkpoint, once the agent has stayed within `STALL_RADIUS_ETAS * eta` of its anchor for a
+/// whole window (the detector's evidence has begun), and only where the detector, were the
+/// agent to stay so, would call it `stalled` before the step limit ends it.
+pub fn may_stop(quiet_windows: u32, t: u32, max_steps: u32) -> bool {
+    // t + (windows left) * STALL_WINDOW < max_steps, without overflow.
+    let wait = STALL_WINDOWS.saturating_sub(quiet_windows) * STALL_WINDOW;
+    t > 0 && t.is_multiple_of(STALL_WINDOW) && quiet_windows >= 1 && t < max_steps && max_steps - t > wait
 }
 
 /// True when `x` lies in the free space (strictly inside the workspace, outside every obstacle).
@@ -260,9 +279,9 @@ pub fn run_agent_with<const N: usize>(
     run_agent_stopping_with(scene, field, params, &[], start, visit)
 }
 
-/// `run_agent_with`, stopping as `stalled` at once where the agent comes within `tol` of one
-/// of `stops` (`at_known_equilibrium`; none: the paper's flow). The test follows the
-/// outcome test, before the step limit and the stall detector.
+/// `run_agent_with`, stopping as `stalled` where the stall detector's wait has begun about one
+/// of `stops` (`may_stop`, then `at_known_equilibrium` with `stop_tolerance`; none: the
+/// paper's flow). The test follows the stall detector's update at each checkpoint.
 pub fn run_agent_stopping_with<const N: usize>(
     scene: &Scene,
     field: &Field,
@@ -283,18 +302,22 @@ pub fn run_agent_stopping_with<const N: usize>(
     }
     let mut stall = StallState { anchor: x, quiet_windows: 0 };
     let tol = tolerance(params.tol);
+    let stop_tol = stop_tolerance(params);
     let mut t = 0u32;
     loop {
         if let Some((outcome, obstacle)) = outcome_at(&x, scene, tol) {
             return finish(outcome, t, obstacle, &x);
         }
-        if at_known_equilibrium(&x, stops, tol) {
-            return finish(Outcome::Stalled, t, None, &x);
-        }
         if t == params.max_steps {
             return finish(Outcome::StepLimit, t, None, &x);
         }
         if params.stall && stall_update(&mut stall, t, &x, params.eta) {
+            return finish(Outcome::Stalled, t, None, &x);
+        }
+        if !stops.is_empty()
+            && may_stop(stall.quiet_windows, t, params.max_steps)
+            && at_known_equilibrium(&x, stops, stop_tol)
+        {
             return finish(Outcome::Stalled, t, None, &x);
         }
         let (h, inv_p) = field_h(&x, scene, field);

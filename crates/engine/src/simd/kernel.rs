@@ -13,8 +13,8 @@ use crate::Batch;
 use navfield_math::consts::{EXPONENT_CLAMP, PAIR_GROUP, STALL_WINDOW};
 use navfield_math::field::{self, PAIR_MAX, PAIR_MIN, ScaledProduct};
 use navfield_math::flow::{
-    AgentResult, FlowParams, Outcome, StallState, at_known_equilibrium, in_free_space, outcome_at,
-    stall_update, tolerance,
+    AgentResult, FlowParams, Outcome, StallState, at_known_equilibrium, in_free_space, may_stop, outcome_at,
+    stall_update, stop_tolerance, tolerance,
 };
 
 /// The moving part of a chunk: positions, step counters and who runs in which lane.
@@ -73,7 +73,7 @@ impl<const N: usize> Chunk<'_, N> {
                 self.results[slot] = Some(finish(Outcome::InvalidStart, 0, None, &x));
                 continue;
             }
-            self.world.load(l, scene, job, self.batch.stops(agent.job));
+            self.world.load(l, scene, job);
             for d in 0..N {
                 self.lanes.x[d].0[l] = x[d];
             }
@@ -98,13 +98,17 @@ impl<const N: usize> Chunk<'_, N> {
         let x = self.lane_x(l);
         let t = self.lanes.t.0[l] as u32;
         let tol = tolerance(flow.tol);
+        let stops = self.batch.stops(agent.job);
         let verdict = if let Some((outcome, obstacle)) = outcome_at(&x, scene, tol) {
             Some((outcome, obstacle))
-        } else if at_known_equilibrium(&x, self.batch.stops(agent.job), tol) {
-            Some((Outcome::Stalled, None))
         } else if t == flow.max_steps {
             Some((Outcome::StepLimit, None))
         } else if flow.stall && stall_update(&mut self.lanes.stall[l], t, &x, flow.eta) {
+            Some((Outcome::Stalled, None))
+        } else if !stops.is_empty()
+            && may_stop(self.lanes.stall[l].quiet_windows, t, flow.max_steps)
+            && at_known_equilibrium(&x, stops, stop_tolerance(flow))
+        {
             Some((Outcome::Stalled, None))
         } else {
             None
@@ -270,8 +274,7 @@ fn obstacle_sums<const N: usize, const NAV: bool, const UNPAIRED: bool>(
 }
 
 /// Runs the agents `agents` (indices into the batch, all with the same dimension `N`,
-/// obstacle count, number of equilibria to stop at, field kind `NAV` and barrier choice
-/// `OUTER`); results in the same order.
+/// obstacle count, field kind `NAV` and barrier choice `OUTER`); results in the same order.
 #[inline(always)]
 pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
     batch: &Batch,
@@ -279,14 +282,13 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
 ) -> Vec<AgentResult> {
     let first = agents.first().map(|&a| &batch.agents()[a as usize]);
     let m = first.map_or(0, |a| batch.scenes()[a.scene as usize].obstacles.len());
-    let stops = first.map_or(0, |a| batch.stops(a.job).len());
     let zero = F64s::splat(0.0);
     let mut c = Chunk {
         batch,
         agents,
         queued: 0,
         results: vec![None; agents.len()],
-        world: LaneWorld::new(m, stops),
+        world: LaneWorld::new(m),
         lanes: Lanes {
             x: [zero; N],
             t: zero,
@@ -313,16 +315,6 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
             r2 = r2 + v * v;
         }
         let converged = r2.lt(w.tol_scaled_sq);
-        // `at_known_equilibrium`: the same test against each point to stop at.
-        let mut near = Mask::none();
-        for p in &w.stops {
-            let mut r2 = zero;
-            for d in 0..N {
-                let v = (x[d] - p[d]) * w.tol_scale;
-                r2 = r2 + v * v;
-            }
-            near = near | r2.lt(w.tol_scaled_sq);
-        }
         let mut d0 = [zero; N];
         let mut s0 = zero;
         for d in 0..N {
@@ -391,7 +383,7 @@ pub fn run_chunk<const N: usize, const NAV: bool, const OUTER: bool>(
             }
         }
 
-        let event = c.lanes.active & (converged | near | outside | c.lanes.t.eq(c.lanes.next_event));
+        let event = c.lanes.active & (converged | outside | c.lanes.t.eq(c.lanes.next_event));
         let mut step = c.lanes.active & !event;
         if event.any() {
             for l in 0..W {

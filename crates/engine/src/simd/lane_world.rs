@@ -28,15 +28,11 @@ pub struct LaneWorld<const N: usize> {
     /// The job's `tolerance`, as `outcome_at` uses it.
     pub tol_scale: F64s,
     pub tol_scaled_sq: F64s,
-    /// The job's known equilibria to stop at (`Batch::stops`), point by point: lanes of a
-    /// chunk have the same number of them.
-    pub stops: Vec<[F64s; N]>,
 }
 
 impl<const N: usize> LaneWorld<N> {
-    /// Lanes for worlds of `m` obstacles and jobs of `stops` equilibria to stop at, all zero
-    /// until loaded.
-    pub fn new(m: usize, stops: usize) -> Self {
+    /// Lanes for worlds of `m` obstacles, all zero until loaded.
+    pub fn new(m: usize) -> Self {
         let z = F64s::splat(0.0);
         LaneWorld {
             obstacles: vec![ObstacleLanes { center: [z; N], a: [[z; N]; N], r2: z }; m],
@@ -49,20 +45,12 @@ impl<const N: usize> LaneWorld<N> {
             eps: z,
             tol_scale: z,
             tol_scaled_sq: z,
-            stops: vec![[z; N]; stops],
         }
     }
 
-    /// Puts `scene` and `job` (with its equilibria to stop at) into lane `l`. The scene must
-    /// have this world's obstacle count, the job this world's number of stops.
-    pub fn load(&mut self, l: usize, scene: &Scene, job: &Job, stops: &[[f64; 3]]) {
+    /// Puts `scene` and `job` into lane `l`. The scene must have this world's obstacle count.
+    pub fn load(&mut self, l: usize, scene: &Scene, job: &Job) {
         debug_assert!(l < W && scene.obstacles.len() == self.obstacles.len());
-        debug_assert!(stops.len() == self.stops.len());
-        for (lanes, p) in self.stops.iter_mut().zip(stops) {
-            for d in 0..N {
-                lanes[d].0[l] = p[d];
-            }
-        }
         for (lanes, ob) in self.obstacles.iter_mut().zip(&scene.obstacles) {
             for i in 0..N {
                 lanes.center[i].0[l] = ob.center[i];

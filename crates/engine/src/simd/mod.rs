@@ -68,14 +68,14 @@ pub fn run_batch(batch: &Batch, isa: Isa) -> Result<Vec<AgentResult>> {
     if !isa.available() {
         return Err(Error::Input(format!("this machine cannot run the {} kernel", isa.name())));
     }
-    // Lanes of a chunk share the obstacle count, the number of equilibria to stop at and the
-    // field's form; worlds, parameters and starts may differ lane by lane.
+    // Lanes of a chunk share the obstacle count and the field's form; worlds, parameters,
+    // equilibria to stop at (a scalar test, at stall checkpoints) and starts may differ lane
+    // by lane.
     let key = |i: &u32| {
         let a = &batch.agents()[*i as usize];
         let field = &batch.jobs()[a.job as usize].field;
         (
             batch.scenes()[a.scene as usize].obstacles.len(),
-            batch.stops(a.job).len(),
             field.kind == FieldKind::Navigation,
             field.outer_barrier,
         )
