@@ -12,7 +12,8 @@ fn main() -> ExitCode {
     match cli::run() {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("error: {err:#}");
+            // One line, whatever the names it quotes hold (a world's name, a file name).
+            eprintln!("error: {}", navfield::text::printable(&format!("{err:#}")));
             // A layer's error reaches here as itself: the engine's (which the analyses share)
             // or the files layer's, which wraps it.
             let internal = err.chain().any(|c| {

@@ -34,7 +34,7 @@ pub enum BenchBackend {
 )]
 pub struct BenchArgs {
     /// Grid of N x N starts
-    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    #[arg(long, default_value_t = 256, value_parser = super::view::square_res(1..=16384))]
     pub res: u32,
     #[arg(long, value_enum, default_value = "corrected")]
     pub field: FieldArg,
@@ -143,11 +143,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "job: world {} ({} obstacles), field {}, outer barrier {}, k {}, {}x{} starts, max {} steps",
-        world.name(),
+        navfield::text::printable(world.name()),
         world.obstacles.len(),
         field.kind.name(),
         if field.outer_barrier { "on" } else { "off" },
-        field.k,
+        navfield::numbers::fmt(field.k),
         args.res,
         args.res,
         flow.max_steps

@@ -6,6 +6,8 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::geometry::{semi_axes, symmetric_eigenvalues};
+use navfield::numbers::fmt;
+use navfield::text::{printable, printable_path};
 use navfield::world::RunSpec;
 use navfield::{Error, World};
 
@@ -26,11 +28,6 @@ fn fmt_num(x: f64) -> String {
     if x == 0.0 || (1e-3..1e7).contains(&x.abs()) { format!("{x:.4}") } else { format!("{x:.3e}") }
 }
 
-/// The shortest form that reads back, in exponent form outside the same range.
-fn fmt_short(x: f64) -> String {
-    if x == 0.0 || (1e-3..1e7).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") }
-}
-
 fn fmt_vec(v: &[f64]) -> String {
     let parts: Vec<String> = v.iter().map(|&x| fmt_num(x)).collect();
     format!("({})", parts.join(", "))
@@ -47,11 +44,11 @@ fn fmt_run(run: Option<&RunSpec>) -> String {
     };
     push("field", run.field.map(|f| f.name().to_string()));
     push("outer_barrier", run.outer_barrier.map(|v| v.to_string()));
-    push("k", run.k.map(fmt_short));
-    push("eta", run.eta.map(fmt_short));
-    push("eps", run.eps.map(fmt_short));
+    push("k", run.k.map(fmt));
+    push("eta", run.eta.map(fmt));
+    push("eps", run.eps.map(fmt));
     push("max_steps", run.max_steps.map(|v| v.to_string()));
-    push("tol", run.tol.map(fmt_short));
+    push("tol", run.tol.map(fmt));
     push("stall", run.stall.map(|v| v.to_string()));
     push("start", run.start.as_deref().map(fmt_vec));
     if parts.is_empty() { "empty".into() } else { parts.join(", ") }
@@ -67,9 +64,9 @@ pub fn run(args: CheckArgs) -> anyhow::Result<ExitCode> {
 
 fn report(out: &mut dyn Write, args: &CheckArgs, w: &World) -> std::io::Result<()> {
     let lam = symmetric_eigenvalues(&w.q);
-    writeln!(out, "world      {} ({})", w.name(), args.world.display())?;
+    writeln!(out, "world      {} ({})", printable(w.name()), printable_path(&args.world))?;
     writeln!(out, "dimension  {}", w.dim)?;
-    writeln!(out, "workspace  centre {}, radius {}", fmt_vec(w.center0.as_slice()), fmt_short(w.radius0))?;
+    writeln!(out, "workspace  centre {}, radius {}", fmt_vec(w.center0.as_slice()), fmt(w.radius0))?;
     writeln!(
         out,
         "potential  target {}, Q eigenvalues {} .. {} (ratio {})",

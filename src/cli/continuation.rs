@@ -6,14 +6,16 @@ use std::process::ExitCode;
 
 use clap::Args;
 use navfield::continuation::{continue_in_k, parse_k_range};
+use navfield::numbers::{fmt, fmt_sig};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::continuation::plot_continuation;
 use navfield::render::formats::Format;
+use navfield::text::printable;
 use navfield::{Error, Field};
 
 use super::args::{BackendArgs, FieldArg, FlowArgs, OnOff, command_line};
-use super::view::progress_in;
+use super::view::{progress_in, square_res};
 
 /// Follow every equilibrium over a range of k: one id per branch over the whole range,
 /// births and deaths located by bisection in k, and the critical k above which the target is
@@ -64,7 +66,7 @@ pub struct ContinueArgs {
     #[arg(long, value_parser = parse_ks)]
     pub k: Ks,
     /// Basin maps of N x N pixels at each k, for basin fractions
-    #[arg(long)]
+    #[arg(long, value_parser = square_res(1..=navfield::continuation::MAX_RES))]
     pub res: Option<u32>,
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -164,7 +166,7 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
         target[..world.dim].copy_from_slice(world.target.as_slice());
         let title = format!(
             "{}: {} field, outer barrier {}",
-            world.name(),
+            printable(world.name()),
             field.kind.name(),
             if field.outer_barrier { "on" } else { "off" }
         );
@@ -174,19 +176,20 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
     outputs.commit()?;
     println!(
         "{}: {} field, outer barrier {}, {} values of k from {} to {}: {} branches ({:.2} s)",
-        world.name(),
+        printable(world.name()),
         field.kind.name(),
         if field.outer_barrier { "on" } else { "off" },
         c.ks.len(),
-        c.ks[0],
-        c.ks[c.ks.len() - 1],
+        fmt(c.ks[0]),
+        fmt(c.ks[c.ks.len() - 1]),
         c.branches.len(),
         c.wall_seconds
     );
     for b in &c.branches {
         let kinds: std::collections::BTreeSet<&str> = b.points.iter().map(|p| p.kind.name()).collect();
-        let span =
-            |v: Option<f64>, what: &str| v.map(|k| format!(", {what} at k = {k:.6}")).unwrap_or_default();
+        let span = |v: Option<f64>, what: &str| {
+            v.map(|k| format!(", {what} at k = {}", fmt_sig(k, 6))).unwrap_or_default()
+        };
         println!(
             "  branch {:>3}{}: {}{}{}",
             b.id,

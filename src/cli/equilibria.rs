@@ -137,9 +137,9 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
 
     println!(
         "{}: {} field, k = {}, outer barrier {}: {} equilibria ({} seeds, {:.2} s)",
-        world.name(),
+        navfield::text::printable(world.name()),
         field.kind.name(),
-        field.k,
+        navfield::numbers::fmt(field.k),
         if field.outer_barrier { "on" } else { "off" },
         set.equilibria.len(),
         set.seeds.total(),

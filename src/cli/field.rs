@@ -10,6 +10,7 @@ use navfield::provenance::run_record;
 use navfield::render::field::{Overlays, field_picture};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
+use navfield::text::printable_path;
 use navfield::{Error, Scene};
 
 use super::args::{BackendArgs, FlowArgs, command_line};
@@ -78,6 +79,6 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
     let picture = field_picture(&world, &grid, &samples, args.potential, overlays, &title);
     write_figure(&mut outputs, &args.out, &picture.svg(), &record.value())?;
     outputs.commit()?;
-    println!("wrote {} ({title}, {} x {} pixels)", args.out.display(), grid.width, grid.height);
+    println!("wrote {} ({title}, {} x {} pixels)", printable_path(&args.out), grid.width, grid.height);
     Ok(ExitCode::SUCCESS)
 }

@@ -61,8 +61,12 @@ pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
     let MergedBasin { mut map, world, world_source, parts } = merged;
     map.entropy_box = entropy_box;
     warn_unexplained(&map);
-    let title =
-        format!("{} ({}), merged from {} tiles", world.name(), map_title(&world, &map), args.tiles.len());
+    let title = format!(
+        "{} ({}), merged from {} tiles",
+        navfield::text::printable(world.name()),
+        map_title(&world, &map),
+        args.tiles.len()
+    );
     let report = summary_text(&title, &map);
     let record = |what: &str| merged_record(&world, &world_source, &parts, what, &command);
     stage_map(&mut outputs, &world, map, &paths, &record)?;

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use navfield::numbers::{fmt, fmt_sig};
 use navfield::output::{OutputSet, is_special};
 use navfield::render::formats::Format;
 use navfield::sweep::critical::{
@@ -269,8 +270,8 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
             "{:<16} {:>3} {:>8}{} {:>7} {:>8.1}%  [{:>5.1}%, {:>5.1}%]  {}",
             c.field.name(),
             c.m,
-            c.k,
-            eta_col(c.eta.to_string()),
+            fmt(c.k),
+            eta_col(fmt(c.eta)),
             c.trials,
             100.0 * c.ratio(),
             100.0 * lo,
@@ -281,8 +282,8 @@ fn print_summary(cells: &[Cell], ks: usize, with_eta: bool) {
     if ks > 1 {
         println!("\nsmallest k with a success ratio of at least 95%:");
         for (field, m, eta, k) in smallest_k(cells, 0.95) {
-            let k = k.map_or("none in the range".to_string(), |k| k.to_string());
-            let eta = if with_eta { format!(" eta = {eta}") } else { String::new() };
+            let k = k.map_or("none in the range".to_string(), fmt);
+            let eta = if with_eta { format!(" eta = {}", fmt(eta)) } else { String::new() };
             println!("  {:<16} m = {m:<3}{eta}: {k}", field.name());
         }
     }
@@ -403,7 +404,8 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
         shares.join(" ")
     );
     for c in cells {
-        let q = |v: f64| if v.is_finite() { format!("{v:.3}") } else { format!(">{k_max}") };
+        // k* is bisected to 1e-3 relative: four significant digits.
+        let q = |v: f64| if v.is_finite() { fmt_sig(v, 4) } else { format!(">{}", fmt(k_max)) };
         let shares: Vec<String> = c
             .below
             .iter()
@@ -424,8 +426,9 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
         );
     }
     println!(
-        "\nk* over k = {}..{k_max} ({} values), bisected to 1e-3 relative; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.",
-        ks.first().copied().unwrap_or(f64::NAN),
+        "\nk* over k = {}..{} ({} values), bisected to 1e-3 relative; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.",
+        fmt(ks.first().copied().unwrap_or(f64::NAN)),
+        fmt(k_max),
         ks.len()
     );
     if cells.iter().any(|c| c.field == SweepField::Corrected) {

@@ -219,3 +219,75 @@ mod display {
         assert_eq!(printable("Poincaré–Hopf"), "Poincaré–Hopf");
     }
 }
+
+/// What people read, through the binary: ranges as typed, refusals that say what to type, no
+/// 300-digit decimals, and names shown without their control characters.
+#[test]
+fn the_binary_prints_numbers_and_names_as_people_read_them() {
+    let run = |args: &[&str]| {
+        let o = Command::new(crate::common::navfield_bin()).args(args).output().unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c").to_str().unwrap().to_string();
+    let refused = |args: &[&str], mention: &str| {
+        let (code, _, err) = run(args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: ") && err.trim_end().lines().count() == 1, "{args:?}: {err}");
+        assert!(err.contains(mention), "{args:?}: {err}");
+    };
+    refused(&["continue", "worlds/eight.toml", "--k", "1..2:5", "--out", &out], "does not land on 2");
+    refused(&["continue", "worlds/eight.toml", "--k", "1..2:1e-100", "--out", &out], "at most 100000");
+    refused(&["continue", "worlds/eight.toml", "--k", "1..2:0.5", "--res", "20x10", "--out", &out], "square");
+    refused(&["bench", "--res", "ten"], "expected N for N x N pixels");
+
+    let csv = dir.path().join("s.csv").to_str().unwrap().to_string();
+    let (code, text, err) = run(&[
+        "sweep",
+        "--m",
+        "2",
+        "--k",
+        "0.1..0.3:0.1",
+        "--trials",
+        "2",
+        "--max-steps",
+        "500",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        &csv,
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(text.contains(" 0.3 ") && !text.contains("0.30000000000000004"), "{text}");
+
+    let (code, text, err) = run(&["equilibria", "worlds/eight.toml", "--k", "1e300", "--backend", "cpu"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(text.contains("k = 1e300") && !text.contains("000000000000"), "{text}");
+
+    // A world whose name holds a terminal escape code and a bell.
+    let evil = dir.path().join("evil.toml");
+    std::fs::write(
+        &evil,
+        "name = \"evil\\u001b[31mred\\u0007\"\n[workspace]\ncenter = [0.0, 0.0]\nradius = 20.0\n\
+         [potential]\ntarget = [0.0, 0.0]\n",
+    )
+    .unwrap();
+    let evil = evil.to_str().unwrap();
+    for args in [
+        vec!["check", evil],
+        vec!["equilibria", evil, "--field", "corrected", "--k", "5", "--backend", "cpu"],
+    ] {
+        let (code, text, err) = run(&args);
+        assert_eq!(code, Some(0), "{args:?}: {err}");
+        assert!(!text.contains('\x1b') && !text.contains('\x07'), "{args:?}: {text:?}");
+        assert!(text.contains("evil\\x1b[31mred\\x07"), "{args:?}: {text:?}");
+    }
+    // And a file name in an error line.
+    let missing = dir.path().join("no\x1b[2Jsuch.toml");
+    refused(&["check", missing.to_str().unwrap()], "no\\x1b[2Jsuch.toml");
+}

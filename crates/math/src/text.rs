@@ -23,3 +23,8 @@ pub fn printable(s: &str) -> Cow<'_, str> {
     }
     Cow::Owned(out)
 }
+
+/// A path as [`printable`] shows text (lossy where it is not UTF-8).
+pub fn printable_path(path: &std::path::Path) -> String {
+    printable(&path.to_string_lossy()).into_owned()
+}

@@ -17,6 +17,7 @@ use navfield_engine::Grid;
 use navfield_math::consts::{DEFAULT_EPS, DEFAULT_ETA};
 use navfield_math::field::Field;
 use navfield_math::flow::FlowParams;
+use navfield_math::numbers::fmt;
 use navfield_math::world::World;
 
 /// A picture's title: the field, k and the outer barrier always; eta and eps where they are
@@ -31,19 +32,19 @@ pub fn picture_title(
     let mut t = format!(
         "{} {what}, k = {}, outer barrier {}",
         field.kind.name(),
-        field.k,
+        fmt(field.k),
         if field.outer_barrier { "on" } else { "off" }
     );
     if let Some(flow) = flow {
         if flow.eta != DEFAULT_ETA {
-            t.push_str(&format!(", eta = {}", flow.eta));
+            t.push_str(&format!(", eta = {}", fmt(flow.eta)));
         }
         if flow.eps != DEFAULT_EPS {
-            t.push_str(&format!(", eps = {}", flow.eps));
+            t.push_str(&format!(", eps = {}", fmt(flow.eps)));
         }
     }
     if let Some((plane, axis, at)) = slice_plane(world, grid) {
-        t.push_str(&format!(", plane {plane} at {axis} = {at}"));
+        t.push_str(&format!(", plane {plane} at {axis} = {}", fmt(at)));
     }
     t
 }
