@@ -173,7 +173,9 @@ def eval(
         jacobian: also compute the Jacobians of g and h (``--jacobian``). Default False.
 
     Returns an :class:`Evaluation`. Raises ``ValueError`` (the command line's message) for
-    bad input, such as points of the wrong dimension.
+    bad input, such as points of the wrong dimension, a row with NaN or an infinity (as in
+    a points file), or an array of bools, complex numbers or strings; ``TypeError`` for a
+    ``k`` that is not a real number (a bool, a complex).
     """
     columns, table = _native.eval(
         world, points, field=field, k=k, outer_barrier=outer_barrier, jacobian=jacobian
@@ -273,7 +275,8 @@ def sweep(
     run with every field, k and eta. Runs with the GIL released; Ctrl-C raises
     ``KeyboardInterrupt``.
 
-    Parameters (keyword-only; each is the flag of the same name):
+    Parameters (keyword-only; each is the flag of the same name; a sequence of values is
+    read as the command line reads ``--k 20,40``: sorted, without repeats, at most 100 000):
         m: obstacle counts: a number, a sequence (numpy arrays too) or the command line's
             list or range (``"2,4"``, ``"2..7"``). Default None: ``"2..7"``.
         k: values of k (dimensionless, > 0), in the same forms (``"10..200:10"``). Default
@@ -322,7 +325,9 @@ def merge_sweeps(parts: Sequence[SweepResult]) -> SweepResult:
     message of ``navfield merge`` (the same rules, in the library; the parts named ``part 0``,
     ``part 1``, ... where the command line names files) for parts of different sweeps (any
     parameter, the backend or the shard count differs), a missing or repeated shard, a whole
-    sweep among shards, or a part that does not hold exactly its shard's rows.
+    sweep among shards, or a part that does not hold exactly its shard's rows (or as many
+    as its manifest's ``rows`` says); ``TypeError`` for parts that are not
+    :class:`SweepResult` s.
     """
     if isinstance(parts, (SweepResult, str, bytes)) or not hasattr(parts, "__iter__"):
         raise TypeError(f"merge_sweeps takes a sequence of SweepResults, found {type(parts).__name__}")

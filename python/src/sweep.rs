@@ -77,8 +77,20 @@ fn shard(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u32, u32)>> {
     let text = match o.extract::<String>() {
         Ok(s) => s,
         Err(_) => {
-            let pair: Vec<i64> = o.extract().map_err(|_| value_error("shard must be (i, n) or \"i/n\""))?;
-            let [i, n] = pair[..] else { return Err(value_error("shard must be (i, n) or \"i/n\"")) };
+            let bad = || value_error("shard must be (i, n) or \"i/n\"");
+            let items: Vec<Bound<'_, PyAny>> = o.extract().map_err(|_| bad())?;
+            // Whole numbers, not bools (which Python counts as ints).
+            let pair: Vec<i64> = items
+                .iter()
+                .map(|v| {
+                    if v.is_instance_of::<pyo3::types::PyBool>() {
+                        Err(bad())
+                    } else {
+                        v.extract().map_err(|_| bad())
+                    }
+                })
+                .collect::<PyResult<_>>()?;
+            let [i, n] = pair[..] else { return Err(bad()) };
             format!("{i}/{n}")
         }
     };
