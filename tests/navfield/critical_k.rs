@@ -211,7 +211,7 @@ fn shards_merge_and_resume_give_the_unsharded_output() {
     assert_eq!(read("full-s.csv"), read("merged-s.csv"));
 
     // An interrupted run: three rows, one altered so that the resumed file shows whether it
-    // was kept, and a torn line.
+    // was recomputed, and a torn line.
     let full = read("full.csv");
     let lines: Vec<&str> = full.lines().collect();
     let planted = {
@@ -227,7 +227,8 @@ fn shards_merge_and_resume_give_the_unsharded_output() {
     .unwrap();
     journal_manifest(&p("full.csv"), &p("out.csv.partial"));
     small(&["--out", &p("out.csv"), "--resume"]);
-    assert_eq!(read("out.csv"), full.replacen(lines[1], &planted, 1));
+    // Unsealed (a journal made by hand): every row computed again, the planted one too.
+    assert_eq!(read("out.csv"), full);
     assert!(!Path::new(&p("out.csv.partial")).exists());
 
     // A flow sweep's shard is no part of a critical-k sweep.

@@ -488,21 +488,14 @@ fn bare_navfield_prints_its_help_on_stdout_and_succeeds() {
 }
 
 /// `fuzz/` is its own workspace, which `cargo test` never builds: its lock file went stale
-/// once (and `cargo +nightly fuzz build --locked` failed). Resolving it `--locked
-/// --offline` fails as soon as the fuzz crate's dependencies move without its lock.
+/// once (and `cargo +nightly fuzz build --locked` failed). Resolving it `--locked` fails as
+/// soon as the fuzz crate's dependencies move without its lock. Not `--offline`: a fresh
+/// machine has not downloaded the fuzz crate's own dependencies (libfuzzer-sys).
 #[test]
 fn the_fuzz_crates_lock_file_is_current() {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let o = match Command::new(&cargo)
-        .args([
-            "metadata",
-            "--locked",
-            "--offline",
-            "--manifest-path",
-            "fuzz/Cargo.toml",
-            "--format-version",
-            "1",
-        ])
+        .args(["metadata", "--locked", "--manifest-path", "fuzz/Cargo.toml", "--format-version", "1"])
         .output()
     {
         Ok(o) => o,

@@ -226,8 +226,8 @@ fn resume_skips_the_rows_already_written() {
     sweep(&["--out", &p("full.csv")]);
     let full = std::fs::read_to_string(p("full.csv")).unwrap();
     let lines: Vec<&str> = full.lines().collect();
-    // An interrupted run: a partial file with the first rows and a torn last line. One kept
-    // row is altered, so that the resumed output shows whether it was recomputed.
+    // An interrupted run: a partial file with the first rows and a torn last line. One row is
+    // altered, so that the resumed output shows whether it was recomputed.
     let keep = lines.len() / 2;
     let mut partial: Vec<String> = lines[..keep].iter().map(|s| s.to_string()).collect();
     // A boundary row has no end: the planted row stays one that parses.
@@ -242,8 +242,10 @@ fn resume_skips_the_rows_already_written() {
     sweep(&["--out", &p("out.csv"), "--resume"]);
     let resumed = std::fs::read_to_string(p("out.csv")).unwrap();
     assert!(!Path::new(&p("out.csv.partial")).exists() && !Path::new(&p("out.csv.partial.json")).exists());
-    let expected = full.replacen(lines[1], &planted, 1);
-    assert_eq!(resumed, expected);
+    // A journal made by hand has no seal (`OUT.partial.sha256`): no row of it is vouched
+    // for, so every row is computed again, the planted one too (manifests.rs resumes sealed
+    // journals).
+    assert_eq!(resumed, full);
     // Without --resume the partial file is ignored and everything is recomputed.
     std::fs::write(p("again.csv.partial"), format!("{}\n", partial.join("\n"))).unwrap();
     sweep(&["--out", &p("again.csv")]);
