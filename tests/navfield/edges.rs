@@ -129,8 +129,7 @@ fn tiny_k_flows_within_the_range_rule_and_is_refused_below_it() {
             let agents = vec![Agent { scene: 0, job: 0, start: [3.0, 8.0, 0.0] }];
             let err =
                 Batch::new(vec![scene.clone()], vec![Job { field, flow: FlowParams::default() }], agents)
-                    .err()
-                    .expect("a batch refuses it");
+                    .expect_err("a batch refuses it");
             assert_eq!(err.to_string(), problem);
             assert!(CpuBackend::default().sample(&scene, &field, &[[3.0, 8.0, 0.0]]).is_err());
         }
@@ -184,7 +183,7 @@ fn the_gpus_f32_refuses_a_k_beyond_its_range() {
     for k in [1e-26, 1e-40] {
         let field = Field::new(FieldKind::Navigation, None, k);
         let b = batch(&world, field, FlowParams { max_steps: 200, ..FlowParams::default() }, &STARTS);
-        let err = gpu.run(&b).err().expect("refused").to_string();
+        let err = gpu.run(&b).expect_err("refused").to_string();
         assert!(err.contains("the GPU's f32") && err.contains("--precision f64"), "{err}");
         assert!(gpu.sample(&scene, &field, &[[3.0, 8.0, 0.0]]).is_err());
         assert!(CpuBackend::default().run(&b).is_ok());

@@ -67,7 +67,7 @@ fn npy_header(bytes: &[u8]) -> (String, usize) {
 /// A version 1.0 `.npy` file with the header `dict` (padded as numpy pads it) and `data`.
 fn npy_bytes(dict: &str, data: &[u8]) -> Vec<u8> {
     let mut header = dict.to_string();
-    while (10 + header.len() + 1) % 64 != 0 {
+    while !(10 + header.len() + 1).is_multiple_of(64) {
         header.push(' ');
     }
     header.push('\n');
@@ -151,7 +151,8 @@ fn tile_manifests_and_arrays_that_disagree_with_the_data_are_refused() {
     let with_bad = || vec![set[0].clone(), bad.clone(), set[2].clone(), set[3].clone()];
     let manifest = format!("{bad}.manifest.json");
     let out = dir.path().join("m").to_str().unwrap().to_string();
-    let edits: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    type Edit<'a> = (&'a str, Box<dyn Fn(&mut serde_json::Value)>, &'a str);
+    let edits: Vec<Edit> = vec![
         ("int8 labels", Box::new(|m| m["arrays"]["labels"]["dtype"] = "int8".into()), "dtype int8"),
         (
             "float64 end points",

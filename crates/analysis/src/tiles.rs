@@ -231,7 +231,7 @@ pub fn check_band(
     let w = grid.width as usize;
     let pixels = (rows.end - rows.start) as usize * w;
     if [band.labels.len(), band.steps.len(), band.obstacle.len(), band.finals.len() / dim] != [pixels; 4]
-        || band.finals.len() % dim != 0
+        || !band.finals.len().is_multiple_of(dim)
     {
         return Err(format!("its arrays do not hold the {pixels} pixels of rows {rows:?}"));
     }
@@ -279,9 +279,10 @@ pub fn check_band(
             .fold(flow.eta, f64::max);
         let distance =
             |to: &[f64; 3]| (0..dim).map(|d| (f64::from(end[d]) - to[d]).powi(2)).sum::<f64>().sqrt();
-        // Both written so that a NaN end point fails too.
+        // Both tests fail a NaN end point too.
+        let off = distance(&target);
         if outcome == Outcome::Converged
-            && !(distance(&target) <= flow.tol * (1.0 + F32_SLACK) + scale * F32_SLACK)
+            && (off.is_nan() || off > flow.tol * (1.0 + F32_SLACK) + scale * F32_SLACK)
         {
             return Err(format!(
                 "{}: converged, yet its end point lies {:.6e} from the target (tol {})",
@@ -293,7 +294,7 @@ pub fn check_band(
         let moved = distance(&start);
         let reach =
             f64::from(steps) * flow.eta * (1.0 + F32_SLACK) + (f64::from(steps) + 1.0) * scale * F32_SLACK;
-        if !(moved <= reach) {
+        if moved.is_nan() || moved > reach {
             return Err(format!(
                 "{}: its end point lies {moved:.6e} from its pixel centre, which its {steps} steps of eta {} cannot reach: not a pixel of rows {rows:?}",
                 at(i),

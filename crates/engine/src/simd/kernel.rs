@@ -103,11 +103,11 @@ impl<const N: usize> Chunk<'_, N> {
             Some((outcome, obstacle))
         } else if t == flow.max_steps {
             Some((Outcome::StepLimit, None))
-        } else if flow.stall && stall_update(&mut self.lanes.stall[l], t, &x, flow.eta) {
-            Some((Outcome::Stalled, None))
-        } else if !stops.is_empty()
-            && may_stop(self.lanes.stall[l].quiet_windows, t, flow.max_steps)
-            && at_known_equilibrium(&x, stops, stop_tolerance(flow))
+        } else if (flow.stall && stall_update(&mut self.lanes.stall[l], t, &x, flow.eta))
+            // The detector's update first: a stop reads its count of quiet windows.
+            || (!stops.is_empty()
+                && may_stop(self.lanes.stall[l].quiet_windows, t, flow.max_steps)
+                && at_known_equilibrium(&x, stops, stop_tolerance(flow)))
         {
             Some((Outcome::Stalled, None))
         } else {
