@@ -11,6 +11,7 @@ use navfield::output::OutputSet;
 use navfield::provenance::run_record;
 use navfield::render::continuation::plot_continuation;
 use navfield::render::formats::Format;
+use navfield::render::print::Print;
 use navfield::text::printable;
 use navfield::{Error, Field};
 
@@ -171,7 +172,7 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
             if field.outer_barrier { "on" } else { "off" }
         );
         let record = record.clone().with("output", "continuation plot");
-        plot_continuation(&mut outputs, path, &c, target, &title, &record.value())?;
+        plot_continuation(&mut outputs, path, &c, target, &title, &Print::PAGE, &record.value())?;
     }
     outputs.commit()?;
     println!(

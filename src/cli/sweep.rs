@@ -8,6 +8,7 @@ use clap::Args;
 use navfield::numbers::{fmt, fmt_sig};
 use navfield::output::{OutputSet, is_special};
 use navfield::render::formats::Format;
+use navfield::render::print::Print;
 use navfield::sweep::critical::{
     CRITICAL_CHUNK, CriticalCell, CriticalRow, THRESHOLDS, critical_cells, critical_summary_csv,
     run_critical_units,
@@ -229,7 +230,7 @@ impl SweepOutputs {
             let mut record = written.clone();
             record.output = "sweep plot".into();
             let y = if matches!(self.plot_y, PlotY::Full) { YRange::Full } else { YRange::Fit };
-            plot_success(outputs, path, cells, (against, y), &record.to_json())?;
+            plot_success(outputs, path, cells, (against, y), &Print::PAGE, &record.to_json())?;
         }
         Ok(())
     }

@@ -255,7 +255,8 @@ fn the_continuation_plot_shows_branches_fractions_and_the_critical_k() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.csv.json")).unwrap()).unwrap();
     match json["critical_k"]["k_star"].as_f64() {
         Some(k) if json["critical_k"]["status"] == "found" => {
-            assert!(texts.contains(&format!("k* = {k:.4}")), "k* = {k:.4}")
+            let drawn = format!("k* = {}", navfield::numbers::fmt_sig(k, 6));
+            assert!(texts.contains(&drawn), "{drawn}: {texts:?}")
         }
         _ => assert!(!texts.iter().any(|t| t.starts_with("k* = ")), "{}", json["critical_k"]),
     }

@@ -29,6 +29,7 @@ mod inputs;
 mod lanes;
 mod manifests;
 mod pictures;
+mod plots;
 mod refine;
 mod robustness;
 mod shaders;

@@ -42,18 +42,6 @@ impl Format {
     }
 }
 
-/// DejaVu Sans as plotters' "sans-serif", for the plots it lays out (once per process).
-pub fn register_plot_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            plotters::style::FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
-}
-
 /// usvg's options with DejaVu Sans as every family, loaded once.
 fn options() -> &'static usvg::Options<'static> {
     static OPTIONS: OnceLock<usvg::Options<'static>> = OnceLock::new();

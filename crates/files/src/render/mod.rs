@@ -5,6 +5,7 @@
 pub mod axes;
 pub mod basin;
 pub mod canvas;
+pub mod chart;
 pub mod colormap;
 pub mod continuation;
 pub mod equilibria;

@@ -3,14 +3,18 @@
 
 use std::path::Path;
 
-use plotters::coord::Shift;
-use plotters::prelude::*;
+use image::Rgb;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::output::OutputSet;
-use crate::render::formats::{register_plot_font, write_figure};
+use crate::render::chart::{Layout, Legends, Mark, Panel, Style, interval_bar};
+use crate::render::colormap::EDGE;
+use crate::render::formats::write_figure;
+use crate::render::print::Print;
+use crate::render::svg::{Figure, Svg};
 use navfield_analysis::sweep::plan::SweepField;
 use navfield_analysis::sweep::summary::Cell;
+use navfield_math::numbers::fmt;
 
 /// Which variable runs along the x axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,15 +26,16 @@ pub enum Against {
     K,
 }
 
-/// Okabe–Ito colours for the lines.
-const LINES: [RGBColor; 7] = [
-    RGBColor(0, 114, 178),
-    RGBColor(230, 159, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(213, 94, 0),
-    RGBColor(204, 121, 167),
-    RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
+/// Okabe–Ito colours for the lines, the maps' palette without its yellow (too faint for a
+/// line on white), then black.
+const LINES: [Rgb<u8>; 7] = [
+    Rgb([0, 114, 178]),
+    Rgb([230, 159, 0]),
+    Rgb([0, 158, 115]),
+    Rgb([213, 94, 0]),
+    Rgb([204, 121, 167]),
+    Rgb([86, 180, 233]),
+    Rgb([0, 0, 0]),
 ];
 
 /// The y axis: fitted to the data's intervals, or the whole of 0 to 1.
@@ -43,67 +48,16 @@ pub enum YRange {
     Full,
 }
 
-/// Ticks at whole numbers only, so that m is never shown as 2.5 rounded to "2".
-fn whole(x: &f64) -> String {
-    if (x - x.round()).abs() < 1e-9 { format!("{}", x.round()) } else { String::new() }
-}
-
-/// The corner of a panel whose legend (`rows` entries) would cover the fewest points and
-/// interval ends.
-fn legend_corner(
-    cells: &[Cell],
-    field: SweepField,
-    xs: &dyn Fn(&Cell) -> f64,
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
-    rows: usize,
-) -> SeriesLabelPosition {
-    // The legend's share of the panel: about 45% of the width, 6% of the height a row.
-    let (w, h) = (0.45, (0.06 * rows as f64 + 0.04).min(0.9));
-    let mut marks: Vec<(f64, f64)> = Vec::new();
-    for c in cells.iter().filter(|c| c.field == field) {
-        let (lo, hi) = c.interval();
-        let x = (xs(c) - x0) / (x1 - x0);
-        for y in [lo, c.ratio(), hi] {
-            marks.push((x, (y - y0) / (y1 - y0)));
-        }
-    }
-    let covered = |left: bool, low: bool| {
-        marks
-            .iter()
-            .filter(|(x, y)| {
-                (if left { *x < w } else { *x > 1.0 - w }) && (if low { *y < h } else { *y > 1.0 - h })
-            })
-            .count()
-    };
-    [
-        (SeriesLabelPosition::LowerLeft, true, true),
-        (SeriesLabelPosition::LowerRight, false, true),
-        (SeriesLabelPosition::UpperRight, false, false),
-        (SeriesLabelPosition::UpperLeft, true, false),
-    ]
-    .into_iter()
-    .min_by_key(|(_, left, low)| covered(*left, *low))
-    .map_or(SeriesLabelPosition::LowerLeft, |(p, _, _)| p)
-}
-
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    cells: &[Cell],
-    against: Against,
-    y: YRange,
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: &dyn std::fmt::Display| Error::internal(format!("plotting: {e}"));
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+/// The plot for `print`: one panel per field, one series per (k or m, eta) in the same
+/// colour in every panel, and their legend below the panels.
+pub fn figure(cells: &[Cell], against: Against, y: YRange, print: &Print) -> Figure {
+    let st = Style::of(print);
     let fields: Vec<SweepField> =
         SweepField::ALL.into_iter().filter(|f| cells.iter().any(|c| c.field == *f)).collect();
-    let panels = root.split_evenly((1, fields.len().max(1)));
     let xs = |c: &Cell| if against == Against::M { f64::from(c.m) } else { c.k };
     let series = |c: &Cell| if against == Against::M { c.k } else { f64::from(c.m) };
     let (xmin, xmax) = cells.iter().map(xs).fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    let (xmin, xmax) = if cells.is_empty() { (0.0, 1.0) } else { (xmin, xmax) };
     // The closest two x values: series are dodged by a fraction of it so their intervals
     // stay apart.
     let mut distinct: Vec<f64> = cells.iter().map(xs).collect();
@@ -111,7 +65,11 @@ where
     distinct.dedup();
     let spacing = distinct.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
     let spacing = if spacing.is_finite() { spacing } else { 1.0 };
-    let pad = ((xmax - xmin) * 0.05).max(0.5 * spacing);
+    let mut pad = ((xmax - xmin) * 0.05).max(0.5 * spacing);
+    if against == Against::M && xmax - xmin < 2.0 {
+        // Room for three whole ticks: one or two obstacle counts get a neighbour each side.
+        pad = pad.max(1.2);
+    }
     let (ylo, yhi) = match y {
         YRange::Full => (0.0, 1.02),
         YRange::Fit => {
@@ -121,110 +79,84 @@ where
             ((lo - margin).max(0.0), (hi + margin).min(1.02))
         }
     };
-    let etas: Vec<f64> = {
-        let mut e: Vec<f64> = cells.iter().map(|c| c.eta).collect();
-        e.sort_by(f64::total_cmp);
-        e.dedup();
-        e
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
     };
-    for (panel, field) in panels.iter().zip(&fields) {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(field.name(), ("sans-serif", 26))
-            .margin(16)
-            .x_label_area_size(48)
-            .y_label_area_size(60)
-            .build_cartesian_2d(xmin - pad..xmax + pad, ylo..yhi)
-            .map_err(|e| err(&e))?;
-        let ticks = if against == Against::M { (xmax - xmin).round() as usize + 1 } else { 10 };
-        chart
-            .configure_mesh()
-            .x_desc(if against == Against::M { "obstacles m" } else { "k" })
-            .y_desc("success ratio")
-            .label_style(("sans-serif", 16))
-            .x_labels(ticks.clamp(2, 12))
-            .x_label_formatter(&|x| if against == Against::M { whole(x) } else { format!("{x}") })
-            .light_line_style(WHITE)
-            .bold_line_style(RGBColor(225, 225, 225))
-            .draw()
-            .map_err(|e| err(&e))?;
-        let mut keys: Vec<f64> = cells.iter().filter(|c| c.field == *field).map(series).collect();
-        keys.sort_by(f64::total_cmp);
-        keys.dedup();
-        let lines = keys.len() * etas.len();
-        let mut line = 0;
-        for &key in &keys {
-            for &eta in &etas {
+    let etas = sorted(cells.iter().map(|c| c.eta).collect());
+    let keys = sorted(cells.iter().map(series).collect());
+    // Every series, in one order for all panels: its colour and its legend entry.
+    let lines: Vec<(f64, f64)> = keys
+        .iter()
+        .flat_map(|&key| etas.iter().map(move |&eta| (key, eta)))
+        .filter(|&(key, eta)| cells.iter().any(|c| series(c) == key && c.eta == eta))
+        .collect();
+    let name = |(key, eta): (f64, f64)| {
+        let var = if against == Against::M { "k" } else { "m" };
+        if etas.len() == 1 {
+            format!("{var} = {}", fmt(key))
+        } else {
+            format!("{var} = {}, \u{3b7} = {}", fmt(key), fmt(eta))
+        }
+    };
+    let mut legend: Vec<(Mark, String)> = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (Mark::Line { colour: LINES[i % LINES.len()], dashed: false, dot: true }, name(*l)))
+        .collect();
+    legend.push((Mark::Bar(EDGE), "bars: 95% Wilson interval".into()));
+    let panels: Vec<Panel> = fields
+        .iter()
+        .map(|f| Panel {
+            title: f.name().into(),
+            x_name: if against == Against::M { "obstacles m".into() } else { "k".into() },
+            y_name: "success ratio".into(),
+            x: (xmin - pad, xmax + pad),
+            y: (ylo, yhi),
+            whole_x: against == Against::M,
+        })
+        .collect();
+    let layout = Layout::row(print, None, &panels, Legends::Shared(legend), 0.85);
+    let n = lines.len() as f64;
+    let data = fields
+        .iter()
+        .zip(&layout.plots)
+        .map(|(field, plot)| {
+            let mut svg = Svg::new();
+            for (i, &(key, eta)) in lines.iter().enumerate() {
                 let mut pts: Vec<&Cell> =
                     cells.iter().filter(|c| c.field == *field && series(c) == key && c.eta == eta).collect();
-                if pts.is_empty() {
-                    continue;
-                }
                 pts.sort_by(|a, b| xs(a).total_cmp(&xs(b)));
-                let colour = LINES[line % LINES.len()];
-                let dodge = (line as f64 - (lines as f64 - 1.0) / 2.0) * 0.25 * spacing / lines.max(1) as f64;
-                let at = |c: &Cell| xs(c) + dodge;
-                line += 1;
-                let name = match (against, etas.len()) {
-                    (Against::M, 1) => format!("k = {key}"),
-                    (Against::K, 1) => format!("m = {key}"),
-                    (Against::M, _) => format!("k = {key}, eta = {eta}"),
-                    (Against::K, _) => format!("m = {key}, eta = {eta}"),
-                };
-                chart
-                    .draw_series(LineSeries::new(
-                        pts.iter().map(|c| (at(c), c.ratio())),
-                        colour.stroke_width(2),
-                    ))
-                    .map_err(|e| err(&e))?
-                    .label(name)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
-                chart
-                    .draw_series(pts.iter().map(|c| {
-                        let (lo, hi) = c.interval();
-                        ErrorBar::new_vertical(at(c), lo, c.ratio(), hi, colour.filled(), 6)
-                    }))
-                    .map_err(|e| err(&e))?;
-                chart
-                    .draw_series(pts.iter().map(|c| Circle::new((at(c), c.ratio()), 4, colour.filled())))
-                    .map_err(|e| err(&e))?;
+                let colour = LINES[i % LINES.len()];
+                let dodge = (i as f64 - (n - 1.0) / 2.0) * 0.36 * spacing / n.max(1.0);
+                let at = |c: &Cell, v: f64| plot.at((xs(c) + dodge, v));
+                let run: Vec<(f64, f64)> = pts.iter().map(|c| at(c, c.ratio())).collect();
+                svg.polylines(std::slice::from_ref(&run), st.data_line(), colour);
+                for c in &pts {
+                    let (lo, hi) = c.interval();
+                    let (x, top) = at(c, hi);
+                    interval_bar(&mut svg, x, (at(c, lo).1, top), colour, &st);
+                }
+                for p in &run {
+                    svg.circle(*p, st.dot_radius(), colour, None);
+                }
             }
-        }
-        // What the bars are.
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-            .map_err(|e| err(&e))?
-            .label("bars: 95% Wilson interval")
-            .legend(|(x, y)| PathElement::new(vec![(x + 10, y - 7), (x + 10, y + 7)], BLACK.stroke_width(1)));
-        chart
-            .configure_series_labels()
-            .position(legend_corner(cells, *field, &xs, (xmin - pad, xmax + pad), (ylo, yhi), keys.len() + 1))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .draw()
-            .map_err(|e| err(&e))?;
-    }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+            svg
+        })
+        .collect();
+    layout.finish(data)
 }
 
 /// Stages the plot at `path` (declared before) in the format its extension names (`.png`,
-/// `.svg`, `.pdf`), with `provenance` in its metadata.
+/// `.svg`, `.pdf`), laid out for `print`, with `provenance` in its metadata.
 pub fn plot_success(
     outputs: &mut OutputSet,
     path: &Path,
     cells: &[Cell],
     (against, y): (Against, YRange),
+    print: &Print,
     provenance: &serde_json::Value,
 ) -> Result<()> {
-    let fields =
-        SweepField::ALL.iter().filter(|f| cells.iter().any(|c| c.field == **f)).count().max(1) as u32;
-    let size = (520 * fields, 460);
-    // plotters lays out text with this font; the figure's formats render it with the same.
-    register_plot_font();
-    let mut svg = String::new();
-    draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), cells, against, y)?;
-    write_figure(outputs, path, &svg, provenance)
+    write_figure(outputs, path, &figure(cells, against, y, print), print, provenance)
 }
