@@ -161,10 +161,28 @@ class BasinMap:
     def summary(self) -> Dict[str, Any]:
         """The JSON summary ``navfield basin --json`` writes (grid, parameters, fractions,
         attractors, timing), without the command. No parameters."""
-    def save(self, path: Union[str, PathLike[str]]) -> None:
+    def save(
+        self,
+        path: Union[str, PathLike[str]],
+        *,
+        width: Optional[str] = None,
+        font_pt: Optional[float] = None,
+        svg_text: Literal["text", "paths"] = "text",
+        scale_from: Optional[Union[str, PathLike[str]]] = None,
+        steps_range: Optional[Tuple[float, float]] = None,
+    ) -> None:
         """Writes the picture ``navfield basin --out`` draws to ``path`` (no default): .png,
         .svg or .pdf by the extension, with the summary as its provenance; written to a
-        temporary file and renamed, so a failure leaves no half-written file."""
+        temporary file and renamed, so a failure leaves no half-written file. The printed
+        size is ``basin``'s flags: ``width`` a length with its unit (``"3.5in"``, ``"8.9cm"``,
+        ``"89mm"``, ``"252pt"``; default 3.5in, a column), ``font_pt`` the text's size at
+        that width (7 to 72, default 8), ``svg_text`` ``"paths"`` for glyphs as paths.
+        The target's basin is shaded over ``steps_range`` (``(lo, hi)`` in steps, both above
+        0), or the ``steps_range`` another map's summary recorded (``scale_from``, a JSON
+        file ``basin --json`` or :meth:`summary` wrote), else its own 1st to 99th percentile
+        of computed steps; the summary saved with it records the range used. Raises
+        ``ValueError`` for a size out of range or a bad range, and ``OSError`` for an
+        unreadable ``scale_from``."""
 
 def basin(
     world: World,

@@ -6,7 +6,8 @@ use navfield::basin::{Attractor, BasinMap as CoreMap};
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::refinement::RefineParams;
-use navfield::render::basin::basin_picture;
+use navfield::render::basin::{basin_picture_in, steps_range as own_steps_range};
+use navfield::render::colormap::{STEPS_RANGE_KEY, ScaleChoice, ScaleFlags};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 use navfield::stops::StopPoints;
@@ -140,18 +141,45 @@ impl BasinMap {
 
     /// Writes the picture ``navfield basin --out`` draws to ``path`` (.png, .svg or .pdf by the
     /// extension), with the summary as its provenance; written to a temporary file and renamed,
-    /// so a failure leaves no half-written file.
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+    /// so a failure leaves no half-written file. ``width`` (a length with its unit, ``"3.5in"``,
+    /// ``"89mm"``; default 3.5in), ``font_pt`` (default 8) and ``svg_text`` (``"text"`` or
+    /// ``"paths"``) are ``--width``, ``--font-pt`` and ``--svg-text``; ``scale_from`` (a
+    /// summary's path) and ``steps_range`` (``(lo, hi)`` in steps) are ``--scale-from`` and
+    /// ``--steps-range``.
+    #[pyo3(signature = (path, *, width=None, font_pt=None, svg_text="text", scale_from=None, steps_range=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn save(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        width: Option<String>,
+        font_pt: Option<f64>,
+        svg_text: &str,
+        scale_from: Option<PathBuf>,
+        steps_range: Option<(Real, Real)>,
+    ) -> PyResult<()> {
+        let svg_text = match svg_text {
+            "text" => SvgText::Text,
+            "paths" => SvgText::Paths,
+            other => return Err(value_error(format!("svg_text must be \"text\" or \"paths\", found {other:?}"))),
+        };
+        let print = Print::from_flags(width.as_deref(), font_pt, svg_text, Print::COLUMN).map_err(py_err)?;
         let title =
             picture_title("basins", &self.map.field, Some(&self.map.flow), &self.world, &self.map.grid);
-        let summary = self.summary_value("basin picture")?;
+        let flags =
+            ScaleFlags { from: "scale_from", ends: "steps_range", key: STEPS_RANGE_KEY, positive: true };
+        let ends = steps_range.map(|(lo, hi)| (lo.0, hi.0));
+        let choice = ScaleChoice { from: scale_from, lo: ends.map(|e| e.0), hi: ends.map(|e| e.1) };
+        let steps = choice.range(&flags, || own_steps_range(&self.map)).map_err(py_err)?;
+        let mut summary = self.summary_value("basin picture")?;
+        summary[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
         let (map, world) = (&self.map, &self.world);
         py.detach(|| {
             let mut outputs = OutputSet::new();
             Format::of("path", &path)?;
             outputs.declare("path", &path)?;
-            let figure = basin_picture(world, map, &title).svg();
-            write_figure(&mut outputs, &path, &figure, &summary)?;
+            let figure = basin_picture_in(world, map, &title, steps, &print)?;
+            write_figure(&mut outputs, &path, &figure, &print, &summary)?;
             outputs.commit().map(|_| ())
         })
         .map_err(py_err)

@@ -1,8 +1,12 @@
 //! Flags shared by the commands that integrate the flow, and their resolution against a
 //! world's `[run]` table: a flag wins over the table, the table over the built-in default.
 
+use std::path::PathBuf;
+
 use clap::{Args, ValueEnum};
 use navfield::refinement::RefineParams;
+use navfield::render::print::{Print, SvgText};
+use navfield::render::colormap::{FIELD_RANGE_KEY, STEPS_RANGE_KEY, ScaleChoice, ScaleFlags, parse_ends};
 use navfield::stops::StopPoints;
 use navfield::world::RunSpec;
 use navfield::{
@@ -125,6 +129,63 @@ impl RefineArgs {
             self.refine,
         )
         .map_err(Into::into)
+    }
+}
+
+/// A field picture's colour scale of log10 |g|, shared with another figure: its recorded
+/// range, or ends given by hand (`ScaleChoice`).
+#[derive(Args, Debug, Clone)]
+pub struct FieldScaleArgs {
+    /// Colour log10 |g| over the range another picture recorded: the JSON `navfield field
+    /// --json` wrote (its log10_g_range), so that two pictures share one scale
+    #[arg(long, value_name = "OTHER.json", conflicts_with_all = ["vmin", "vmax"])]
+    pub scale_from: Option<PathBuf>,
+    /// The lower end of the colour range of log10 |g| [default: the picture's 2nd percentile]
+    #[arg(long, value_name = "LOG10")]
+    pub vmin: Option<f64>,
+    /// The upper end of the colour range of log10 |g| [default: the picture's 98th percentile]
+    #[arg(long, value_name = "LOG10")]
+    pub vmax: Option<f64>,
+}
+
+/// The flags of `FieldScaleArgs`, for the refusals.
+pub const FIELD_SCALE: ScaleFlags =
+    ScaleFlags { from: "--scale-from", ends: "--vmin/--vmax", key: FIELD_RANGE_KEY, positive: false };
+
+impl FieldScaleArgs {
+    /// The scale asked for, its ends checked before any work.
+    pub fn choice(&self) -> Result<ScaleChoice> {
+        let choice = ScaleChoice { from: self.scale_from.clone(), lo: self.vmin, hi: self.vmax };
+        choice.fixed(&FIELD_SCALE)?;
+        Ok(choice)
+    }
+}
+
+/// A basin map's range of steps to the target, shared with another map.
+#[derive(Args, Debug, Clone)]
+pub struct StepsScaleArgs {
+    /// Shade the target's basin over the steps range another map recorded: the JSON summary
+    /// `navfield basin --json` wrote (its steps_range), so that two maps share one scale
+    #[arg(long, value_name = "OTHER.json", conflicts_with = "steps_range")]
+    pub scale_from: Option<PathBuf>,
+    /// Shade the target's basin over LO to HI steps (log scale) [default: the 1st to 99th
+    /// percentile of the basin's computed step counts]
+    #[arg(long, value_name = "LO,HI")]
+    pub steps_range: Option<String>,
+}
+
+/// The flags of `StepsScaleArgs`, for the refusals.
+pub const STEPS_SCALE: ScaleFlags =
+    ScaleFlags { from: "--scale-from", ends: "--steps-range", key: STEPS_RANGE_KEY, positive: true };
+
+impl StepsScaleArgs {
+    /// The scale asked for, its ends checked before any work.
+    pub fn choice(&self) -> Result<ScaleChoice> {
+        let ends = self.steps_range.as_deref().map(|s| parse_ends("--steps-range", s)).transpose()?;
+        let choice =
+            ScaleChoice { from: self.scale_from.clone(), lo: ends.map(|e| e.0), hi: ends.map(|e| e.1) };
+        choice.fixed(&STEPS_SCALE)?;
+        Ok(choice)
     }
 }
 

@@ -9,14 +9,16 @@ use navfield::maps::npy_files;
 use navfield::numbers::fmt;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
-use navfield::render::basin::basin_picture;
+use navfield::render::basin::{basin_picture_in, steps_range};
+use navfield::render::colormap::{STEPS_RANGE_KEY, ScaleChoice};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 use navfield::text::printable;
 use navfield::tiles::{BasinTile, Tile, tile_files};
 use navfield::{Error, World};
 
-use super::args::{BackendArgs, FlowArgs, RefineArgs, command_line};
+use super::args::{BackendArgs, FlowArgs, PrintArgs, RefineArgs, STEPS_SCALE, StepsScaleArgs, command_line};
+use navfield::render::print::Print;
 use super::view::{ViewArgs, progress};
 
 /// Compute a basin-of-attraction map: the flow from every pixel centre of a grid, each pixel
@@ -106,6 +108,10 @@ pub struct BasinArgs {
     pub tile: Option<String>,
     #[command(flatten)]
     pub entropy: EntropyArgs,
+    #[command(flatten)]
+    pub scale: StepsScaleArgs,
+    #[command(flatten)]
+    pub print: PrintArgs,
 }
 
 /// The basin entropy's box (see basin --help).
@@ -213,6 +219,7 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     let grid = args.view.grid(&world)?;
     let refine = args.refine.params()?;
     let entropy_box = args.entropy.box_size()?;
+    let steps = args.scale.choice()?;
     let tile = args.tile.as_deref().map(Tile::parse).transpose()?;
     if let Some(t) = tile {
         check_tile_flags(&args, refine.is_some())?;
@@ -220,7 +227,14 @@ pub fn run(args: BasinArgs) -> anyhow::Result<ExitCode> {
     }
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
-    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    let print = args.print.print(Print::COLUMN)?;
+    let paths = MapOutputs {
+        out: args.out.as_deref(),
+        npy: args.npy.as_deref(),
+        json: args.json.as_deref(),
+        steps,
+        print,
+    };
     paths.declare(&mut outputs, &|prefix| {
         if tile.is_some() { tile_files(prefix).to_vec() } else { npy_files(prefix).to_vec() }
     })?;
@@ -285,6 +299,11 @@ fn check_tile_flags(args: &BasinArgs, refine: bool) -> navfield::Result<()> {
             "--tile writes only the band's arrays (--npy): the picture (--out) and summary (--json) are written by navfield merge-basin from all the tiles",
         ));
     }
+    if args.scale.scale_from.is_some() || args.scale.steps_range.is_some() {
+        return Err(Error::input(
+            "--tile writes only the band's arrays: the picture's steps range (--scale-from, --steps-range) is navfield merge-basin's to take",
+        ));
+    }
     Ok(())
 }
 
@@ -298,6 +317,10 @@ pub struct MapOutputs<'a> {
     pub out: Option<&'a Path>,
     pub npy: Option<&'a str>,
     pub json: Option<&'a Path>,
+    /// The picture's range of steps to the target, which the summaries record.
+    pub steps: ScaleChoice,
+    /// The picture's printed size.
+    pub print: Print,
 }
 
 impl MapOutputs<'_> {
@@ -343,14 +366,21 @@ pub fn stage_map(
     if let Some(prefix) = paths.npy {
         navfield::maps::stage_npy(&map, outputs, prefix, record("basin arrays"))?;
     }
+    let steps = paths.steps.range(&STEPS_SCALE, || steps_range(&map))?;
+    // The summary records the range the picture is shaded over, which --scale-from reads.
+    let summary = |output: &str| -> navfield::Result<serde_json::Value> {
+        let mut s = navfield::maps::summary(&map, record(output))?;
+        s[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
+        Ok(s)
+    };
     if let Some(path) = paths.json {
-        outputs.write_json(path, &navfield::maps::summary(&map, record("basin summary"))?)?;
+        outputs.write_json(path, &summary("basin summary")?)?;
     }
     let Some(out) = paths.out else { return Ok(()) };
+    let summary = summary("basin picture")?;
     map.finals = Vec::new();
     map.obstacle = Vec::new();
-    let summary = navfield::maps::summary(&map, record("basin picture"))?;
-    let figure = basin_picture(world, &map, &map_title(world, &map)).svg();
+    let figure = basin_picture_in(world, &map, &map_title(world, &map), steps, &paths.print)?;
     drop(map);
     write_figure(outputs, out, &figure, &summary)
 }

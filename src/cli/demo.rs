@@ -12,6 +12,7 @@ use navfield::flow::in_free_space;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, run_record, world_record};
 use navfield::render::basin::{basin_picture_in, steps_range};
+use navfield::render::colormap::{FIELD_RANGE_KEY, STEPS_RANGE_KEY};
 use navfield::render::field::{Overlays, colour_range, field_picture_in};
 use navfield::render::formats::write_figure;
 use navfield::render::svg::Figure;
@@ -171,11 +172,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     );
     let basins: Vec<(Figure, serde_json::Value)> = basin_inputs
         .into_iter()
-        .map(|(map, title, record)| (basin_picture_in(&world, &map, &title, steps), record))
-        .collect();
+        .map(|(map, title, record)| Ok((basin_picture_in(&world, &map, &title, steps, &panel)?, record)))
+        .collect::<navfield::Result<_>>()?;
     // ...and so do the two field panels' colours.
     let ranges: Vec<(f64, f64)> = field_inputs.iter().map(|(s, ..)| colour_range(s, false)).collect();
     let shared = (
+    // The summaries record the range the pictures are shaded over, for --scale-from.
+    for s in summaries.iter_mut().chain(basin_inputs.iter_mut().map(|(_, _, record)| record)) {
+        s[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
+    }
         ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
         ranges.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
     );
@@ -190,8 +195,8 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                 Overlays { paths: &paths, equilibria: None },
                 &title,
                 shared,
-            );
-            (picture, record.with("colour_range_log10", vec![shared.0, shared.1]))
+            )?;
+            Ok((picture, record.with(FIELD_RANGE_KEY, vec![shared.0, shared.1])))
         })
         .collect();
     if made_folder {

@@ -10,11 +10,12 @@ use navfield::attractors::{basin_seed_map, clusters_record, match_clusters, seed
 use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
-use navfield::render::field::{Overlays, field_picture};
+use navfield::render::colormap::FIELD_RANGE_KEY;
+use navfield::render::field::{Overlays, colour_range, field_picture_in};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 
-use super::args::{BackendArgs, FlowArgs, command_line};
+use super::args::{BackendArgs, FIELD_SCALE, FieldScaleArgs, FlowArgs, command_line};
 use super::view::ViewArgs;
 
 /// Find every equilibrium of the field in free space by Newton's method from many seeds,
@@ -68,6 +69,10 @@ pub struct EquilibriaArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub view: ViewArgs,
+    #[command(flatten)]
+    pub scale: FieldScaleArgs,
+    #[command(flatten)]
+    pub print: super::args::PrintArgs,
 }
 
 fn fmt_point(p: &[f64]) -> String {
@@ -90,6 +95,8 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
+    let scale = args.scale.choice()?;
+    let print = args.print.print(navfield::render::print::Print::COLUMN)?;
     let mut options = SearchOptions::for_dim(world.dim);
     if let Some(g) = args.grid {
         options.grid = g as usize;
@@ -125,13 +132,15 @@ pub fn run(args: EquilibriaArgs) -> anyhow::Result<ExitCode> {
         let samples = backend.raster(&Scene::from_world(&world), &field, grid)?;
         let title = picture_title("field and its equilibria", &field, None, &world, grid);
         let overlays = Overlays { paths: &[], equilibria: Some(&set) };
-        let picture = field_picture(&world, grid, &samples, false, overlays, &title);
+        let range = scale.range(&FIELD_SCALE, || colour_range(&samples, false))?;
+        let picture = field_picture_in(&world, grid, &samples, false, overlays, (&title, &print), range)?;
         let source = args.world.display().to_string();
         let record =
             run_record("equilibria picture", Some(&command_line()), (&world, &source), &field, None, backend)
                 .with("grid", navfield::maps::grid_record(grid, dim))
+                .with(FIELD_RANGE_KEY, vec![range.0, range.1])
                 .extend(set.to_json());
-        write_figure(&mut outputs, path, &picture.svg(), &record.value())?;
+        write_figure(&mut outputs, path, &picture, &print, &record.value())?;
     }
     outputs.commit()?;
 

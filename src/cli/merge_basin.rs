@@ -10,7 +10,7 @@ use navfield::maps::npy_files;
 use navfield::output::OutputSet;
 use navfield::tiles::{MergedBasin, merge_tiles, merged_record, tile_files};
 
-use super::args::command_line;
+use super::args::{StepsScaleArgs, command_line};
 use super::basin::{EntropyArgs, MapOutputs, map_title, stage_map, summary_text, warn_unexplained};
 
 /// Join the tiles of a basin map (basin --tile I/N) into its arrays, picture and summary.
@@ -41,6 +41,10 @@ pub struct MergeBasinArgs {
     pub json: Option<PathBuf>,
     #[command(flatten)]
     pub entropy: EntropyArgs,
+    #[command(flatten)]
+    pub scale: StepsScaleArgs,
+    #[command(flatten)]
+    pub print: super::args::PrintArgs,
 }
 
 pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
@@ -53,7 +57,15 @@ pub fn run(args: MergeBasinArgs) -> anyhow::Result<ExitCode> {
             outputs.input("a tile's file", &f);
         }
     }
-    let paths = MapOutputs { out: args.out.as_deref(), npy: args.npy.as_deref(), json: args.json.as_deref() };
+    let steps = args.scale.choice()?;
+    let print = args.print.print(navfield::render::print::Print::COLUMN)?;
+    let paths = MapOutputs {
+        out: args.out.as_deref(),
+        npy: args.npy.as_deref(),
+        json: args.json.as_deref(),
+        steps,
+        print,
+    };
     paths.declare(&mut outputs, &|prefix| npy_files(prefix).to_vec())?;
     let entropy_box = args.entropy.box_size()?;
     let merged = merge_tiles(&args.tiles)?;

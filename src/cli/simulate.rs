@@ -8,11 +8,12 @@ use clap::Args;
 use navfield::flow::TracedPath;
 use navfield::{Agent, AgentResult, Batch, Error, Job, Scene};
 
-use super::args::{BackendArgs, FlowArgs, command_line, parse_point};
+use super::args::{BackendArgs, FIELD_SCALE, FieldScaleArgs, FlowArgs, command_line, parse_point};
 use super::view::ViewArgs;
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
-use navfield::render::field::{Overlays, field_picture};
+use navfield::render::colormap::FIELD_RANGE_KEY;
+use navfield::render::field::{Overlays, colour_range, field_picture_in};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 
@@ -58,6 +59,10 @@ pub struct SimulateArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub view: ViewArgs,
+    #[command(flatten)]
+    pub scale: FieldScaleArgs,
+    #[command(flatten)]
+    pub print: super::args::PrintArgs,
 }
 
 fn write_results(w: &mut dyn Write, results: &[AgentResult], dim: usize) -> std::io::Result<()> {
@@ -95,6 +100,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let plot_grid = args.plot.as_ref().map(|_| args.view.grid(&world)).transpose()?;
+    let scale = args.scale.choice()?;
+    let print = args.print.print(navfield::render::print::Print::COLUMN)?;
     let mut outputs = OutputSet::new();
     outputs.input("the world file", &args.world);
     if let Some(path) = &args.starts {
@@ -149,13 +156,12 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             paths.iter().zip(&results).map(|(p, r)| (p.iter().map(|(_, x)| *x).collect(), *r)).collect();
         let title = picture_title("field", &field, Some(&flow), &world, grid);
         let overlays = Overlays { paths: &drawn, equilibria: None };
-        let picture = field_picture(&world, grid, &samples, false, overlays, &title);
-        write_figure(
-            &mut outputs,
-            path,
-            &picture.svg(),
-            &record("trajectory picture").with("grid", navfield::maps::grid_record(grid, dim)).value(),
-        )?;
+        let range = scale.range(&FIELD_SCALE, || colour_range(&samples, false))?;
+        let picture = field_picture_in(&world, grid, &samples, false, overlays, (&title, &print), range)?;
+        let record = record("trajectory picture")
+            .with("grid", navfield::maps::grid_record(grid, dim))
+            .with(FIELD_RANGE_KEY, vec![range.0, range.1]);
+        write_figure(&mut outputs, path, &picture, &print, &record.value())?;
     }
     if let Some(path) = &args.trajectory {
         outputs.write_with_manifest(path, record("trajectories").with("every", args.every).value(), |w| {

@@ -99,8 +99,9 @@ fn trajectories_are_drawn_and_explained_as_vectors() {
     let has = |s: &str| svg.texts.iter().any(|t| t == s);
     assert!(has("black dot: a trajectory's start"), "{:?}", svg.texts);
     // Behind the flat obstacle the navigation flow stalls; the other start reaches the target.
-    assert!(has("red square: stalled") && has("small white disc: reached the target"), "{:?}", svg.texts);
-    assert!(svg.texts.iter().any(|t| t == "log10 |g|"), "{:?}", svg.texts);
+    assert!(has("white star: stalled") && has("small white disc: reached the target"), "{:?}", svg.texts);
+    assert!(!svg.texts.iter().any(|t| t.starts_with("red square")), "{:?}", svg.texts);
+    assert!(has(navfield::render::field::FIELD_CAPTION), "{:?}", svg.texts);
     // The two paths (each a black line under a white one) and the outlines.
     assert!(svg.paths >= 5, "{} paths", svg.paths);
 }

@@ -33,6 +33,7 @@ mod plots;
 mod refine;
 mod robustness;
 mod shaders;
+mod scales;
 mod stops;
 mod sweep;
 mod tiles;

@@ -7,6 +7,7 @@ use navfield_engine::grid::Grid;
 use crate::error::Result;
 use crate::output::OutputSet;
 use crate::provenance::{Provenance, field_record, flow_record};
+use crate::render::colormap::STEPS_RANGE_KEY;
 
 /// The grid as outputs record it: box, resolution, axes, origin (`dim` numbers) and the
 /// pixel-centre rule.
@@ -123,6 +124,9 @@ pub fn summary(map: &BasinMap, record: Provenance) -> Result<serde_json::Value> 
             "refinement": map.refinement.as_ref().map(|r| r.record()),
             "stop_at_equilibria": map.stops.as_ref().map(|s| s.record(map.dim, map.flow.tol)),
         }))
+        // The picture's shading range by its own rule; a caller that draws over another
+        // range (`stage_map`) records that one in its place.
+        .with(STEPS_RANGE_KEY, <[f64; 2]>::from(crate::render::basin::steps_range(map)).to_vec())
         .value())
 }
 

@@ -4,52 +4,86 @@
 //! filled; the target and the spurious minima marked; a legend with each class's fraction.
 
 use super::canvas::{Canvas, Marker};
-use super::colormap::{LISTED_ATTRACTORS, attractor_colour, darken, failure_colour, lighten};
-use super::legend::{Key, Legend};
+use super::colormap::{LISTED_ATTRACTORS, attractor_colour, failure_colour, target_ramp};
+use super::legend::Key;
 use super::svg::Figure;
 use navfield_analysis::basin::BasinMap;
 use navfield_analysis::equilibria::Kind;
 use navfield_math::flow::Outcome;
 use navfield_math::world::World;
 
-/// The range of the target basin's shading: ln steps, 1st to 99th percentile of its pixels.
-/// Panels to be compared share the union of their ranges. The order statistics are taken
-/// on the step counts (4 bytes a pixel, not a log's 8: an 8192² map has 67 million pixels),
-/// which ln, being increasing, maps to those of the logs.
+use navfield_math::numbers::{fmt, fmt_sig};
+/// The range of the target basin's shading, in steps: the 1st to 99th percentile of the
+/// step counts over its pixels. Only computed step counts enter: a refined map's inherited
+/// pixel counts as its source's (the computed pixel it copies), so each computed pixel
+/// weighs as the area it stands for and the percentiles are those of the exact map's rule,
+/// not of the picture's interpolation between block corners (which pulls both tails in).
+/// On an exact map every pixel is its own source. Panels to be compared share the union of
+/// their ranges (or a range given: `ScaleChoice`).
 pub fn steps_range(map: &BasinMap) -> (f64, f64) {
-    let mut steps: Vec<u32> = map
-        .attractor
-        .iter()
-        .zip(map.picture_steps().iter())
-        .filter(|(a, _)| **a == 0)
-        .map(|(_, s)| (*s).max(1))
+    let source = |i: usize| map.refinement.as_ref().map_or(i, |r| r.source_of(i));
+    let mut steps: Vec<u32> = (0..map.attractor.len())
+        .filter(|&i| map.attractor[i] == 0)
+        .map(|i| map.steps[source(i)].max(1))
         .collect();
     if steps.is_empty() {
-        return (0.0, 1.0);
+        return (1.0, std::f64::consts::E);
     }
     steps.sort_unstable();
-    let at = |q: f64| f64::from(steps[((steps.len() - 1) as f64 * q).round() as usize]).ln();
+    let at = |q: f64| f64::from(steps[((steps.len() - 1) as f64 * q).round() as usize]);
     let (a, b) = (at(0.01), at(0.99));
-    if b > a { (a, b) } else { (a, a + 1.0) }
+    if b > a { (a, b) } else { (a, a * std::f64::consts::E) }
 }
 
-/// `t` in [0, 1] for a pixel of the target's basin: its log step count within `(lo, hi)`.
-/// Spurious basins are not shaded: a stalled agent's step count is where the stall
-/// detector's windows ended, which would draw bands, not a quantity.
+/// `t` in [0, 1] for a pixel of the target's basin: its log step count within the range
+/// `(lo, hi)` of steps. Spurious basins are not shaded: a stalled agent's step count is
+/// where the stall detector's windows ended, which would draw bands, not a quantity.
 fn shade(steps: u32, (lo, hi): (f64, f64)) -> f64 {
-    ((f64::from(steps.max(1)).ln() - lo) / (hi - lo)).clamp(0.0, 1.0)
+    ((f64::from(steps.max(1)).ln() - lo.ln()) / (hi.ln() - lo.ln())).clamp(0.0, 1.0)
 }
 
-/// The target basin's colour at shade `t`: fast convergence light, slow dark.
-fn target_shade(t: f64) -> image::Rgb<u8> {
-    darken(lighten(attractor_colour(0), 0.6 * (1.0 - t)), 0.25 * t)
-}
+/// The steps bar's caption: the quantity and the rule of its default range.
+pub const STEPS_CAPTION: &str = "steps to the target (log scale)";
 
-const STEPS_CAPTION: &str = "steps to the target (log scale, 1st-99th percentile)";
-
-/// A share as a percentage, with "<0.1%" where rounding would show a present class as 0.
+/// A share as a percentage to one decimal, "52%" rather than "52.0%", with "<0.1%" where
+/// rounding would show a present class as 0.
 fn percent(f: f64) -> String {
-    if f > 0.0 && f < 0.0005 { "<0.1%".into() } else { format!("{:.1}%", 100.0 * f) }
+    if f > 0.0 && f < 0.0005 { "<0.1%".into() } else { format!("{}%", fmt((1000.0 * f).round() / 10.0)) }
+}
+
+/// Ticks of a log scale over `(lo, hi)` (both above 0), with their labels: 1, 2 and 5 times
+/// the powers of ten inside it, thinned to the powers of ten where there are more than six;
+/// where fewer than three fall inside, the ends and their geometric mean rounded inward to
+/// as few significant digits as keep them apart.
+pub fn log_ticks((lo, hi): (f64, f64)) -> Vec<(f64, String)> {
+    let mut ticks = Vec::new();
+    for e in lo.log10().floor() as i32..=hi.log10().ceil() as i32 {
+        for m in [1.0, 2.0, 5.0] {
+            // Read from its decimal form, so that 2e2 is 200 and not 200.00000000000003.
+            let t: f64 = format!("{m}e{e}").parse().expect("a decimal");
+            if t >= lo && t <= hi {
+                ticks.push(t);
+            }
+        }
+    }
+    if ticks.len() > 6 {
+        ticks.retain(|t| t.log10().fract().abs() < 1e-9);
+    }
+    if ticks.len() >= 3 {
+        return ticks.into_iter().map(|t| (t, fmt(t))).collect();
+    }
+    for digits in 2..=15 {
+        let round = |v: f64, f: fn(f64) -> f64| {
+            let p = 10f64.powi(v.log10().floor() as i32 + 1 - digits);
+            f(v / p) * p
+        };
+        let (a, b) = (round(lo, f64::ceil), round(hi, f64::floor));
+        let mid = round((a * b).sqrt(), f64::round);
+        if a < mid && mid < b {
+            return [a, mid, b].into_iter().map(|t| (t, fmt_sig(t, digits as usize))).collect();
+        }
+    }
+    vec![(lo, fmt_sig(lo, 3)), (hi, fmt_sig(hi, 3))]
 }
 
 /// The legend: only the classes present, with their shares of the free pixels, then the
@@ -65,7 +99,8 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(Key, String)> {
     }
     for a in map.attractors.iter().take(LISTED_ATTRACTORS) {
         let p = &a.position[..map.dim];
-        let at: Vec<String> = p.iter().map(|v| format!("{v:.2}")).collect();
+        let at: Vec<String> =
+            p.iter().map(|v| fmt((100.0 * v).round() / 100.0).replacen('-', "\u{2212}", 1)).collect();
         let focus = if a.kind == Kind::StableFocus { ", focus" } else { "" };
         entries.push((
             Key::Swatch(attractor_colour(a.id)),
@@ -118,12 +153,12 @@ pub fn legend_entries(world: &World, map: &BasinMap) -> Vec<(Key, String)> {
     entries
 }
 
-/// Draws the map and its legend.
-pub fn basin_picture(world: &World, map: &BasinMap, title: &str) -> Figure {
-    basin_picture_in(world, map, title, steps_range(map))
+/// Draws the map and its legend, the target's basin shaded over the map's own `steps_range`.
+pub fn basin_picture(world: &World, map: &BasinMap, title: &str, print: &Print) -> Result<Figure> {
+    basin_picture_in(world, map, title, steps_range(map), print)
 }
 
-/// `basin_picture` with the target basin shaded over a given range of ln steps, for panels
+/// `basin_picture` with the target basin shaded over a given range of steps, for panels
 /// compared on one scale.
 pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64, f64)) -> Figure {
     let mut canvas = Canvas::new(world, &map.grid);
@@ -131,7 +166,7 @@ pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64,
     canvas.paint(|i| {
         let a = map.attractor[i];
         if a == 0 {
-            target_shade(shade(picture_steps[i], steps))
+            target_ramp(shade(picture_steps[i], steps))
         } else if a > 0 {
             attractor_colour(a as u32)
         } else {
@@ -148,8 +183,10 @@ pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64,
     if map.attractor.contains(&0) {
         legend.space(0.6);
         legend.line(STEPS_CAPTION);
-        let ends = (format!("{:.0}", steps.0.exp()), format!("{:.0}", steps.1.exp()));
-        legend.horizontal_bar(&target_shade, 10.0, (&ends.0, &ends.1));
+        let (lo, hi) = (steps.0.ln(), steps.1.ln());
+        let ticks: Vec<(f64, String)> =
+            log_ticks(steps).into_iter().map(|(v, label)| ((v.ln() - lo) / (hi - lo), label)).collect();
+        legend.horizontal_bar(&target_ramp, 14.0, &ticks);
     }
     super::axes::panel(&canvas, &legend, title)
 }

@@ -306,7 +306,7 @@ pub enum Marker {
     Target,
     /// The target's projection onto the plane: a white disc with a black centre.
     TargetProjection,
-    /// A stable spurious equilibrium, or an agent stalled there: a red square, as in the paper.
+    /// A stable spurious equilibrium: a red square, as in the paper, and nothing else.
     Minimum,
     /// A trajectory's start: a small black dot.
     Start,
@@ -365,6 +365,8 @@ impl Marker {
                 let fill = if self == Marker::Source { white } else { Rgb([150, 150, 150]) };
                 svg.polygon(&[(x, y - r), (x + r, y), (x, y + r), (x - r, y)], fill, outline)
             }
+    /// A trajectory's end where it stalled, at a spurious minimum or elsewhere: a white star.
+    Stalled,
         }
     }
 }
@@ -398,6 +400,16 @@ pub fn clip_segment(
     }
     if t0 > t1 {
         return None;
+            Marker::Stalled => {
+                let points: Vec<(f64, f64)> = (0..10)
+                    .map(|k| {
+                        let r = if k % 2 == 0 { 5.0 * u } else { 2.0 * u };
+                        let a = std::f64::consts::PI * (f64::from(k) / 5.0 - 0.5);
+                        (x + r * a.cos(), y + r * a.sin())
+                    })
+                    .collect();
+                svg.polygon(&points, white, outline)
+            }
     }
     // An end inside the box stays exactly where it was.
     let start = if t0 == 0.0 { a } else { (a.0 + t0 * dx, a.1 + t0 * dy) };

@@ -1,18 +1,19 @@
-//! Field pictures: the normalized field as line-integral convolution coloured by log |g|, or
-//! log phi_k of the navigation function with level sets; and trajectories drawn over them.
+//! Field pictures: the normalized field as line-integral convolution coloured by log10 |g|,
+//! or ln φ_k of the navigation function with level sets; and trajectories drawn over them.
 
 use image::Rgb;
 use rayon::prelude::*;
 
-use super::axes::{panel, round_ticks, tick_label};
+use super::axes::panel;
 use super::canvas::{Canvas, Marker, Region};
 use super::colormap::{EDGE, darken, quantile_range, viridis};
-use super::legend::{Key, Legend};
+use super::legend::{Key, bar_ticks};
 use super::svg::Figure;
 use navfield_math::field::FieldSample;
 use navfield_math::flow::{AgentResult, Outcome};
 
 /// A deterministic white-noise value in [0, 1) for pixel `i`.
+use navfield_math::numbers::{fmt, fmt_sig};
 fn noise(i: usize) -> f64 {
     let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -68,8 +69,7 @@ fn lic(canvas: &Canvas, samples: &[FieldSample]) -> Vec<f64> {
         .collect()
 }
 
-/// The quantity a field picture colours, per sample: log10 |g|, or ln phi_k with
-/// `potential`.
+/// The quantity a field picture colours, per sample: log10 |g|, or ln φ_k with `potential`.
 pub fn coloured_values(samples: &[FieldSample], potential: bool) -> Vec<f64> {
     samples.iter().map(|s| if potential { s.log_phi } else { s.log_norm / std::f64::consts::LN_10 }).collect()
 }
@@ -100,8 +100,8 @@ pub fn paint_field(canvas: &mut Canvas, samples: &[FieldSample], range: (f64, f6
     });
 }
 
-/// The sorted finite values of ln phi_k over the free samples: the potential is coloured by
-/// where a value ranks among them, since ln phi_k is near 0 over most of the free space and a
+/// The sorted finite values of ln φ_k over the free samples: the potential is coloured by
+/// where a value ranks among them, since ln φ_k is near 0 over most of the free space and a
 /// linear scale shows almost one colour.
 fn potential_ranks(samples: &[FieldSample]) -> Vec<f64> {
     let mut v: Vec<f64> =
@@ -118,7 +118,7 @@ fn quantile_of(sorted: &[f64], v: f64) -> f64 {
     sorted.partition_point(|x| *x < v) as f64 / (sorted.len() - 1) as f64
 }
 
-/// ln phi_k coloured by its quantile over the free space, with level sets at 16 quantiles.
+/// ln φ_k coloured by its quantile over the free space, with level sets at 16 quantiles.
 pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample]) {
     let sorted = potential_ranks(samples);
     let q: Vec<f64> = samples.iter().map(|s| quantile_of(&sorted, s.log_phi).min(1.0)).collect();
@@ -134,7 +134,7 @@ pub fn paint_potential(canvas: &mut Canvas, samples: &[FieldSample]) {
     });
 }
 
-/// The potential's bar: positions are quantiles, labelled with ln phi_k there.
+/// The potential's bar: positions are quantiles, labelled with ln φ_k there.
 fn potential_ticks(samples: &[FieldSample]) -> Vec<(f64, String)> {
     let sorted = potential_ranks(samples);
     if sorted.is_empty() {
@@ -144,7 +144,7 @@ fn potential_ticks(samples: &[FieldSample]) -> Vec<(f64, String)> {
         .into_iter()
         .map(|t| {
             let v = sorted[((sorted.len() - 1) as f64 * t).round() as usize];
-            let label = format!("{v:.3e} ({:.0}%)", 100.0 * t).replacen('-', "\u{2212}", 1);
+            let label = format!("{} ({}%)", fmt_sig(v, 3), fmt(100.0 * t)).replacen('-', "\u{2212}", 1);
             (t, label)
         })
         .collect()
@@ -152,12 +152,10 @@ fn potential_ticks(samples: &[FieldSample]) -> Vec<(f64, String)> {
 
 const CLIPPED_NOTE: &str = "pointed ends: values beyond the range";
 
-/// Round ticks over `range`, as positions in [0, 1] and labels.
-fn range_ticks(range: (f64, f64)) -> Vec<(f64, String)> {
-    let ticks = round_ticks(range);
-    let step = if ticks.len() > 1 { ticks[1] - ticks[0] } else { 1.0 };
-    ticks.into_iter().map(|v| ((v - range.0) / (range.1 - range.0), tick_label(v, step))).collect()
-}
+/// The field bar's caption: g is the field as the paper writes it, not normalised, so |g|
+/// carries the barriers' product and the potential's scale (values of 1e20 and more on the
+/// paper's worlds); the flow follows its direction only.
+pub const FIELD_CAPTION: &str = "log10 |g| (field magnitude, unnormalised)";
 
 /// The colour bar's height: half the map's, and room for a few labels on tiny maps.
 fn bar_height(canvas: &Canvas) -> f64 {
@@ -180,7 +178,7 @@ pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResu
         canvas.marker(Marker::Start, canvas.to_px(start));
         let end = match r.outcome {
             Outcome::Converged => Marker::Reached,
-            Outcome::Stalled => Marker::Minimum,
+            Outcome::Stalled => Marker::Stalled,
             Outcome::Obstacle => Marker::Collision,
             _ => Marker::Stopped,
         };
@@ -195,7 +193,7 @@ pub fn draw_trajectories(canvas: &mut Canvas, paths: &[(Vec<[f64; 3]>, AgentResu
     let mut entries = vec![(Key::Marker(Marker::Start), "black dot: a trajectory's start".to_string())];
     for (m, meaning) in [
         (Marker::Reached, "small white disc: reached the target"),
-        (Marker::Minimum, "red square: stalled"),
+        (Marker::Stalled, "white star: stalled"),
         (Marker::Collision, "black cross: collided with an obstacle"),
         (Marker::Stopped, "grey square: left the workspace or ran out of steps"),
     ] {
@@ -215,7 +213,7 @@ pub struct Overlays<'a> {
     pub equilibria: Option<&'a navfield_analysis::equilibria::EquilibriumSet>,
 }
 
-/// The field picture of a world: streaks coloured by log10 |g| (or ln phi_k with level sets
+/// The field picture of a world: streaks coloured by log10 |g| (or ln φ_k with level sets
 /// when `potential`), trajectories and equilibria over it, the target marked, and a colour
 /// bar over the picture's own range (`colour_range`).
 pub fn field_picture(
@@ -244,7 +242,7 @@ pub fn field_picture_in(
     let height = bar_height(&canvas);
     if potential {
         paint_potential(&mut canvas, samples);
-        legend.line("ln phi_k, coloured by its quantile");
+        legend.line("ln \u{3c6}\u{2096}, coloured by its quantile");
         legend.line("over the free space; level sets");
         legend.line("at every 1/16 of it");
         legend.vertical_bar(&viridis, height, &potential_ticks(samples), (false, false));
@@ -253,8 +251,8 @@ pub fn field_picture_in(
         let values = coloured_values(samples, false);
         let below = values.iter().any(|v| v.is_finite() && *v < range.0);
         let above = values.iter().any(|v| v.is_finite() && *v > range.1);
-        legend.line("log10 |g|");
-        legend.vertical_bar(&viridis, height, &range_ticks(range), (below, above));
+        legend.line(FIELD_CAPTION);
+        legend.vertical_bar(&viridis, height, &bar_ticks(range), (below, above));
         if below || above {
             legend.line(CLIPPED_NOTE);
         }

@@ -125,20 +125,88 @@ impl Legend {
         self.y = top + height + if clipped.0 { cap } else { 0.0 } + 0.9 * s;
     }
 
-    /// A horizontal colour bar `length` font sizes long, `colour(t)` from 0 at the left,
-    /// labelled at its ends.
-    pub fn horizontal_bar(&mut self, colour: &dyn Fn(f64) -> Rgb<u8>, length: f64, ends: (&str, &str)) {
+    /// A horizontal colour bar `length` font sizes long, `colour(t)` from 0 at the left, with
+    /// ticks at positions in [0, 1] and their labels below, each centred on its tick but
+    /// kept right of the bar's left end; a label that would touch the one left of it is left out
+    /// (its tick stays), as the uneven steps of a log scale crowd 1000 and 2000.
+    pub fn horizontal_bar(&mut self, colour: &dyn Fn(f64) -> Rgb<u8>, length: f64, ticks: &[(f64, String)]) {
         let s = self.size;
         let (w, h) = (length * s, 0.9 * s);
         let steps = 256u32;
         let strip = RgbImage::from_fn(steps, 1, |x, _| colour((f64::from(x) + 0.5) / f64::from(steps)));
         let top = self.y + 0.2 * s;
         self.drawing.image_scaled(0.0, top, w, h, &strip);
-        self.drawing.rect(0.0, top, w, h, None, Some((EDGE, 1.0)));
-        let baseline = top + h + 1.05 * s;
-        self.label(0.0, baseline, ends.0);
-        self.drawing.text(w, baseline, s, Anchor::End, EDGE, ends.1);
-        self.width = self.width.max(w).max(self.measure(ends.0) + self.measure(ends.1) + s);
+        self.drawing.rect(0.0, top, w, h, None, Some((EDGE, s / LINE_SIZES)));
+        let tick = 0.3 * s;
+        let baseline = top + h + tick + 0.95 * s;
+        let mut free_from = f64::NEG_INFINITY;
+        for (t, label) in ticks {
+            let x = t.clamp(0.0, 1.0) * w;
+            self.drawing.rect(x - 0.5, top + h, 1.0, tick, Some(EDGE), None);
+            let half = 0.5 * self.measure(label);
+            let centre = x.max(half);
+            if centre - half < free_from {
+                continue;
+            }
+            self.drawing.text(centre, baseline, s, Anchor::Middle, EDGE, label);
+            self.width = self.width.max(centre + half);
+            free_from = centre + half + 0.6 * s;
+        }
+        self.width = self.width.max(w);
         self.y = baseline + 0.6 * s;
+    }
+}
+
+/// Ticks for a colour bar over `(lo, hi)` on a linear scale, with their labels: multiples of
+/// the largest step of 1, 2 or 5 times a power of ten that puts at least three inside, so a
+/// bar is never read from its two ends alone. Labels are the shortest decimals ("24", "22.5",
+/// never "24.0" or "2.4e1"), minus signs typeset as such.
+pub fn bar_ticks((lo, hi): (f64, f64)) -> Vec<(f64, String)> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) {
+        return Vec::new();
+    }
+    let top = span.log10().floor() as i32;
+    for e in (top - 3..=top).rev() {
+        for m in [5i64, 2, 1] {
+            let step: f64 = format!("{m}e{e}").parse().expect("a decimal");
+            let (first, last) = ((lo / step).ceil() as i64, (hi / step).floor() as i64);
+            if last - first + 1 >= 3 {
+                return (first..=last)
+                    .map(|k| {
+                        // The value from its decimal form: k m 10^e, exact where it is short.
+                        let v: f64 = format!("{}e{e}", k * m).parse().expect("a decimal");
+                        let label = navfield_math::numbers::fmt(v);
+                        let label = match label.strip_prefix('-') {
+                            Some(rest) => format!("\u{2212}{rest}"),
+                            None => label,
+                        };
+                        ((v - lo) / span, label)
+                    })
+                    .collect();
+            }
+        }
+    }
+    Vec::new()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bar_ticks;
+
+    #[test]
+    fn colour_bars_get_three_or_more_round_ticks_inside() {
+        for (range, want) in [
+            ((21.0, 27.5), vec!["22", "24", "26"]),
+            ((23.5, 27.7), vec!["24", "25", "26", "27"]),
+            ((-0.3, 0.35), vec!["\u{2212}0.2", "0", "0.2"]),
+            ((0.0, 1.0), vec!["0", "0.5", "1"]),
+            ((1e-7, 3.1e-7), vec!["1e-7", "2e-7", "3e-7"]),
+        ] {
+            let ticks = bar_ticks(range);
+            let labels: Vec<&str> = ticks.iter().map(|(_, l)| l.as_str()).collect();
+            assert_eq!(labels, want, "{range:?}");
+            assert!(ticks.iter().all(|(t, _)| (0.0..=1.0).contains(t)), "{ticks:?}");
+        }
     }
 }
