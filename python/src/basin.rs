@@ -10,6 +10,7 @@ use navfield::render::basin::{basin_picture_in, steps_range as own_steps_range};
 use navfield::render::colormap::{STEPS_RANGE_KEY, ScaleChoice, ScaleFlags};
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
+use navfield::render::print::{Print, SvgText};
 use navfield::stops::StopPoints;
 use navfield::view::view_grid;
 use numpy::{PyArray1, PyArrayMethods};
@@ -161,7 +162,9 @@ impl BasinMap {
         let svg_text = match svg_text {
             "text" => SvgText::Text,
             "paths" => SvgText::Paths,
-            other => return Err(value_error(format!("svg_text must be \"text\" or \"paths\", found {other:?}"))),
+            other => {
+                return Err(value_error(format!("svg_text must be \"text\" or \"paths\", found {other:?}")));
+            }
         };
         let print = Print::from_flags(width.as_deref(), font_pt, svg_text, Print::COLUMN).map_err(py_err)?;
         let title =

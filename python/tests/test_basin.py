@@ -247,3 +247,27 @@ def test_no_field_is_refused_as_on_the_command_line(tmp_path):
         with pytest.raises(ValueError) as e:
             call()
         assert str(e.value) == expected
+
+
+def test_save_prints_at_the_size_basin_does(eight, tmp_path):
+    m = navfield.basin(eight, field="navigation", k=15, res=24, backend="cpu")
+    m.save(tmp_path / "ours.svg", width="7in", font_pt=9)
+    cli(
+        "basin", WORLDS / "eight.toml", "--field", "navigation", "--k", "15", "--res", "24",
+        "--backend", "cpu", "--quiet", "--width", "7in", "--font-pt", "9", "--out", tmp_path / "cli.svg",
+    )
+    ours, theirs = (tmp_path / "ours.svg").read_text(), (tmp_path / "cli.svg").read_text()
+    # Both 7 in wide, and laid out alike (their titles may differ, not their size).
+    head = lambda s: s.split(">", 1)[0]
+    assert 'width="504pt"' in head(ours) and 'width="504pt"' in head(theirs)
+    m.save(tmp_path / "paths.svg", svg_text="paths")
+    assert "<text" not in (tmp_path / "paths.svg").read_text()
+    for kwargs, mention in [
+        ({"width": "3.5"}, "with its unit"),
+        ({"width": "0.5in"}, "outside"),
+        ({"font_pt": 6}, "outside 7 to 72"),
+        ({"svg_text": "outlines"}, "svg_text"),
+    ]:
+        with pytest.raises(ValueError, match=mention):
+            m.save(tmp_path / "bad.svg", **kwargs)
+        assert not (tmp_path / "bad.svg").exists()

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use navfield::refinement::RefineParams;
-use navfield::render::print::{Print, SvgText};
 use navfield::render::colormap::{FIELD_RANGE_KEY, STEPS_RANGE_KEY, ScaleChoice, ScaleFlags, parse_ends};
+use navfield::render::print::{Print, SvgText};
 use navfield::stops::StopPoints;
 use navfield::world::RunSpec;
 use navfield::{
@@ -267,5 +267,42 @@ pub fn parse_point(s: &str) -> std::result::Result<Vec<f64>, String> {
     match v {
         Ok(v) if (v.len() == 2 || v.len() == 3) && v.iter().all(|x| x.is_finite()) => Ok(v),
         _ => Err(format!("'{s}' is not a point: expected X,Y or X,Y,Z with finite numbers")),
+    }
+}
+
+/// How an SVG figure carries its text (`--svg-text`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SvgTextArg {
+    /// `<text>` in DejaVu Sans: editable; laid out as drawn where the reader has the font
+    Text,
+    /// Every glyph as a path: the same in every reader, no font needed
+    Paths,
+}
+
+/// A figure's printed size (`--width`, `--font-pt`, `--svg-text`), independent of `--res`.
+#[derive(Args, Debug, Clone)]
+pub struct PrintArgs {
+    /// The figure's printed width, with its unit: 3.5in, 8.9cm, 89mm or 252pt (1 to 60 in)
+    /// [default: 3.5in, a column of a two-column paper, for one map; 7in, a page, for the
+    /// two-panel plots of continue and sweep and for demo's figure3]
+    #[arg(long, value_name = "LENGTH")]
+    pub width: Option<String>,
+    /// The text's size in points at that width, 7 to 72 [default: 8]
+    #[arg(long, value_name = "PT")]
+    pub font_pt: Option<f64>,
+    /// How an SVG figure carries its text
+    #[arg(long, value_enum, default_value = "text")]
+    pub svg_text: SvgTextArg,
+}
+
+impl PrintArgs {
+    /// The print asked for, `default`'s width and text where not given; checked before any
+    /// work.
+    pub fn print(&self, default: Print) -> Result<Print> {
+        let svg_text = match self.svg_text {
+            SvgTextArg::Text => SvgText::Text,
+            SvgTextArg::Paths => SvgText::Paths,
+        };
+        Print::from_flags(self.width.as_deref(), self.font_pt, svg_text, default)
     }
 }

@@ -18,8 +18,8 @@ use navfield::tiles::{BasinTile, Tile, tile_files};
 use navfield::{Error, World};
 
 use super::args::{BackendArgs, FlowArgs, PrintArgs, RefineArgs, STEPS_SCALE, StepsScaleArgs, command_line};
-use navfield::render::print::Print;
 use super::view::{ViewArgs, progress};
+use navfield::render::print::Print;
 
 /// Compute a basin-of-attraction map: the flow from every pixel centre of a grid, each pixel
 /// coloured by where it ends (the target, a spurious attractor, a collision).
@@ -382,5 +382,5 @@ pub fn stage_map(
     map.obstacle = Vec::new();
     let figure = basin_picture_in(world, &map, &map_title(world, &map), steps, &paths.print)?;
     drop(map);
-    write_figure(outputs, out, &figure, &summary)
+    write_figure(outputs, out, &figure, &paths.print, &summary)
 }

@@ -71,6 +71,9 @@ pub struct ContinueArgs {
     pub res: Option<u32>,
     #[command(flatten)]
     pub backend: BackendArgs,
+    /// The plot's printed size [default: 7in, a page: the two panels side by side]
+    #[command(flatten)]
+    pub print: super::args::PrintArgs,
     /// The CSV table of equilibria per k
     #[arg(long)]
     pub out: PathBuf,
@@ -122,6 +125,7 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
         }
         outputs.declare_with_manifest("--tipping", path)?;
     }
+    let print = args.print.print(Print::PAGE)?;
     if let Some(path) = &args.plot {
         Format::of("--plot", path)?;
         outputs.declare("--plot", path)?;
@@ -172,7 +176,7 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
             if field.outer_barrier { "on" } else { "off" }
         );
         let record = record.clone().with("output", "continuation plot");
-        plot_continuation(&mut outputs, path, &c, target, &title, &Print::PAGE, &record.value())?;
+        plot_continuation(&mut outputs, path, &c, target, &title, &print, &record.value())?;
     }
     outputs.commit()?;
     println!(

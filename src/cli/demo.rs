@@ -15,12 +15,13 @@ use navfield::render::basin::{basin_picture_in, steps_range};
 use navfield::render::colormap::{FIELD_RANGE_KEY, STEPS_RANGE_KEY};
 use navfield::render::field::{Overlays, colour_range, field_picture_in};
 use navfield::render::formats::write_figure;
+use navfield::render::print::Print;
 use navfield::render::svg::Figure;
-use navfield::render::{compose, picture_title};
+use navfield::render::{compose, panel_print, picture_title};
 use navfield::world::embedded;
 use navfield::{Agent, AgentResult, Batch, Error, Field, FieldKind, FlowParams, Job, Scene};
 
-use super::args::{BackendArgs, RefineArgs, command_line};
+use super::args::{BackendArgs, PrintArgs, RefineArgs, command_line};
 use super::basin::{print_summary, warn_unexplained};
 use super::view::progress;
 
@@ -50,6 +51,8 @@ pub struct DemoArgs {
     pub backend: BackendArgs,
     #[command(flatten)]
     pub refine: RefineArgs,
+    #[command(flatten)]
+    pub print: PrintArgs,
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
@@ -108,6 +111,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         navfield::output::check_writable(&parent.join(".navfield-demo-check"))?;
     }
+    // figure3 at the page's width; each panel, alone too, at its column of it.
+    let print = args.print.print(Print::PAGE)?;
+    let panel = panel_print(&print, 2);
+    panel.check()?;
     let world = embedded::eight();
     let scene = Scene::from_world(&world);
     let k = 15.0;
@@ -170,6 +177,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         steps.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
         steps.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
     );
+    // The summaries record the range the pictures are shaded over, for --scale-from.
+    for s in summaries.iter_mut().chain(basin_inputs.iter_mut().map(|(_, _, record)| record)) {
+        s[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
+    }
     let basins: Vec<(Figure, serde_json::Value)> = basin_inputs
         .into_iter()
         .map(|(map, title, record)| Ok((basin_picture_in(&world, &map, &title, steps, &panel)?, record)))
@@ -177,10 +188,6 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     // ...and so do the two field panels' colours.
     let ranges: Vec<(f64, f64)> = field_inputs.iter().map(|(s, ..)| colour_range(s, false)).collect();
     let shared = (
-    // The summaries record the range the pictures are shaded over, for --scale-from.
-    for s in summaries.iter_mut().chain(basin_inputs.iter_mut().map(|(_, _, record)| record)) {
-        s[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
-    }
         ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min),
         ranges.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
     );
@@ -193,12 +200,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                 &samples,
                 false,
                 Overlays { paths: &paths, equilibria: None },
-                &title,
+                (&title, &panel),
                 shared,
             )?;
             Ok((picture, record.with(FIELD_RANGE_KEY, vec![shared.0, shared.1])))
         })
-        .collect();
+        .collect::<navfield::Result<_>>()?;
     if made_folder {
         std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     }
@@ -208,7 +215,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     }
     let panels: Vec<Figure> =
         [&fields[0].0, &fields[1].0, &basins[0].0, &basins[1].0].into_iter().cloned().collect();
-    let figure = compose(&panels, 2);
+    let figure = compose(&panels, 2, &print);
     let demo = Provenance::new("demo figure 3", Some(&command))
         .with("world", world_record(&world, "embedded: eight"))
         .with("k", k)
@@ -216,11 +223,11 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             "panels",
             vec![fields[0].1.value(), fields[1].1.value(), basins[0].1.clone(), basins[1].1.clone()],
         );
-    write_figure(&mut outputs, &file(&names[0]), &figure.svg(), &demo.value())?;
-    write_figure(&mut outputs, &file(&names[1]), &fields[0].0.svg(), &fields[0].1.value())?;
-    write_figure(&mut outputs, &file(&names[2]), &fields[1].0.svg(), &fields[1].1.value())?;
-    write_figure(&mut outputs, &file(&names[3]), &basins[0].0.svg(), &basins[0].1)?;
-    write_figure(&mut outputs, &file(&names[4]), &basins[1].0.svg(), &basins[1].1)?;
+    write_figure(&mut outputs, &file(&names[0]), &figure, &print, &demo.value())?;
+    write_figure(&mut outputs, &file(&names[1]), &fields[0].0, &panel, &fields[0].1.value())?;
+    write_figure(&mut outputs, &file(&names[2]), &fields[1].0, &panel, &fields[1].1.value())?;
+    write_figure(&mut outputs, &file(&names[3]), &basins[0].0, &panel, &basins[0].1)?;
+    write_figure(&mut outputs, &file(&names[4]), &basins[1].0, &panel, &basins[1].1)?;
     outputs.write_json(&file(&names[5]), &summaries[0])?;
     outputs.write_json(&file(&names[6]), &summaries[1])?;
     let written = match outputs.commit() {

@@ -108,7 +108,8 @@ pub fn run(args: FieldArgs) -> anyhow::Result<ExitCode> {
         None
     };
     let overlays = Overlays { paths: &[], equilibria: set.as_ref() };
-    let picture = field_picture_in(&world, &grid, &samples, args.potential, overlays, (&title, &print), range)?;
+    let picture =
+        field_picture_in(&world, &grid, &samples, args.potential, overlays, (&title, &print), range)?;
     write_figure(&mut outputs, &args.out, &picture, &print, &record.value())?;
     if let Some(path) = &args.json {
         outputs.write_json(path, &record.value())?;

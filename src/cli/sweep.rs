@@ -147,6 +147,9 @@ pub struct SweepOutputs {
     /// The plot's y axis: fitted to the intervals, or the full 0 to 1
     #[arg(long, value_enum, default_value = "fit")]
     pub plot_y: PlotY,
+    /// The plot's printed size [default: 7in, a page: a panel per field]
+    #[command(flatten)]
+    pub print: super::args::PrintArgs,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -176,6 +179,7 @@ impl SweepOutputs {
         }
         if let Some(p) = &self.plot {
             Format::of("--plot", p)?;
+            self.print.print(Print::PAGE)?;
             outputs.declare("--plot", p)?;
         }
         Ok(())
@@ -230,7 +234,14 @@ impl SweepOutputs {
             let mut record = written.clone();
             record.output = "sweep plot".into();
             let y = if matches!(self.plot_y, PlotY::Full) { YRange::Full } else { YRange::Fit };
-            plot_success(outputs, path, cells, (against, y), &Print::PAGE, &record.to_json())?;
+            plot_success(
+                outputs,
+                path,
+                cells,
+                (against, y),
+                &self.print.print(Print::PAGE)?,
+                &record.to_json(),
+            )?;
         }
         Ok(())
     }

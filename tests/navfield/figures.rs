@@ -33,7 +33,15 @@ fn parse(path: &Path) -> Parsed {
     for n in doc.descendants().filter(|n| n.is_element()) {
         let num = |a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
         match n.tag_name().name() {
-            "text" => p.texts.push(n.text().unwrap_or("").trim().to_string()),
+            // A wrapped text's lines are its tspans: the text as written, lines joined.
+            "text" => p.texts.push(
+                n.descendants()
+                    .filter_map(|d| d.text().filter(|_| d.is_text()))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+                    .trim()
+                    .to_string(),
+            ),
             "image" => p.images.push((num("width"), num("height"))),
             "path" => p.paths += 1,
             "circle" => p.circles += 1,
@@ -157,6 +165,8 @@ fn slices_name_their_plane_and_mark_an_off_plane_target_apart() {
         "xy@0,0,5",
         "--res",
         "48",
+        "--width",
+        "7in",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -182,6 +192,8 @@ fn equilibria_and_critical_points_are_marked_by_type() {
         "10",
         "--res",
         "64",
+        "--width",
+        "7in",
         "--plot",
         plot.to_str().unwrap(),
     ]);

@@ -9,6 +9,8 @@ use navfield::basin::BasinMap;
 use navfield::render::basin::basin_picture;
 use navfield::render::colormap::{BACKGROUND, OBSTACLE};
 use navfield::render::field::{Overlays, field_picture};
+use navfield::render::print::Print;
+use navfield::render::svg::Figure;
 use navfield::{
     Agent, AgentResult, Backend, Batch, CpuBackend, Field, FieldKind, FlowParams, Job, Outcome, Scene, World,
 };
@@ -31,15 +33,26 @@ fn map(world: &World, kind: FieldKind, k: f64, res: u32) -> BasinMap {
     .unwrap()
 }
 
-/// The pixel whose centre is nearest to (x, y).
-/// The picture's pixel showing world point (x, y): the map's pixel, offset by the axes' frame.
-fn pixel_at(grid: &Grid, x: f64, y: f64) -> (u32, u32) {
-    let f = navfield::render::axes::frame(grid);
+/// Where a figure's map lies: the top-left corner of its viewport, in whole figure pixels
+/// (the panel draws the map pixel for pixel there).
+pub fn map_origin(figure: &Figure) -> (u32, u32) {
+    let svg = figure.svg();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let map =
+        doc.root_element().descendants().skip(1).find(|n| n.has_tag_name("svg")).expect("a map viewport");
+    let at = |a: &str| map.attribute(a).unwrap().parse::<f64>().unwrap();
+    let (x, y) = (at("x"), at("y"));
+    assert!(x.fract() == 0.0 && y.fract() == 0.0, "the map at ({x}, {y}), not whole pixels");
+    (x as u32, y as u32)
+}
+
+/// The picture's pixel showing world point (x, y): the map's pixel, offset by its origin.
+fn pixel_at(grid: &Grid, origin: (u32, u32), x: f64, y: f64) -> (u32, u32) {
     let col =
         ((x - grid.u_range.0) / (grid.u_range.1 - grid.u_range.0) * f64::from(grid.width)).floor() as u32;
     let row =
         ((grid.v_range.1 - y) / (grid.v_range.1 - grid.v_range.0) * f64::from(grid.height)).floor() as u32;
-    (col + f.left, row + f.top)
+    (col + origin.0, row + origin.1)
 }
 
 #[test]
@@ -71,23 +84,24 @@ fn a_flat_obstacle_gives_navigation_exactly_one_spurious_attractor_behind_it() {
 fn known_pixels_have_their_class_colours() {
     let world = load("worlds/flat.toml");
     let m = map(&world, FieldKind::Navigation, 10.0, 120);
-    let img = basin_picture(&world, &m, "test").raster().unwrap();
-    // The map keeps its resolution at the top left; the legend sits to its right (the
-    // picture grows below the map where the legend is the taller).
+    let figure = basin_picture(&world, &m, "test", &Print::PAGE).unwrap();
+    let img = figure.raster().unwrap();
+    let at = map_origin(&figure);
+    // The map keeps its resolution; the legend sits to its right (the picture grows below
+    // the map where the legend is the taller).
     assert!(img.height() >= 120);
     assert!(img.width() > 120);
     // Outside the workspace (a corner of the bounding square, inside the frame): the background.
-    let f = navfield::render::axes::frame(&m.grid);
-    assert_eq!(*img.get_pixel(f.left + 2, f.top + 2), BACKGROUND);
+    assert_eq!(*img.get_pixel(at.0 + 2, at.1 + 2), BACKGROUND);
     // Inside the obstacle: the obstacle colour.
-    let (c, r) = pixel_at(&m.grid, 3.0, -6.0);
+    let (c, r) = pixel_at(&m.grid, at, 3.0, -6.0);
     assert_eq!(*img.get_pixel(c, r), OBSTACLE);
     // Near the target, but off its marker: the target basin's blue family.
-    let (c, r) = pixel_at(&m.grid, 2.5, 2.5);
+    let (c, r) = pixel_at(&m.grid, at, 2.5, 2.5);
     let Rgb([red, green, blue]) = *img.get_pixel(c, r);
     assert!(blue > red && blue > green, "{:?}", img.get_pixel(c, r));
     // Behind the obstacle: a spurious basin, not blue.
-    let (c, r) = pixel_at(&m.grid, 0.2, -14.0);
+    let (c, r) = pixel_at(&m.grid, at, 0.2, -14.0);
     let Rgb([red, _, blue]) = *img.get_pixel(c, r);
     assert!(red > blue, "{:?}", img.get_pixel(c, r));
 }
@@ -133,7 +147,9 @@ fn short_flow() -> FlowParams {
 
 /// A basin picture and both field pictures, with trajectories that start inside and far
 /// outside the view, on `grid`.
-fn draw_all(world: &World, grid: Grid) -> Vec<image::RgbImage> {
+/// Each picture as its PNG rasterizes it (at 300 dpi or more), with its map's origin and the
+/// raster pixels per figure pixel.
+fn draw_all(world: &World, grid: Grid) -> Vec<(image::RgbImage, (u32, u32), f64)> {
     let backend = CpuBackend::default();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let scene = Scene::from_world(world);
@@ -148,25 +164,30 @@ fn draw_all(world: &World, grid: Grid) -> Vec<image::RgbImage> {
         .into_iter()
         .map(|(p, r)| (p.into_iter().map(|(_, x)| x).collect(), r))
         .collect();
-    let mut out = vec![basin_picture(world, &map, "basin").raster().unwrap()];
+    let drawn = |f: Figure| {
+        let k = navfield::render::formats::png_scale(&f, &Print::PAGE);
+        let (x, y) = map_origin(&f);
+        let at = ((f64::from(x) * k) as u32, (f64::from(y) * k) as u32);
+        (navfield::render::formats::rasterize(&f.svg(), k).unwrap(), at, k)
+    };
+    let mut out = vec![drawn(basin_picture(world, &map, "basin", &Print::PAGE).unwrap())];
     for potential in [false, true] {
-        out.push(
+        out.push(drawn(
             field_picture(
                 world,
                 &grid,
                 &samples,
                 potential,
                 Overlays { paths: &paths, equilibria: None },
-                "field",
+                ("field", &Print::PAGE),
             )
-            .raster()
             .unwrap(),
-        );
+        ));
     }
     // The map, with the legend beside it (and below it where the legend is the taller).
-    for img in &out {
-        assert!(img.height() >= grid.height);
-        assert!(img.width() >= grid.width);
+    for (img, _, k) in &out {
+        assert!(f64::from(img.height()) >= f64::from(grid.height) * k);
+        assert!(f64::from(img.width()) >= f64::from(grid.width) * k);
     }
     out
 }
@@ -220,15 +241,14 @@ fn narrow_boxes_draw_only_what_lies_in_view() {
         let pictures = finishes(&format!("pictures of {grid:?}"), move || draw_all(&w, grid));
         // A view of the target shows its white disc; a view of nothing but free space, away
         // from the short trajectories, shows no white pixel.
-        let f = navfield::render::axes::frame(&grid);
-        let white = |img: &image::RgbImage| {
-            (0..grid.height).any(|y| {
-                (0..grid.width).any(|x| *img.get_pixel(x + f.left, y + f.top) == Rgb([255, 255, 255]))
-            })
+        // Every raster pixel inside the map's frame.
+        let white = |img: &image::RgbImage, at: (u32, u32), k: f64| {
+            let (w, h) = ((f64::from(grid.width) * k) as u32, (f64::from(grid.height) * k) as u32);
+            (1..h - 1).any(|y| (1..w - 1).any(|x| *img.get_pixel(x + at.0, y + at.1) == Rgb([255, 255, 255])))
         };
         let sees_target = u0 <= 0.0 && u1 >= 0.0 && v0 <= 0.0 && v1 >= 0.0;
-        for img in &pictures {
-            assert_eq!(white(img), sees_target, "{grid:?}");
+        for (img, at, k) in &pictures {
+            assert_eq!(white(img, *at, *k), sees_target, "{grid:?}");
         }
     }
 }
@@ -498,7 +518,7 @@ fn titles_name_the_barrier_the_step_and_the_plane_and_off_plane_targets_are_mark
         &world,
         &slice(0.0),
     );
-    assert!(t.contains("outer barrier off") && t.contains("eta = 0.05") && !t.contains("eps"), "{t}");
+    assert!(t.contains("outer barrier off") && t.contains("\u{3b7} = 0.05") && !t.contains('\u{3b5}'), "{t}");
     let (in_plane, meaning) = target_marker(&world, &slice(0.0));
     assert!(in_plane && meaning == "white disc: the target");
     let (in_plane, meaning) = target_marker(&world, &slice(5.0));
@@ -544,32 +564,39 @@ fn maps_have_world_coordinate_axes_with_round_ticks() {
     assert_eq!(tick_label(-1e-17, 0.1), "0.0");
     let world = load("worlds/flat.toml");
     let m = map(&world, FieldKind::Navigation, 10.0, 80);
-    let img = basin_picture(&world, &m, "test").raster().unwrap();
-    let f = frame(&m.grid);
-    assert!(f.left > 0 && f.bottom > 0);
+    let print = Print::PAGE;
+    let figure = basin_picture(&world, &m, "test", &print).unwrap();
+    // As a PNG draws it: at 300 dpi or more, where the frame's 0.5 pt is two pixels.
+    let k = navfield::render::formats::png_scale(&figure, &print);
+    let img = navfield::render::formats::rasterize(&figure.svg(), k).unwrap();
+    let (x0, y0) = map_origin(&figure);
+    let (x0, y0, side) = ((f64::from(x0) * k) as u32, (f64::from(y0) * k) as u32, (80.0 * k) as u32);
+    assert!(x0 > 0 && y0 > 0 && k >= 2.0, "{k}");
     // The frame: black just outside the map on all four sides, the map inside.
     let black = Rgb([0, 0, 0]);
-    for k in [0, 40, 79] {
-        assert_eq!(*img.get_pixel(f.left - 1, f.top + k), black);
-        assert_eq!(*img.get_pixel(f.left + 80, f.top + k), black);
-        assert_eq!(*img.get_pixel(f.left + k, f.top + 80), black);
+    for t in [0, side / 2, side - 1] {
+        assert_eq!(*img.get_pixel(x0 - 1, y0 + t), black);
+        assert_eq!(*img.get_pixel(x0 + side, y0 + t), black);
+        assert_eq!(*img.get_pixel(x0 + t, y0 + side), black);
     }
     // Tick marks hang below the bottom edge at round x: the map spans -20..20, so 0 is
     // a tick, at the map's middle column.
-    assert_eq!(*img.get_pixel(f.left + 40, f.top + 82), black);
+    assert_eq!(*img.get_pixel(x0 + side / 2, y0 + side + 3), black);
+    assert!(frame(&m.grid, 10.0).left > 0);
 }
 
 #[test]
 fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
-    use navfield::render::axes::frame;
     const N: u32 = 160;
     let world = load("worlds/eight.toml");
     let grid = Grid::planar(-20.0, 20.0, -20.0, 20.0, N, N).unwrap();
     let field = Field::new(FieldKind::Navigation, None, 15.0);
     let samples = CpuBackend::default().raster(&Scene::from_world(&world), &field, &grid).unwrap();
-    let img =
-        field_picture(&world, &grid, &samples, true, Overlays::default(), "potential").raster().unwrap();
-    let f = frame(&grid);
+    let figure =
+        field_picture(&world, &grid, &samples, true, Overlays::default(), ("potential", &Print::PAGE))
+            .unwrap();
+    let img = figure.raster().unwrap();
+    let origin = map_origin(&figure);
     // Viridis' luminance rises with its parameter: by quantile, the free pixels spread over
     // the whole scale (a linear scale of ln phi_k, near 0 almost everywhere, drew most of
     // them in one yellow). Pixels next to an outline, drawn over the map, are left out.
@@ -590,7 +617,7 @@ fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
         .filter(|(i, _)| inner(*i))
         .map(|(i, _)| {
             let Rgb([r, g, b]) =
-                *img.get_pixel(f.left + (i % N as usize) as u32, f.top + (i / N as usize) as u32);
+                *img.get_pixel(origin.0 + (i % N as usize) as u32, origin.1 + (i / N as usize) as u32);
             0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b)
         })
         .collect();

@@ -121,7 +121,8 @@ fn parse(path: &Path) -> Plot {
         let role = n.attribute("data-role");
         if n.tag_name().name() == "text" {
             let size = n.attribute("font-size").and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
-            let s = n.text().unwrap_or("").trim().to_string();
+            // A wrapped text's lines are its tspans: the text as written, lines joined.
+            let s = text_of(n);
             if has_role(n, "legend") {
                 // Its anchor point lies in the legend's box.
                 let (dx, dy) = offset(n);
@@ -142,7 +143,7 @@ fn parse(path: &Path) -> Plot {
                 n.descendants()
                     .filter(|g| g.attribute("data-role") == Some(axis))
                     .flat_map(|g| g.descendants().filter(|t| t.tag_name().name() == "text"))
-                    .map(|t| t.text().unwrap_or("").trim().to_string())
+                    .map(text_of)
                     .collect()
             };
             p.ticks.push((labels("ticks-x"), labels("ticks-y")));
@@ -150,10 +151,10 @@ fn parse(path: &Path) -> Plot {
         if role == Some("legend-box") {
             p.legends.push(bounds(n).unwrap());
         }
-        if has_role(n, "data") {
-            if let Some(b) = bounds(n) {
-                p.data.push(b);
-            }
+        if has_role(n, "data")
+            && let Some(b) = bounds(n)
+        {
+            p.data.push(b);
         }
         if let Some(dash) = n.attribute("stroke-dasharray") {
             if has_role(n, "data") {
@@ -319,4 +320,10 @@ fn the_continuation_plot_fits_a_column_and_a_page() {
         std::fs::write(&path, figure.svg()).unwrap();
         check_print(&parse(&path), 2, print.width_pt);
     }
+}
+
+/// A text element's text, the lines of a wrapped one (its tspans) joined by spaces.
+fn text_of(n: roxmltree::Node) -> String {
+    let parts: Vec<&str> = n.descendants().filter(|d| d.is_text()).filter_map(|d| d.text()).collect();
+    parts.join(" ").trim().to_string()
 }

@@ -34,7 +34,11 @@ fn texts(path: &Path) -> Vec<String> {
     let doc = roxmltree::Document::parse(&text).unwrap();
     doc.descendants()
         .filter(|n| n.is_element() && n.tag_name().name() == "text")
-        .map(|n| n.text().unwrap_or("").trim().to_string())
+        // A wrapped text's lines are its tspans: the text as written, lines joined.
+        .map(|n| {
+            let parts: Vec<&str> = n.descendants().filter(|d| d.is_text()).filter_map(|d| d.text()).collect();
+            parts.join(" ").trim().to_string()
+        })
         .collect()
 }
 

@@ -342,7 +342,18 @@ impl OutputSet {
         img: &image::RgbImage,
         provenance: &serde_json::Value,
     ) -> Result<()> {
-        self.write(path, |w| encode_png(w, img, provenance))
+        self.write(path, |w| encode_png(w, img, None, provenance))
+    }
+
+    /// `write_png` of a figure that prints at `dpi` pixels per inch (its pHYs chunk).
+    pub fn write_png_at(
+        &mut self,
+        path: &Path,
+        img: &image::RgbImage,
+        dpi: f64,
+        provenance: &serde_json::Value,
+    ) -> Result<()> {
+        self.write(path, |w| encode_png(w, img, Some(dpi), provenance))
     }
 
     /// Stages a value as pretty JSON.
@@ -444,11 +455,17 @@ pub fn file_sha256(path: &Path) -> Result<String> {
 pub fn encode_png(
     w: &mut dyn Write,
     img: &image::RgbImage,
+    dpi: Option<f64>,
     provenance: &serde_json::Value,
 ) -> std::io::Result<()> {
     let mut enc = png::Encoder::new(w, img.width(), img.height());
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    if let Some(dpi) = dpi {
+        // pHYs counts pixels per metre.
+        let ppm = (dpi / 0.0254).round() as u32;
+        enc.set_pixel_dims(Some(png::PixelDimensions { xppu: ppm, yppu: ppm, unit: png::Unit::Meter }));
+    }
     enc.add_text_chunk("Software".into(), format!("navfield {}", env!("CARGO_PKG_VERSION")))
         .map_err(std::io::Error::other)?;
     enc.add_itxt_chunk("navfield-provenance".into(), provenance.to_string())

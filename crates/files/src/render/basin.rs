@@ -6,13 +6,15 @@
 use super::canvas::{Canvas, Marker};
 use super::colormap::{LISTED_ATTRACTORS, attractor_colour, failure_colour, target_ramp};
 use super::legend::Key;
+use super::print::Print;
 use super::svg::Figure;
+use crate::error::Result;
 use navfield_analysis::basin::BasinMap;
 use navfield_analysis::equilibria::Kind;
 use navfield_math::flow::Outcome;
+use navfield_math::numbers::{fmt, fmt_sig};
 use navfield_math::world::World;
 
-use navfield_math::numbers::{fmt, fmt_sig};
 /// The range of the target basin's shading, in steps: the 1st to 99th percentile of the
 /// step counts over its pixels. Only computed step counts enter: a refined map's inherited
 /// pixel counts as its source's (the computed pixel it copies), so each computed pixel
@@ -160,8 +162,14 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str, print: &Print) 
 
 /// `basin_picture` with the target basin shaded over a given range of steps, for panels
 /// compared on one scale.
-pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64, f64)) -> Figure {
-    let mut canvas = Canvas::new(world, &map.grid);
+pub fn basin_picture_in(
+    world: &World,
+    map: &BasinMap,
+    title: &str,
+    steps: (f64, f64),
+    print: &Print,
+) -> Result<Figure> {
+    let mut canvas = Canvas::new(world, &map.grid, print);
     let picture_steps = map.picture_steps();
     canvas.paint(|i| {
         let a = map.attractor[i];
@@ -178,7 +186,7 @@ pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64,
         canvas.marker(Marker::Minimum, canvas.to_px(&a.position));
     }
     super::draw_target(&mut canvas, world);
-    let mut legend = Legend::new(canvas.font_size(), canvas.unit());
+    let mut legend = canvas.legend();
     legend.entries(&legend_entries(world, map));
     if map.attractor.contains(&0) {
         legend.space(0.6);
@@ -188,5 +196,5 @@ pub fn basin_picture_in(world: &World, map: &BasinMap, title: &str, steps: (f64,
             log_ticks(steps).into_iter().map(|(v, label)| ((v.ln() - lo) / (hi - lo), label)).collect();
         legend.horizontal_bar(&target_ramp, 14.0, &ticks);
     }
-    super::axes::panel(&canvas, &legend, title)
+    super::axes::panel(&canvas, &legend, title, print)
 }

@@ -10,6 +10,8 @@ use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use rayon::prelude::*;
 
 use super::colormap::{BACKGROUND, EDGE, OBSTACLE};
+use super::legend::Legend;
+use super::print::Print;
 use super::svg::Svg;
 use navfield_engine::Grid;
 use navfield_math::field::{Scene, beta_i, beta0};
@@ -21,9 +23,33 @@ pub fn font() -> FontRef<'static> {
     FontRef::try_from_slice(dejavu::sans::regular()).expect("DejaVu Sans parses")
 }
 
-/// Font size for labels on a picture whose map is `height` pixels high.
-pub fn label_size(height: u32) -> f32 {
-    (height as f32 / 32.0).clamp(11.0, 48.0)
+/// The margins of a map's panel, in font sizes, with its legend beside the map (the axes and
+/// a legend column: 14 to 18 measured on the basin and field panels) and below it (the
+/// vertical axis's labels and the padding). A canvas draws its markers and lines for the
+/// text size these give at its print (`label_size`); the panel then lays its text out
+/// exactly (`axes::panel`), so the estimate sets only the markers' size against the text.
+const MARGIN_SIZES_BESIDE: f64 = 16.0;
+const MARGIN_SIZES_BELOW: f64 = 5.0;
+
+/// The text size on a map `width` pixels wide so that the figure prints its text at
+/// `print.font_pt` at `print.width_pt` (`font_pt / width_pt` of the figure's width), with
+/// the legend where `axes::panel` will put it: beside the map where that leaves it
+/// `axes::MAP_SHARE_BESIDE` of the width, else below.
+pub fn label_size(width: u32, print: &Print) -> f32 {
+    let ratio = print.font_pt / print.width_pt;
+    let room = if legend_below(print) {
+        1.0 - MARGIN_SIZES_BELOW * ratio
+    } else {
+        1.0 - MARGIN_SIZES_BESIDE * ratio
+    };
+    (f64::from(width.max(1)) * ratio / room.max(0.25)) as f32
+}
+
+/// Whether a map's legend is expected below it at `print`: where a legend beside it would
+/// leave the map under `axes::MAP_SHARE_BESIDE` of the width (a column at 8 pt). Legends are
+/// made compact there (a short colour bar); `axes::panel` measures and decides.
+pub fn legend_below(print: &Print) -> bool {
+    1.0 - MARGIN_SIZES_BESIDE * print.font_pt / print.width_pt < super::axes::MAP_SHARE_BESIDE
 }
 
 /// The width of `s` in the embedded font at font size `size` (the em, as SVG's `font-size`
@@ -42,6 +68,22 @@ pub fn text_width(size: f32, s: &str) -> f32 {
         previous = Some(id);
     }
     width
+}
+
+/// `s` broken at spaces into lines no wider than `max_width` at font size `size` (a word
+/// wider than that stays whole on its line).
+pub fn wrap(size: f32, s: &str, max_width: f64) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in s.split(' ') {
+        match lines.last_mut() {
+            Some(last) if f64::from(text_width(size, &format!("{last} {word}"))) <= max_width => {
+                last.push(' ');
+                last.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 /// What lies under each pixel centre.
@@ -114,11 +156,17 @@ pub struct Canvas {
     pub overlay: Svg,
     /// The workspace's and obstacles' cuts by the plane.
     sections: Vec<PlaneEllipse>,
+    /// The text size its markers and lines are drawn for (`label_size`).
+    text: f32,
+    /// Whether its legend is expected below it (`legend_below`).
+    below: bool,
+    /// The printed width in font sizes.
+    width_sizes: f64,
 }
 
 impl Canvas {
-    /// A `grid.width x grid.height` map of `world`, white until painted.
-    pub fn new(world: &World, grid: &Grid) -> Canvas {
+    /// A `grid.width x grid.height` map of `world` to print at `print`, white until painted.
+    pub fn new(world: &World, grid: &Grid, print: &Print) -> Canvas {
         // The flow's own f64 barriers decide, in parallel: an 8192^2 map has 67 million
         // pixel centres.
         let scene = Scene::from_world(world);
@@ -141,7 +189,16 @@ impl Canvas {
             .filter_map(|e| plane_section(&e, grid, world.dim))
             .collect();
         let img = RgbImage::from_pixel(grid.width, grid.height, BACKGROUND);
-        Canvas { img, grid: *grid, regions, overlay: Svg::new(), sections }
+        Canvas {
+            img,
+            grid: *grid,
+            regions,
+            overlay: Svg::new(),
+            sections,
+            text: label_size(grid.width, print),
+            below: legend_below(print),
+            width_sizes: print.width_pt / print.font_pt,
+        }
     }
 
     /// The map's width in pixels, the grid's.
@@ -154,9 +211,9 @@ impl Canvas {
         self.grid.height
     }
 
-    /// A length in pixels that scales with the picture.
+    /// A length in pixels that scales with the text: the width of a line (0.64 pt at 8 pt).
     pub fn unit(&self) -> f32 {
-        (self.grid.width.min(self.grid.height) as f32 / 400.0).max(1.0)
+        self.text / 12.5
     }
 
     /// Pixel coordinates (continuous, 0 at the left/top edge) of a world point. In f64: on a
@@ -185,7 +242,7 @@ impl Canvas {
             };
             self.img.put_pixel((i % w) as u32, (i / w) as u32, c);
         }
-        let width = f64::from(self.unit()).max(1.0);
+        let width = f64::from(self.unit());
         let runs: Vec<Vec<(f64, f64)>> =
             self.sections.clone().iter().flat_map(|s| self.section_outline(s, width)).collect();
         self.overlay.polylines(&runs, width, EDGE);
@@ -293,9 +350,24 @@ impl Canvas {
         self.overlay.polylines(&runs, width, colour);
     }
 
-    /// Font size for labels on this picture.
+    /// The text size its markers are drawn for, for the legend beside it.
     pub fn font_size(&self) -> f32 {
-        label_size(self.grid.height)
+        self.text
+    }
+
+    /// An empty legend for this map: its text at the canvas's size, its markers at the
+    /// map's, and its labels wrapped to the printed width less the panel's margins of 0.9
+    /// font sizes (`axes::panel` puts a legend below the map from the figure's left edge).
+    pub fn legend(&self) -> Legend {
+        // Below the map, half that, for two columns side by side (`Legend::in_columns`).
+        let sizes = if self.below { (self.width_sizes - 1.5 - 1.2) / 2.0 } else { self.width_sizes - 1.5 };
+        Legend::new(self.text, self.unit()).wrapped_at(sizes * f64::from(self.text))
+    }
+
+    /// Whether its legend is expected below the map (`legend_below`), to be laid out
+    /// compactly.
+    pub fn legend_below(&self) -> bool {
+        self.below
     }
 }
 
@@ -308,6 +380,8 @@ pub enum Marker {
     TargetProjection,
     /// A stable spurious equilibrium: a red square, as in the paper, and nothing else.
     Minimum,
+    /// A trajectory's end where it stalled, at a spurious minimum or elsewhere: a white star.
+    Stalled,
     /// A trajectory's start: a small black dot.
     Start,
     /// A trajectory's end at the target: a small white disc.
@@ -341,6 +415,16 @@ impl Marker {
             }
             Marker::Start => svg.circle(at, 2.0 * u, EDGE, None),
             Marker::Reached => svg.circle(at, 2.8 * u, white, outline),
+            Marker::Stalled => {
+                let points: Vec<(f64, f64)> = (0..10)
+                    .map(|k| {
+                        let r = if k % 2 == 0 { 5.0 * u } else { 2.0 * u };
+                        let a = std::f64::consts::PI * (f64::from(k) / 5.0 - 0.5);
+                        (x + r * a.cos(), y + r * a.sin())
+                    })
+                    .collect();
+                svg.polygon(&points, white, outline)
+            }
             Marker::Collision => {
                 let d = 3.5 * u;
                 svg.polylines(
@@ -365,8 +449,6 @@ impl Marker {
                 let fill = if self == Marker::Source { white } else { Rgb([150, 150, 150]) };
                 svg.polygon(&[(x, y - r), (x + r, y), (x, y + r), (x - r, y)], fill, outline)
             }
-    /// A trajectory's end where it stalled, at a spurious minimum or elsewhere: a white star.
-    Stalled,
         }
     }
 }
@@ -400,16 +482,6 @@ pub fn clip_segment(
     }
     if t0 > t1 {
         return None;
-            Marker::Stalled => {
-                let points: Vec<(f64, f64)> = (0..10)
-                    .map(|k| {
-                        let r = if k % 2 == 0 { 5.0 * u } else { 2.0 * u };
-                        let a = std::f64::consts::PI * (f64::from(k) / 5.0 - 0.5);
-                        (x + r * a.cos(), y + r * a.sin())
-                    })
-                    .collect();
-                svg.polygon(&points, white, outline)
-            }
     }
     // An end inside the box stays exactly where it was.
     let start = if t0 == 0.0 { a } else { (a.0 + t0 * dx, a.1 + t0 * dy) };

@@ -1,6 +1,8 @@
 //! Field pictures: the normalized field as line-integral convolution coloured by log10 |g|,
 //! or ln φ_k of the navigation function with level sets; and trajectories drawn over them.
 
+use super::print::Print;
+use crate::error::Result;
 use image::Rgb;
 use rayon::prelude::*;
 
@@ -11,9 +13,9 @@ use super::legend::{Key, bar_ticks};
 use super::svg::Figure;
 use navfield_math::field::FieldSample;
 use navfield_math::flow::{AgentResult, Outcome};
+use navfield_math::numbers::{fmt, fmt_sig};
 
 /// A deterministic white-noise value in [0, 1) for pixel `i`.
-use navfield_math::numbers::{fmt, fmt_sig};
 fn noise(i: usize) -> f64 {
     let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -157,9 +159,11 @@ const CLIPPED_NOTE: &str = "pointed ends: values beyond the range";
 /// paper's worlds); the flow follows its direction only.
 pub const FIELD_CAPTION: &str = "log10 |g| (field magnitude, unnormalised)";
 
-/// The colour bar's height: half the map's, and room for a few labels on tiny maps.
+/// The colour bar's height: half the map's beside it, 7 font sizes below it (where it would
+/// add half the map's height to the figure's), and room for a few labels on tiny maps.
 fn bar_height(canvas: &Canvas) -> f64 {
-    (0.5 * f64::from(canvas.height())).max(4.0 * f64::from(canvas.font_size()))
+    let size = f64::from(canvas.font_size());
+    if canvas.legend_below() { 7.0 * size } else { (0.5 * f64::from(canvas.height())).max(4.0 * size) }
 }
 
 /// Paths over the picture, each ending in a marker for its outcome; returns the legend's
@@ -222,9 +226,17 @@ pub fn field_picture(
     samples: &[FieldSample],
     potential: bool,
     overlays: Overlays,
-    title: &str,
-) -> Figure {
-    field_picture_in(world, grid, samples, potential, overlays, title, colour_range(samples, potential))
+    (title, print): (&str, &Print),
+) -> Result<Figure> {
+    field_picture_in(
+        world,
+        grid,
+        samples,
+        potential,
+        overlays,
+        (title, print),
+        colour_range(samples, potential),
+    )
 }
 
 /// `field_picture` over a given colour range, for panels that are compared on one scale.
@@ -234,11 +246,11 @@ pub fn field_picture_in(
     samples: &[FieldSample],
     potential: bool,
     overlays: Overlays,
-    title: &str,
+    (title, print): (&str, &Print),
     range: (f64, f64),
-) -> Figure {
-    let mut canvas = Canvas::new(world, grid);
-    let mut legend = Legend::new(canvas.font_size(), canvas.unit());
+) -> Result<Figure> {
+    let mut canvas = Canvas::new(world, grid, print);
+    let mut legend = canvas.legend();
     let height = bar_height(&canvas);
     if potential {
         paint_potential(&mut canvas, samples);
@@ -267,5 +279,5 @@ pub fn field_picture_in(
     legend.entry(Key::Marker(marker), &meaning);
     legend.entries(&critical);
     legend.entries(&ends);
-    panel(&canvas, &legend, title)
+    panel(&canvas, &legend, title, print)
 }

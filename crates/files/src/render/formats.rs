@@ -12,6 +12,8 @@ use resvg::{tiny_skia, usvg};
 use crate::error::{Error, Result};
 use crate::output::OutputSet;
 use crate::provenance::{VERSION, svg_with_metadata};
+use crate::render::print::{Print, SvgText};
+use crate::render::svg::Figure;
 
 /// A figure's file format, which the output's extension names (`Format::of`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,14 +61,15 @@ fn tree(svg: &str) -> Result<usvg::Tree> {
     usvg::Tree::from_str(svg, options()).map_err(|e| Error::internal(format!("drawing the figure: {e}")))
 }
 
-/// The SVG rasterized at its own size, on white.
-pub fn rasterize(svg: &str) -> Result<image::RgbImage> {
+/// The SVG rasterized at `scale` raster pixels per unit of its size, on white.
+pub fn rasterize(svg: &str, scale: f64) -> Result<image::RgbImage> {
     let tree = tree(svg)?;
-    let size = tree.size().to_int_size();
+    let size = tree.size().to_int_size().scale_by(scale as f32).unwrap_or(tree.size().to_int_size());
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
         .ok_or_else(|| Error::internal(format!("a figure of {} x {} pixels", size.width(), size.height())))?;
     pixmap.fill(tiny_skia::Color::WHITE);
-    resvg::render(&tree, tiny_skia::Transform::identity(), &mut pixmap.as_mut());
+    let transform = tiny_skia::Transform::from_scale(scale as f32, scale as f32);
+    resvg::render(&tree, transform, &mut pixmap.as_mut());
     // On white every pixel is opaque, so the premultiplied RGBA is plain RGBA. It is packed
     // to RGB in place: a second buffer would be a quarter of a gigabyte for an 8192² map.
     let mut rgb = pixmap.take();
@@ -80,9 +83,9 @@ pub fn rasterize(svg: &str) -> Result<image::RgbImage> {
         .ok_or_else(|| Error::internal("rasterizing the figure"))
 }
 
-/// The SVG as a one-page PDF of the same size (1 px = 1/96 in), vector throughout, with
-/// `record` as the document's subject.
-pub fn pdf(svg: &str, record: &serde_json::Value) -> Result<Vec<u8>> {
+/// The SVG as a one-page PDF of `size_pt` (width and height in points), vector throughout,
+/// with `record` as the document's subject.
+pub fn pdf(svg: &str, size_pt: (f64, f64), record: &serde_json::Value) -> Result<Vec<u8>> {
     use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, TextStr};
     let tree = tree(svg)?;
     let (chunk, svg_id) = svg2pdf::to_chunk(&tree, svg2pdf::ConversionOptions::default())
@@ -93,8 +96,7 @@ pub fn pdf(svg: &str, record: &serde_json::Value) -> Result<Vec<u8>> {
     let mut map = std::collections::HashMap::new();
     let chunk = chunk.renumber(|old| *map.entry(old).or_insert_with(|| alloc.bump()));
     let svg_id = *map.get(&svg_id).ok_or_else(|| Error::internal("the figure's PDF object"))?;
-    // Points: 72 per inch, SVG pixels 96.
-    let (w, h) = (tree.size().width() * 0.75, tree.size().height() * 0.75);
+    let (w, h) = (size_pt.0 as f32, size_pt.1 as f32);
     let mut doc = Pdf::new();
     doc.catalog(catalog).pages(pages);
     doc.pages(pages).kids([page]).count(1);
@@ -114,22 +116,47 @@ pub fn pdf(svg: &str, record: &serde_json::Value) -> Result<Vec<u8>> {
     Ok(doc.finish())
 }
 
-/// Stages a figure drawn as `svg` at `path` (declared before) in the format its extension
-/// names, with `record`.
+/// The least resolution of a PNG figure: raster text and lines stay sharp in print.
+pub const MIN_PNG_DPI: f64 = 300.0;
+
+/// How many raster pixels a PNG of `figure` printed at `print` takes per figure unit: one,
+/// or the whole number that brings it to `MIN_PNG_DPI` (a map's pixels stay whole squares).
+pub fn png_scale(figure: &Figure, print: &Print) -> f64 {
+    let dpi = f64::from(figure.width.max(1)) / print.width_in();
+    (MIN_PNG_DPI / dpi).ceil().max(1.0)
+}
+
+/// Stages `figure` at `path` (declared before) in the format its extension names, printed
+/// at `print` (SVG in points, the PDF's page, the PNG's pHYs), with `record`.
 pub fn write_figure(
     outputs: &mut OutputSet,
     path: &Path,
-    svg: &str,
+    figure: &Figure,
+    print: &Print,
     record: &serde_json::Value,
 ) -> Result<()> {
     match Format::of("the figure", path)? {
         Format::Svg => {
-            let svg = svg_with_metadata(svg, record);
+            let svg = figure.svg_printed(print);
+            let svg = match print.svg_text {
+                SvgText::Text => svg,
+                SvgText::Paths => {
+                    let options =
+                        usvg::WriteOptions { preserve_text: false, ..usvg::WriteOptions::default() };
+                    tree(&svg)?.to_string(&options)
+                }
+            };
+            let svg = svg_with_metadata(&svg, record);
             outputs.write(path, |w| w.write_all(svg.as_bytes()))
         }
-        Format::Png => outputs.write_png(path, &rasterize(svg)?, record),
+        Format::Png => {
+            // In the figure's own units, not the points the printed SVG declares.
+            let img = rasterize(&figure.svg(), png_scale(figure, print))?;
+            let dpi = f64::from(img.width()) / print.width_in();
+            outputs.write_png_at(path, &img, dpi, record)
+        }
         Format::Pdf => {
-            let bytes = pdf(svg, record)?;
+            let bytes = pdf(&figure.svg(), figure.printed_size(print), record)?;
             outputs.write(path, |w| w.write_all(&bytes))
         }
     }

@@ -4,9 +4,12 @@
 
 use image::{Rgb, RgbImage};
 
-use super::canvas::{Marker, text_width};
+use super::canvas::{Marker, text_width, wrap};
 use super::colormap::EDGE;
 use super::svg::{Anchor, Svg};
+
+/// Outlines are this many times thinner than the text (0.5 pt at 8 pt).
+const LINE_SIZES: f64 = 16.0;
 
 /// What stands left of a legend entry's label.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,12 +31,88 @@ pub struct Legend {
     unit: f64,
     width: f64,
     y: f64,
+    /// The widest a line of text may be: longer labels wrap at spaces.
+    max_width: f64,
+    /// Where each item (entry, line, space, bar) ends: the drawing's length so far, the
+    /// height so far, the width so far, the item's own width, and whether a column may break
+    /// there (not between a bar and its caption), for `in_columns`.
+    ends: Vec<(usize, f64, f64, f64, bool)>,
+    /// The width of the item being drawn.
+    item_width: f64,
 }
 
 impl Legend {
     /// An empty column with text of font `size`, markers at the map's `unit`.
     pub fn new(size: f32, unit: f32) -> Legend {
-        Legend { drawing: Svg::new(), size: f64::from(size), unit: f64::from(unit), width: 0.0, y: 0.0 }
+        Legend {
+            drawing: Svg::new(),
+            size: f64::from(size),
+            unit: f64::from(unit),
+            width: 0.0,
+            y: 0.0,
+            max_width: f64::INFINITY,
+            ends: Vec::new(),
+            item_width: 0.0,
+        }
+    }
+
+    /// Marks the end of an item, where a column may break.
+    fn end_item(&mut self) {
+        self.ends.push((self.drawing.body().len(), self.y, self.width, self.item_width, true));
+        self.item_width = 0.0;
+    }
+
+    /// Keeps the next item in the column of the one before (a bar with its caption).
+    fn keep_with_previous(&mut self) {
+        if let Some(last) = self.ends.last_mut() {
+            last.4 = false;
+        }
+    }
+
+    /// Grows the legend's and the item's width to reach `x`.
+    fn widen(&mut self, x: f64) {
+        self.width = self.width.max(x);
+        self.item_width = self.item_width.max(x);
+    }
+
+    /// The legend in two columns side by side, the items in order, broken where the columns'
+    /// heights come nearest, if the two fit `max_width`: its drawing, width and height. Below
+    /// a map at a column's width a legend of a dozen lines would otherwise double the
+    /// figure's height.
+    pub fn in_columns(&self, max_width: f64) -> Option<(Svg, f64, f64)> {
+        let gap = 1.2 * self.size;
+        let body = self.drawing.body();
+        // The break after item k: the first column is items ..=k, the second the rest.
+        let (at, first_height, first_width, ..) = self
+            .ends
+            .iter()
+            .take(self.ends.len().saturating_sub(1))
+            .filter(|e| e.4)
+            .min_by(|a, b| {
+                let off = |e: &&(usize, f64, f64, f64, bool)| (e.1 - (self.y - e.1)).abs();
+                off(a).total_cmp(&off(b))
+            })
+            .copied()?;
+        let second_width = self.ends.iter().filter(|e| e.0 > at).map(|e| e.3).fold(0.0, f64::max);
+        let width = first_width + gap + second_width;
+        if width > max_width {
+            return None;
+        }
+        let mut first = Svg::new();
+        first.push_raw(&body[..at]);
+        let mut second = Svg::new();
+        second.push_raw(&body[at..]);
+        let mut drawing = Svg::new();
+        drawing.push_raw(first.body());
+        drawing.translated(first_width + gap, -first_height, &second);
+        Some((drawing, width, first_height.max(self.y - first_height)))
+    }
+
+    /// The legend with labels wrapped at spaces to fit `max_width` (from the key's edge):
+    /// a legend below a map at a column's width holds no line wider than the figure.
+    pub fn wrapped_at(mut self, max_width: f64) -> Legend {
+        self.max_width = max_width;
+        self
     }
 
     /// The width its contents take, in pixels: the widest entry or bar.
@@ -50,21 +129,29 @@ impl Legend {
         f64::from(text_width(self.size as f32, s))
     }
 
-    fn label(&mut self, x: f64, baseline: f64, s: &str) {
-        self.drawing.text(x, baseline, self.size, Anchor::Start, EDGE, s);
-        self.width = self.width.max(x + self.measure(s));
+    /// `s` from `x` with its first baseline at `baseline`, wrapped at spaces to
+    /// `max_width`; returns how many lines it took.
+    fn label(&mut self, x: f64, baseline: f64, s: &str) -> usize {
+        let lines = wrap(self.size as f32, s, self.max_width - x);
+        self.drawing.text_lines((x, baseline), self.size, 1.2 * self.size, EDGE, &lines);
+        for line in &lines {
+            self.widen(x + self.measure(line));
+        }
+        lines.len().max(1)
     }
 
-    /// A line of text.
+    /// A line of text (more where it wraps).
     pub fn line(&mut self, s: &str) {
         let baseline = self.y + 0.95 * self.size;
-        self.label(0.0, baseline, s);
-        self.y += 1.35 * self.size;
+        let lines = self.label(0.0, baseline, s);
+        self.y += (1.35 + 1.2 * (lines - 1) as f64) * self.size;
+        self.end_item();
     }
 
     /// Empty space, `sizes` font sizes high.
     pub fn space(&mut self, sizes: f64) {
         self.y += sizes * self.size;
+        self.end_item();
     }
 
     /// An entry: its key, then its label.
@@ -72,14 +159,20 @@ impl Legend {
         let s = self.size;
         let centre = (0.5 * s, self.y + 0.6 * s);
         match key {
-            Key::Swatch(c) => {
-                self.drawing.rect(0.0, self.y + 0.15 * s, 0.9 * s, 0.9 * s, Some(c), Some((EDGE, 1.0)))
-            }
+            Key::Swatch(c) => self.drawing.rect(
+                0.0,
+                self.y + 0.15 * s,
+                0.9 * s,
+                0.9 * s,
+                Some(c),
+                Some((EDGE, s / LINE_SIZES)),
+            ),
             Key::Marker(m) => m.draw(&mut self.drawing, centre, self.unit.min(s / 9.0)),
             Key::Blank => {}
         }
-        self.label(1.4 * s, self.y + 0.95 * s, label);
-        self.y += 1.45 * s;
+        let lines = self.label(1.4 * s, self.y + 0.95 * s, label);
+        self.y += (1.45 + 1.2 * (lines - 1) as f64) * s;
+        self.end_item();
     }
 
     /// Each of `entries` in turn, as `entry` draws one.
@@ -99,6 +192,7 @@ impl Legend {
         ticks: &[(f64, String)],
         clipped: (bool, bool),
     ) {
+        self.keep_with_previous();
         let s = self.size;
         let bar_w = 1.2 * s;
         let cap = 0.8 * s;
@@ -106,23 +200,33 @@ impl Legend {
         let steps = 256u32;
         let strip = RgbImage::from_fn(1, steps, |_, y| colour(1.0 - (f64::from(y) + 0.5) / f64::from(steps)));
         self.drawing.image_scaled(0.0, top, bar_w, height, &strip);
-        self.drawing.rect(0.0, top, bar_w, height, None, Some((EDGE, 1.0)));
+        self.drawing.rect(0.0, top, bar_w, height, None, Some((EDGE, s / LINE_SIZES)));
         // Extended ends: the colour beyond the range, as a triangle pointing away.
         if clipped.1 {
             let c = colour(1.0);
-            self.drawing.polygon(&[(0.0, top), (bar_w, top), (0.5 * bar_w, top - cap)], c, Some((EDGE, 1.0)));
+            self.drawing.polygon(
+                &[(0.0, top), (bar_w, top), (0.5 * bar_w, top - cap)],
+                c,
+                Some((EDGE, s / LINE_SIZES)),
+            );
         }
         if clipped.0 {
             let (b, c) = (top + height, colour(0.0));
-            self.drawing.polygon(&[(0.0, b), (bar_w, b), (0.5 * bar_w, b + cap)], c, Some((EDGE, 1.0)));
+            self.drawing.polygon(
+                &[(0.0, b), (bar_w, b), (0.5 * bar_w, b + cap)],
+                c,
+                Some((EDGE, s / LINE_SIZES)),
+            );
         }
         for (t, label) in ticks {
             let y = top + (1.0 - t) * height;
-            self.drawing.rect(bar_w, y - 0.5, 0.3 * s, 1.0, Some(EDGE), None);
+            let line = s / LINE_SIZES;
+            self.drawing.rect(bar_w, y - 0.5 * line, 0.3 * s, line, Some(EDGE), None);
             self.label(bar_w + 0.5 * s, y + 0.35 * s, label);
         }
-        self.width = self.width.max(bar_w);
+        self.widen(bar_w);
         self.y = top + height + if clipped.0 { cap } else { 0.0 } + 0.9 * s;
+        self.end_item();
     }
 
     /// A horizontal colour bar `length` font sizes long, `colour(t)` from 0 at the left, with
@@ -130,6 +234,7 @@ impl Legend {
     /// kept right of the bar's left end; a label that would touch the one left of it is left out
     /// (its tick stays), as the uneven steps of a log scale crowd 1000 and 2000.
     pub fn horizontal_bar(&mut self, colour: &dyn Fn(f64) -> Rgb<u8>, length: f64, ticks: &[(f64, String)]) {
+        self.keep_with_previous();
         let s = self.size;
         let (w, h) = (length * s, 0.9 * s);
         let steps = 256u32;
@@ -142,18 +247,20 @@ impl Legend {
         let mut free_from = f64::NEG_INFINITY;
         for (t, label) in ticks {
             let x = t.clamp(0.0, 1.0) * w;
-            self.drawing.rect(x - 0.5, top + h, 1.0, tick, Some(EDGE), None);
+            let line = s / LINE_SIZES;
+            self.drawing.rect(x - 0.5 * line, top + h, line, tick, Some(EDGE), None);
             let half = 0.5 * self.measure(label);
             let centre = x.max(half);
             if centre - half < free_from {
                 continue;
             }
             self.drawing.text(centre, baseline, s, Anchor::Middle, EDGE, label);
-            self.width = self.width.max(centre + half);
+            self.widen(centre + half);
             free_from = centre + half + 0.6 * s;
         }
-        self.width = self.width.max(w);
+        self.widen(w);
         self.y = baseline + 0.6 * s;
+        self.end_item();
     }
 }
 

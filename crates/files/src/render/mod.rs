@@ -12,6 +12,7 @@ pub mod equilibria;
 pub mod field;
 pub mod formats;
 pub mod legend;
+pub mod print;
 pub mod svg;
 
 use navfield_engine::Grid;
@@ -38,10 +39,10 @@ pub fn picture_title(
     );
     if let Some(flow) = flow {
         if flow.eta != DEFAULT_ETA {
-            t.push_str(&format!(", eta = {}", fmt(flow.eta)));
+            t.push_str(&format!(", \u{3b7} = {}", fmt(flow.eta)));
         }
         if flow.eps != DEFAULT_EPS {
-            t.push_str(&format!(", eps = {}", fmt(flow.eps)));
+            t.push_str(&format!(", \u{3b5} = {}", fmt(flow.eps)));
         }
     }
     if let Some((plane, axis, at)) = slice_plane(world, grid) {
@@ -90,29 +91,40 @@ pub fn target_offset(world: &World, grid: &Grid) -> f64 {
     }
 }
 
+/// The gap between panels of a composed figure, and around them, in font sizes.
+const PANEL_GAP: f64 = 1.0;
+
+/// The print of each panel of a figure of `columns` panels a row printed at `print`: the
+/// same text, a column's share of the width after the gaps (`compose`).
+pub fn panel_print(print: &print::Print, columns: usize) -> print::Print {
+    let cols = columns.max(1) as f64;
+    print.at_width((print.width_pt - (cols + 1.0) * PANEL_GAP * print.font_pt) / cols)
+}
+
 /// Panels side by side in a grid of `columns`, on white, each lettered (a), (b), ... above
-/// its top-left corner, in reading order.
-pub fn compose(panels: &[svg::Figure], columns: usize) -> svg::Figure {
-    let gap = 8.0;
-    let cell_w = panels.iter().map(|p| p.width).max().unwrap_or(1);
-    let cell_h = panels.iter().map(|p| p.height).max().unwrap_or(1);
-    let letter = (f64::from(cell_h) / 24.0).clamp(14.0, 48.0);
-    let band = (letter * 1.4).ceil();
+/// its top-left corner, in reading order; the figure is laid out in points at `print`'s
+/// width, each panel (laid out for `panel_print`) scaled to its column.
+pub fn compose(panels: &[svg::Figure], columns: usize, print: &print::Print) -> svg::Figure {
+    let f = print.font_pt;
+    let gap = PANEL_GAP * f;
     let columns = columns.max(1);
-    let rows = panels.len().div_ceil(columns) as f64;
-    let cols = columns.min(panels.len()).max(1) as f64;
-    let (cw, ch) = (f64::from(cell_w), f64::from(cell_h));
+    let cell = panel_print(print, columns).width_pt;
+    let letter = 1.2 * f;
+    let band = (letter * 1.3).ceil();
+    let scale = |p: &svg::Figure| cell / f64::from(p.width.max(1));
+    let rows: Vec<&[svg::Figure]> = panels.chunks(columns).collect();
+    let row_heights: Vec<f64> =
+        rows.iter().map(|r| r.iter().map(|p| f64::from(p.height) * scale(p)).fold(0.0, f64::max)).collect();
     let mut drawing = svg::Svg::new();
-    for (k, p) in panels.iter().enumerate() {
-        let (c, r) = ((k % columns) as f64, (k / columns) as f64);
-        let (x, y) = (gap + c * (cw + gap), gap + r * (ch + band + gap));
-        let name = format!("({})", char::from(b'a' + (k % 26) as u8));
-        drawing.text(x, y + letter, letter, svg::Anchor::Start, colormap::EDGE, &name);
-        drawing.translated(x, y + band, &p.drawing);
+    let mut y = gap;
+    for (r, row) in rows.iter().enumerate() {
+        for (c, p) in row.iter().enumerate() {
+            let x = gap + c as f64 * (cell + gap);
+            let name = format!("({})", char::from(b'a' + ((r * columns + c) % 26) as u8));
+            drawing.text(x, y + letter, letter, svg::Anchor::Start, colormap::EDGE, &name);
+            drawing.scaled(x, y + band, scale(p), &p.drawing);
+        }
+        y += band + row_heights[r] + gap;
     }
-    svg::Figure {
-        width: (cols * cw + (cols + 1.0) * gap) as u32,
-        height: (rows * (ch + band) + (rows + 1.0) * gap) as u32,
-        drawing,
-    }
+    svg::Figure { width: print.width_pt.ceil() as u32, height: y.ceil() as u32, drawing }
 }

@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 
 use image::{Rgb, RgbImage};
 
+use super::print::Print;
 use crate::error::Result;
 
 /// `c` as an SVG colour.
@@ -149,6 +150,31 @@ impl Svg {
         );
     }
 
+    /// Text of several lines (one text wrapped, `line_height` apart) as one `<text>` of
+    /// `<tspan>`s, the first baseline at `y`: a reader or an editor keeps it one text.
+    pub fn text_lines(
+        &mut self,
+        (x, y): (f64, f64),
+        size: f64,
+        line_height: f64,
+        c: Rgb<u8>,
+        lines: &[String],
+    ) {
+        let mut spans = String::new();
+        for (k, line) in lines.iter().enumerate() {
+            let dy = if k == 0 { 0.0 } else { line_height };
+            let _ = write!(spans, "<tspan x=\"{}\" dy=\"{}\">{}</tspan>", num(x), num(dy), escape(line));
+        }
+        let _ = writeln!(
+            self.body,
+            "<text x=\"{}\" y=\"{}\" font-size=\"{}\" fill=\"{}\">{spans}</text>",
+            num(x),
+            num(y),
+            num(size),
+            colour(c)
+        );
+    }
+
     /// `img` at `(x, y)`, one image pixel per figure pixel, never smoothed.
     pub fn image(&mut self, x: f64, y: f64, img: &RgbImage) {
         self.image_scaled(x, y, f64::from(img.width()), f64::from(img.height()), img);
@@ -196,6 +222,19 @@ impl Svg {
         );
     }
 
+    /// `inner` scaled by `scale` about its origin, then moved by `(dx, dy)`.
+    pub fn scaled(&mut self, dx: f64, dy: f64, scale: f64, inner: &Svg) {
+        let _ = writeln!(
+            self.body,
+            "<g transform=\"translate({} {}) scale({})\">\n{}</g>",
+            num(dx),
+            num(dy),
+            // A scale is a ratio of text sizes: more digits than a coordinate's.
+            format!("{scale:.6}").trim_end_matches('0').trim_end_matches('.'),
+            inner.body
+        );
+    }
+
     /// `inner` moved by `(dx, dy)`.
     pub fn translated(&mut self, dx: f64, dy: f64, inner: &Svg) {
         let _ =
@@ -224,8 +263,27 @@ impl Figure {
         )
     }
 
+    /// The figure as a standalone SVG document printed at `print`'s width: `width` and
+    /// `height` in points, the drawing's units in the `viewBox` as in `svg`.
+    pub fn svg_printed(&self, print: &Print) -> String {
+        let (w, h) = (self.width.max(1), self.height.max(1));
+        let (wp, hp) = self.printed_size(print);
+        format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}pt\" height=\"{}pt\" viewBox=\"0 0 {w} {h}\" font-family=\"DejaVu Sans\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>\n{}</svg>\n",
+            num(wp),
+            num(hp),
+            self.drawing.body
+        )
+    }
+
+    /// Its width and height in points when printed at `print`'s width.
+    pub fn printed_size(&self, print: &Print) -> (f64, f64) {
+        let scale = print.width_pt / f64::from(self.width.max(1));
+        (print.width_pt, f64::from(self.height.max(1)) * scale)
+    }
+
     /// The figure rasterized at its own size.
     pub fn raster(&self) -> Result<RgbImage> {
-        super::formats::rasterize(&self.svg())
+        super::formats::rasterize(&self.svg(), 1.0)
     }
 }
