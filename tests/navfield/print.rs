@@ -143,6 +143,9 @@ fn assert_printed(dir: &Path, name: &str, width_in: f64, what: &str) {
     assert!((w - width_pt).abs() < 1e-6, "{what}: SVG {w} pt wide, asked {width_pt}");
     // To the SVG's four decimals of a font size.
     assert!(least >= 7.0 - 1e-3, "{what}: a text prints at {least:.4} pt");
+    let maps = assert_legend_off_the_map(&std::fs::read_to_string(path("svg")).unwrap(), what);
+    let plot = what.contains("\"continue\"") || what.contains("\"sweep\"");
+    assert_eq!(maps > 0, !plot, "{what}: {maps} maps");
     let pdf = pdf_width(&std::fs::read(path("pdf")).unwrap());
     assert!((pdf - width_pt).abs() < 0.01, "{what}: PDF {pdf} pt wide");
     let (px, dpi) = png_width_and_dpi(&std::fs::read(path("png")).unwrap());
@@ -185,6 +188,25 @@ fn the_demo_prints_figure3_at_the_page_width_and_its_panels_at_a_column() {
     }
     let demo = dir.path().join("demo");
     assert_printed(&demo, "figure3", 7.0, "figure3");
+    // At a column too, the four panels at 1.6 in.
+    for format in ["svg", "pdf", "png"] {
+        let out = dir.path().join("narrow").to_str().unwrap().to_string();
+        ok(&[
+            "demo",
+            "--res",
+            "32",
+            "--width",
+            "3.5in",
+            "--out",
+            &out,
+            "--format",
+            format,
+            "--quiet",
+            "--backend",
+            "cpu",
+        ]);
+    }
+    assert_printed(&dir.path().join("narrow"), "figure3", 3.5, "figure3 at 3.5 in");
     // Each panel alone: a column of the page after the gaps, with the same text.
     let (w, least) = svg_print_sizes(&std::fs::read_to_string(demo.join("basin-navigation.svg")).unwrap());
     assert!((w - (504.0 - 3.0 * 8.0) / 2.0).abs() < 1e-6 && least >= 7.0, "{w} {least}");
@@ -263,4 +285,27 @@ fn svg_text_as_paths_holds_no_text_and_the_same_size() {
         None => 0.75 * w.trim_end_matches("px").parse::<f64>().unwrap(),
     };
     assert!((w_pt - 252.0).abs() < 1e-2, "{w}");
+}
+
+/// No legend box meets a map box of the same panel (the map figures mark both; the plots'
+/// legends are checked against their data in plots.rs). Boxes are compared in the
+/// coordinates of the group they lie in, so each panel of figure3 on its own.
+fn assert_legend_off_the_map(svg: &str, what: &str) -> usize {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let mut maps = 0;
+    let bounds = |n: roxmltree::Node| {
+        let at = |a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+        (at("x"), at("y"), at("x") + at("width"), at("y") + at("height"))
+    };
+    for map in doc.descendants().filter(|n| n.attribute("data-role") == Some("map")) {
+        maps += 1;
+        let parent = map.parent().unwrap();
+        let m = bounds(map);
+        for legend in parent.children().filter(|n| n.attribute("data-role") == Some("legend-box")) {
+            let l = bounds(legend);
+            let overlap = l.0 < m.2 && m.0 < l.2 && l.1 < m.3 && m.1 < l.3;
+            assert!(!overlap, "{what}: legend {l:?} over the map {m:?}");
+        }
+    }
+    maps
 }

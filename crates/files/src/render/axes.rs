@@ -6,7 +6,7 @@ use super::canvas::{Canvas, text_width, wrap};
 use super::colormap::EDGE;
 use super::legend::Legend;
 use super::print::Print;
-use super::svg::{Anchor, Figure, Svg};
+use super::svg::{Anchor, Figure, Svg, num};
 use crate::error::{Error, Result};
 use navfield_engine::Grid;
 
@@ -247,5 +247,18 @@ pub fn panel(canvas: &Canvas, legend: &Legend, title: &str, print: &Print) -> Re
         svg.text(x, y, s, anchor, EDGE, &text);
     }
     svg.scaled(legend_x, legend_y, legend_scale, legend_drawing);
+    // The map's and the legend's boxes, unpainted, for a reader (or a test) to find them.
+    let legend_width = columns.as_ref().map_or(legend.width(), |c| c.1) * legend_scale;
+    svg.push_raw(&format!(
+        "<rect data-role=\"map\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\"/>\n<rect data-role=\"legend-box\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\"/>\n",
+        num(x0),
+        num(y0),
+        num(w),
+        num(h),
+        num(legend_x),
+        num(legend_y),
+        num(legend_width),
+        num(legend_height * legend_scale)
+    ));
     Ok(Figure { width: width.ceil() as u32, height: height.ceil() as u32, drawing: svg })
 }

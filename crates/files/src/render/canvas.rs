@@ -359,8 +359,11 @@ impl Canvas {
     /// map's, and its labels wrapped to the printed width less the panel's margins of 0.9
     /// font sizes (`axes::panel` puts a legend below the map from the figure's left edge).
     pub fn legend(&self) -> Legend {
-        // Below the map, half that, for two columns side by side (`Legend::in_columns`).
-        let sizes = if self.below { (self.width_sizes - 1.5 - 1.2) / 2.0 } else { self.width_sizes - 1.5 };
+        // Below the map, half that, for two columns side by side (`Legend::in_columns`),
+        // where a column holds 12 font sizes (a panel of figure3 at a column's width does not).
+        let full = self.width_sizes - 1.5;
+        let half = (full - 1.2) / 2.0;
+        let sizes = if self.below && half >= 12.0 { half } else { full };
         Legend::new(self.text, self.unit()).wrapped_at(sizes * f64::from(self.text))
     }
 

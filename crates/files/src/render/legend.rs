@@ -236,7 +236,8 @@ impl Legend {
     pub fn horizontal_bar(&mut self, colour: &dyn Fn(f64) -> Rgb<u8>, length: f64, ticks: &[(f64, String)]) {
         self.keep_with_previous();
         let s = self.size;
-        let (w, h) = (length * s, 0.9 * s);
+        // No longer than a line may be.
+        let (w, h) = ((length * s).min(self.max_width), 0.9 * s);
         let steps = 256u32;
         let strip = RgbImage::from_fn(steps, 1, |x, _| colour((f64::from(x) + 0.5) / f64::from(steps)));
         let top = self.y + 0.2 * s;
