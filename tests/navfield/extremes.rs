@@ -201,3 +201,21 @@ fn a_and_r_scaled_together_are_accepted_and_flow_like_the_unscaled_world() {
         assert_eq!(outcome, flow_from(&plain, start).0, "{name}");
     }
 }
+
+/// The range rule bounds beta_i's half of (x - c)^T A (x - c): beta is computed halved
+/// before the sum, so that a world the rule accepts has a finite beta at the workspace's edge
+/// where the whole would overflow (found by robustness::mutated_worlds_are_valid_or_cleanly_refused:
+/// beta = inf at x = -1e154).
+#[test]
+fn beta_is_finite_where_the_range_rule_says() {
+    let edge = world(2, "1e154", "", &["center = [1e153, 0.0]\nA = [[1.6, 0.0], [0.0, 1.6]]\nr = 1.0"]);
+    let w = World::from_toml(&edge).unwrap();
+    for x in [[-1e154, 0.0], [1e154, 0.0], [0.0, 1e154], [0.0, -1e154]] {
+        let beta = w.obstacles[0].beta(&nalgebra::DVector::from_vec(x.to_vec()));
+        assert!(beta.is_finite() && beta > 6e307, "{x:?}: {beta}");
+    }
+    // Past it, refused.
+    let past = world(2, "1e154", "", &["center = [1e153, 0.0]\nA = [[4.0, 0.0], [0.0, 4.0]]\nr = 1.0"]);
+    let e = World::from_toml(&past).unwrap_err().to_string();
+    assert!(e.contains("the largest beta_i over the workspace"), "{e}");
+}

@@ -85,7 +85,7 @@ fn known_pixels_have_their_class_colours() {
     let world = load("worlds/flat.toml");
     let m = map(&world, FieldKind::Navigation, 10.0, 120);
     let figure = basin_picture(&world, &m, "test", &Print::PAGE).unwrap();
-    let img = figure.raster().unwrap();
+    let img = navfield::render::formats::rasterize(&figure.svg(), 1.0).unwrap();
     let at = map_origin(&figure);
     // The map keeps its resolution; the legend sits to its right (the picture grows below
     // the map where the legend is the taller).
@@ -595,7 +595,7 @@ fn the_potential_is_coloured_by_quantile_so_its_structure_shows() {
     let figure =
         field_picture(&world, &grid, &samples, true, Overlays::default(), ("potential", &Print::PAGE))
             .unwrap();
-    let img = figure.raster().unwrap();
+    let img = navfield::render::formats::rasterize(&figure.svg(), 1.0).unwrap();
     let origin = map_origin(&figure);
     // Viridis' luminance rises with its parameter: by quantile, the free pixels spread over
     // the whole scale (a linear scale of ln phi_k, near 0 almost everywhere, drew most of

@@ -5,7 +5,7 @@
 use super::canvas::{Canvas, text_width, wrap};
 use super::colormap::EDGE;
 use super::legend::Legend;
-use super::print::Print;
+use super::print::{MAP_SHARE_BESIDE, Print};
 use super::svg::{Anchor, Figure, Svg, num};
 use crate::error::{Error, Result};
 use navfield_engine::Grid;
@@ -97,9 +97,6 @@ enum Place {
     Below,
 }
 
-/// The least share of the figure's width the map keeps with its legend beside it.
-pub const MAP_SHARE_BESIDE: f64 = 0.55;
-
 /// Where a panel's parts go with text of `size`.
 struct Layout {
     /// The map's top-left corner, whole pixels, so that its raster is drawn pixel for pixel.
@@ -171,7 +168,7 @@ fn printed_size(canvas: &Canvas, legend: &Legend, title: &str, print: &Print, pl
 /// The figure of one map printed at `print`: `title` above it, the map (its raster and
 /// overlay, pixel for pixel) framed by world-coordinate axes, ticks outward on the left and
 /// bottom edges labelled at round values, the axes named, and `legend` beside it (below it
-/// where beside it would leave the map under `MAP_SHARE_BESIDE` of the width), scaled from
+/// where beside it would leave the map under `print::MAP_SHARE_BESIDE` of the width), scaled from
 /// the canvas's text size to the printed one.
 pub fn panel(canvas: &Canvas, legend: &Legend, title: &str, print: &Print) -> Result<Figure> {
     let grid = &canvas.grid;

@@ -5,7 +5,7 @@
 
 use super::canvas::{Canvas, Marker};
 use super::colormap::{LISTED_ATTRACTORS, attractor_colour, failure_colour, target_ramp};
-use super::legend::Key;
+use super::legend::{Key, Legend};
 use super::print::Print;
 use super::svg::Figure;
 use crate::error::Result;
@@ -186,7 +186,7 @@ pub fn basin_picture_in(
         canvas.marker(Marker::Minimum, canvas.to_px(&a.position));
     }
     super::draw_target(&mut canvas, world);
-    let mut legend = canvas.legend();
+    let mut legend = Legend::for_canvas(&canvas);
     legend.entries(&legend_entries(world, map));
     if map.attractor.contains(&0) {
         legend.space(0.6);

@@ -10,7 +10,6 @@ use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use rayon::prelude::*;
 
 use super::colormap::{BACKGROUND, EDGE, OBSTACLE};
-use super::legend::Legend;
 use super::print::Print;
 use super::svg::Svg;
 use navfield_engine::Grid;
@@ -34,7 +33,7 @@ const MARGIN_SIZES_BELOW: f64 = 5.0;
 /// The text size on a map `width` pixels wide so that the figure prints its text at
 /// `print.font_pt` at `print.width_pt` (`font_pt / width_pt` of the figure's width), with
 /// the legend where `axes::panel` will put it: beside the map where that leaves it
-/// `axes::MAP_SHARE_BESIDE` of the width, else below.
+/// `print::MAP_SHARE_BESIDE` of the width, else below.
 pub fn label_size(width: u32, print: &Print) -> f32 {
     let ratio = print.font_pt / print.width_pt;
     let room = if legend_below(print) {
@@ -46,10 +45,10 @@ pub fn label_size(width: u32, print: &Print) -> f32 {
 }
 
 /// Whether a map's legend is expected below it at `print`: where a legend beside it would
-/// leave the map under `axes::MAP_SHARE_BESIDE` of the width (a column at 8 pt). Legends are
+/// leave the map under `print::MAP_SHARE_BESIDE` of the width (a column at 8 pt). Legends are
 /// made compact there (a short colour bar); `axes::panel` measures and decides.
 pub fn legend_below(print: &Print) -> bool {
-    1.0 - MARGIN_SIZES_BESIDE * print.font_pt / print.width_pt < super::axes::MAP_SHARE_BESIDE
+    1.0 - MARGIN_SIZES_BESIDE * print.font_pt / print.width_pt < super::print::MAP_SHARE_BESIDE
 }
 
 /// The width of `s` in the embedded font at font size `size` (the em, as SVG's `font-size`
@@ -355,16 +354,9 @@ impl Canvas {
         self.text
     }
 
-    /// An empty legend for this map: its text at the canvas's size, its markers at the
-    /// map's, and its labels wrapped to the printed width less the panel's margins of 0.9
-    /// font sizes (`axes::panel` puts a legend below the map from the figure's left edge).
-    pub fn legend(&self) -> Legend {
-        // Below the map, half that, for two columns side by side (`Legend::in_columns`),
-        // where a column holds 12 font sizes (a panel of figure3 at a column's width does not).
-        let full = self.width_sizes - 1.5;
-        let half = (full - 1.2) / 2.0;
-        let sizes = if self.below && half >= 12.0 { half } else { full };
-        Legend::new(self.text, self.unit()).wrapped_at(sizes * f64::from(self.text))
+    /// The printed width in font sizes.
+    pub fn width_sizes(&self) -> f64 {
+        self.width_sizes
     }
 
     /// Whether its legend is expected below the map (`legend_below`), to be laid out

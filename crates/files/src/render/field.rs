@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::axes::panel;
 use super::canvas::{Canvas, Marker, Region};
 use super::colormap::{EDGE, darken, quantile_range, viridis};
-use super::legend::{Key, bar_ticks};
+use super::legend::{Key, Legend, bar_ticks};
 use super::svg::Figure;
 use navfield_math::field::FieldSample;
 use navfield_math::flow::{AgentResult, Outcome};
@@ -250,7 +250,7 @@ pub fn field_picture_in(
     range: (f64, f64),
 ) -> Result<Figure> {
     let mut canvas = Canvas::new(world, grid, print);
-    let mut legend = canvas.legend();
+    let mut legend = Legend::for_canvas(&canvas);
     let height = bar_height(&canvas);
     if potential {
         paint_potential(&mut canvas, samples);

@@ -4,7 +4,7 @@
 
 use image::{Rgb, RgbImage};
 
-use super::canvas::{Marker, text_width, wrap};
+use super::canvas::{Canvas, Marker, text_width, wrap};
 use super::colormap::EDGE;
 use super::svg::{Anchor, Svg};
 
@@ -106,6 +106,18 @@ impl Legend {
         drawing.push_raw(first.body());
         drawing.translated(first_width + gap, -first_height, &second);
         Some((drawing, width, first_height.max(self.y - first_height)))
+    }
+
+    /// An empty legend for the map of `canvas`: its text at the canvas's size, its markers
+    /// at the map's, and its labels wrapped to the printed width less the panel's margins of
+    /// 0.9 font sizes (`axes::panel` puts a legend below the map from the figure's left edge).
+    pub fn for_canvas(canvas: &Canvas) -> Legend {
+        // Below the map, half that, for two columns side by side (`in_columns`), where a
+        // column holds 12 font sizes (a panel of figure3 at a column's width does not).
+        let full = canvas.width_sizes() - 1.5;
+        let half = (full - 1.2) / 2.0;
+        let sizes = if canvas.legend_below() && half >= 12.0 { half } else { full };
+        Legend::new(canvas.font_size(), canvas.unit()).wrapped_at(sizes * f64::from(canvas.font_size()))
     }
 
     /// The legend with labels wrapped at spaces to fit `max_width` (from the key's edge):

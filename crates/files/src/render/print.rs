@@ -23,6 +23,10 @@ pub const COLUMN_PT: f64 = 3.5 * PT_PER_IN;
 /// A page width of a two-column paper (7 in).
 pub const PAGE_PT: f64 = 7.0 * PT_PER_IN;
 
+/// The least share of a map figure's width the map keeps with its legend beside it; below
+/// that the legend goes below the map (`axes::panel`, `canvas::label_size`).
+pub const MAP_SHARE_BESIDE: f64 = 0.55;
+
 /// The default text size, in points.
 pub const DEFAULT_FONT_PT: f64 = 8.0;
 

@@ -8,7 +8,6 @@ use std::fmt::Write as _;
 use image::{Rgb, RgbImage};
 
 use super::print::Print;
-use crate::error::Result;
 
 /// `c` as an SVG colour.
 pub fn colour(c: Rgb<u8>) -> String {
@@ -280,10 +279,5 @@ impl Figure {
     pub fn printed_size(&self, print: &Print) -> (f64, f64) {
         let scale = print.width_pt / f64::from(self.width.max(1));
         (print.width_pt, f64::from(self.height.max(1)) * scale)
-    }
-
-    /// The figure rasterized at its own size.
-    pub fn raster(&self) -> Result<RgbImage> {
-        super::formats::rasterize(&self.svg(), 1.0)
     }
 }

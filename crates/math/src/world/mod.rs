@@ -187,7 +187,9 @@ impl Obstacle {
     /// `beta(x)`: at most 0 inside the obstacle, positive outside.
     pub fn beta(&self, x: &DVector<f64>) -> f64 {
         let d = x - &self.center;
-        0.5 * d.dot(&(&self.a * &d)) - 0.5 * self.r * self.r
+        // Halved before the sum, not after: the range rule bounds the half (world-format.md),
+        // and the whole may overflow where the half does not.
+        (0.5 * &d).dot(&(&self.a * &d)) - 0.5 * self.r * self.r
     }
 }
 
