@@ -48,14 +48,15 @@ const state = {
 
 // One channel per layer; `key` is what is drawn, `pending` what is being computed.
 const layer = Object.fromEntries(
-  [...LAYERS, "check", "drag", "export"].map((n) => [n, { channel: new Channel(n), key: null, pending: null, data: null }]),
+  [...LAYERS, "check", "export"].map((n) => [n, { channel: new Channel(n), key: null, pending: null, data: null }]),
 );
 
 const marks = [];
 const explorer = {
   marks,
   lastBasinRequest: null,
-  coarseRes: 64,
+  coarseRes: 48,
+  kDebounceMs: 80,
   mark(name, extra = {}) {
     marks.push({ name, t: performance.now(), gen: state.gen, ...extra });
     if (marks.length > 2000) marks.splice(0, 1000);
@@ -84,6 +85,7 @@ const kpanel = new KPanel($("kpanel"), {
     refresh();
   },
   error: (m) => showError(m),
+  idle: () => idle(),
 });
 
 // ---- settings ------------------------------------------------------------------------------
@@ -165,6 +167,12 @@ function status(text) {
   ui.status.textContent = text;
 }
 
+let idleText = "";
+/** Puts back the line for the view once side work (a scan, an export) ends. */
+function idle() {
+  if (document.body.dataset.state !== "busy") status(idleText);
+}
+
 watchProgress((short, p) => {
   state.progress.set(short, p);
   showProgress();
@@ -172,11 +180,11 @@ watchProgress((short, p) => {
 
 function showProgress() {
   const parts = [];
-  for (const n of ["check", "drag", "basin", "field", "equilibria", "trajectory", "continue", "export"]) {
+  for (const n of ["check", "basin", "field", "equilibria", "trajectory", "continue", "export"]) {
     const L = n === "continue" ? kpanel.channel : layer[n].channel;
     if (!L.busy) continue;
     const p = state.progress.get(n);
-    let text = n === "drag" ? "basin (while dragging)" : n === "continue" ? "k scan" : n;
+    let text = n === "continue" ? "k scan" : n;
     if (layer[n] && layer[n].what) text = layer[n].what;
     if (p && p.busy && p.total > 0) text += ` ${Math.round((100 * p.done) / p.total)}% (${p.done}/${p.total}, ${p.seconds.toFixed(1)} s)`;
     else if (p && p.busy && p.seconds !== undefined) text += ` (${p.seconds.toFixed(1)} s)`;
@@ -452,19 +460,31 @@ function fail(gen, message) {
   if (gen !== state.gen) return;
   showError(message);
   setState("error");
-  status("error: the view shows the last map that could be drawn");
+  idleText = "error: the view shows the last map that could be drawn";
+  status(idleText);
 }
 
 /** Brings every enabled layer up to the current world and settings. */
 async function refresh() {
   if (!state.world) return;
   const gen = ++state.gen;
-  layer.drag.channel.abort();
+  if (state.drag.inFlight) layer.basin.channel.abort(); // the preview: the basin layer asks again
   state.drag.again = false;
   setState("busy");
   const s = settings();
   const b = body();
   const wkey = worldKey();
+  // The server runs the view's jobs one at a time. The basin map is asked for at once, beside
+  // the check (it ends the drag preview's job on the server, being on its channel, and an
+  // invalid world is refused by both); the other layers queue behind the refined map.
+  let gate;
+  const opened = new Promise((resolve) => (gate = resolve));
+  let basinTask = null;
+  for (const n of LAYERS) if (!s.layers[n]) dropLayer(n);
+  if (s.layers.basin) {
+    basinTask = basinLayer(b, s, gate).finally(gate);
+    basinTask.catch(() => {}); // settled below, or dropped with an invalid world
+  } else gate();
   let chk;
   layer.check.what = "checking the world";
   try {
@@ -484,13 +504,7 @@ async function refresh() {
   showError("");
   showSelection();
   updateShare(chk.toml, s);
-  const tasks = [];
-  for (const n of LAYERS) if (!s.layers[n]) dropLayer(n);
-  // The server runs the view's jobs one at a time: the basin map first, the rest behind it.
-  let gate;
-  const opened = new Promise((resolve) => (gate = resolve));
-  if (s.layers.basin) tasks.push(basinLayer(b, s, gate).finally(gate));
-  else gate();
+  const tasks = basinTask ? [basinTask] : [];
   const after = (f) => opened.then(() => (gen === state.gen ? f() : undefined));
   if (s.layers.equilibria) tasks.push(after(() => equilibriaLayer(b)));
   if (s.layers.trajectory) tasks.push(after(() => trajectoryLayer(b)));
@@ -505,10 +519,11 @@ async function refresh() {
   setState("ready");
   const d = layer.basin.data;
   const bits = [];
-  if (s.layers.basin && d) bits.push(`basin ${gridBox(d.summary.grid) ? (d.summary.grid.resolution || [d.img.naturalWidth]).join("\u00d7") : ""} in ${Number(d.summary.wall_seconds || 0).toFixed(2)} s`);
+  if (s.layers.basin && d) bits.push(`basin ${(d.summary.grid && d.summary.grid.resolution ? d.summary.grid.resolution : [d.img.naturalWidth, d.img.naturalHeight]).join("\u00d7")} in ${Number(d.summary.wall_seconds || 0).toFixed(2)} s`);
   if (s.layers.equilibria && layer.equilibria.data) bits.push(`${layer.equilibria.data.length + 1} equilibria`);
   if (s.layers.field && layer.field.data) bits.push("field drawn");
-  status("ready" + (bits.length ? ": " + bits.join(", ") : ""));
+  idleText = "ready" + (bits.length ? ": " + bits.join(", ") : "");
+  status(idleText);
 }
 
 /** While dragging: one coarse map at a time, for the geometry as it is when it starts. */
@@ -524,9 +539,12 @@ async function dragPreview() {
   const b = body();
   const wkey = worldKey();
   const req = { ...b, res: Math.min(explorer.coarseRes, settings().res), raster: true };
-  layer.drag.what = "basin (dragging)";
+  layer.basin.what = "basin (dragging)";
+  // The preview goes on the basin layer's channel, so that the map asked for at pointerup
+  // ends it on the server too (not only its fetch).
+  dropLayer("basin");
   try {
-    const r = await layer.drag.channel.post("/api/basin", req);
+    const r = await layer.basin.channel.post("/api/basin", req);
     if (gen === state.gen && editor.drag && settings().layers.basin) {
       showError("");
       await showBasin(r, req, false, wkey);
@@ -647,8 +665,9 @@ async function exportFigure(format) {
   try {
     const blob = await layer.export.channel.post(path, b, "blob");
     download(`${fileStem()}-${kind}.${format}`, blob);
-    status(`saved ${fileStem()}-${kind}.${format}`);
+    idle();
   } catch (e) {
+    idle();
     if (!(e instanceof Cancelled)) showError(`export: ${e.message}`);
   }
 }
@@ -672,7 +691,7 @@ function wire() {
     const k = Number(ui.kValue.value);
     if (ui.kValue.value.trim() === "" || !Number.isFinite(k)) return;
     ui.k.value = String(sliderFromK(k));
-    soon(80);
+    soon(explorer.kDebounceMs);
   });
   ui.kValue.addEventListener("change", () => {
     if (Number.isFinite(Number(ui.kValue.value)) && ui.kValue.value.trim() !== "") now();

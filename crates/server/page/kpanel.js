@@ -42,6 +42,7 @@ export class KPanel {
       }
     } finally {
       this.button.disabled = false;
+      if (this.host.idle) this.host.idle();
     }
   }
 
@@ -71,6 +72,7 @@ export class KPanel {
     };
     const ck = r.critical_k || {};
     if (ck.k_star !== null && ck.k_star !== undefined) add(`k* = ${fmtNum(ck.k_star, 5)}`, ck.k_star, "kstar");
+    const events = [];
     const n = (r.ks || []).length;
     this.note.textContent = `${n} values of k, ${(r.branches || []).length} branches; k*: ${
       ck.k_star !== null && ck.k_star !== undefined ? fmtNum(ck.k_star, 5) : ck.status || "none"
@@ -78,8 +80,10 @@ export class KPanel {
     for (const b of r.branches || []) {
       const kind = (b.types || []).join("/") || "equilibrium";
       const name = b.target ? "target" : `branch ${b.id} (${kind})`;
-      if (b.born !== null && b.born !== undefined) add(`${name} born at k = ${fmtNum(b.born, 5)}`, b.born, "born");
-      if (b.died !== null && b.died !== undefined) add(`${name} dies at k = ${fmtNum(b.died, 5)}`, b.died, "died");
+      if (b.born !== null && b.born !== undefined) events.push([b.born, `${name} born at k = ${fmtNum(b.born, 5)}`, "born"]);
+      if (b.died !== null && b.died !== undefined) events.push([b.died, `${name} dies at k = ${fmtNum(b.died, 5)}`, "died"]);
     }
+    events.sort((x, y) => x[0] - y[0]);
+    for (const [k, label, cls] of events) add(label, k, cls);
   }
 }
