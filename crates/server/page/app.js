@@ -106,7 +106,9 @@ function setK(k) {
 }
 
 function plane() {
-  return planeOf(state.dim, { plane: ui.slicePlane.value, offset: ui.sliceOffset.value });
+  const p = planeOf(state.dim, { plane: ui.slicePlane.value, offset: ui.sliceOffset.value });
+  if (p.normal !== null) $("slice-axis").textContent = `at ${"xyz"[p.normal]} =`;
+  return p;
 }
 
 function sliceString() {
@@ -186,7 +188,8 @@ function showProgress() {
     const p = state.progress.get(n);
     let text = n === "continue" ? "k scan" : n;
     if (layer[n] && layer[n].what) text = layer[n].what;
-    if (p && p.busy && p.total > 0) text += ` ${Math.round((100 * p.done) / p.total)}% (${p.done}/${p.total}, ${p.seconds.toFixed(1)} s)`;
+    if (p && p.busy && p.running === false) text += " (queued)";
+    else if (p && p.busy && p.total > 0) text += ` ${Math.round((100 * p.done) / p.total)}% (${p.seconds.toFixed(1)} s)`;
     else if (p && p.busy && p.seconds !== undefined) text += ` (${p.seconds.toFixed(1)} s)`;
     parts.push(text);
   }
@@ -254,13 +257,18 @@ function redraw() {
     staleShapes: drawnWorld !== null && drawnWorld !== worldKey(),
     target: toPlane(state.world.potential.target, p),
     images,
-    equilibria: eqs.map((e) => ({ kind: e.kind, at: toPlane(e.position, p), offPlane: p.dim === 3 && Math.abs(e.position[p.normal] - p.offset) > 1e-6 * state.world.workspace.radius })),
+    // as the figures: in a 3-D slice only the equilibria in its plane
+    equilibria: eqs.filter((e) => !offPlane(e, p)).map((e) => ({ kind: e.kind, at: toPlane(e.position, p) })),
     paths,
     ends,
     selected: editor.selected,
     handles: editor.handles(),
     axisNames: ["x", "y", "z"].filter((_, i) => p.axes.includes(i)),
   });
+}
+
+function offPlane(e, p) {
+  return p.dim === 3 && Math.abs(e.position[p.normal] - p.offset) > 1e-6 * state.world.workspace.radius;
 }
 
 function rgb(c) {
@@ -520,7 +528,10 @@ async function refresh() {
   const d = layer.basin.data;
   const bits = [];
   if (s.layers.basin && d) bits.push(`basin ${(d.summary.grid && d.summary.grid.resolution ? d.summary.grid.resolution : [d.img.naturalWidth, d.img.naturalHeight]).join("\u00d7")} in ${Number(d.summary.wall_seconds || 0).toFixed(2)} s`);
-  if (s.layers.equilibria && layer.equilibria.data) bits.push(`${layer.equilibria.data.length + 1} equilibria`);
+  if (s.layers.equilibria && layer.equilibria.data) {
+    const off = layer.equilibria.data.filter((e) => offPlane(e, plane())).length;
+    bits.push(`${layer.equilibria.data.length + 1} equilibria` + (off ? ` (${off} off this plane, not drawn)` : ""));
+  }
   if (s.layers.field && layer.field.data) bits.push("field drawn");
   idleText = "ready" + (bits.length ? ": " + bits.join(", ") : "");
   status(idleText);
