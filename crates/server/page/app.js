@@ -251,6 +251,7 @@ function redraw() {
     });
   }
   const eqs = s.layers.equilibria && layer.equilibria.data ? layer.equilibria.data : [];
+  showMarkers(eqs.filter((e) => !offPlane(e, p)));
   view.draw({
     workspace: { c: toPlane(state.world.workspace.center, p), r: state.world.workspace.radius },
     sections: state.world.obstacles.map((o) => section(o, p)),
@@ -265,6 +266,40 @@ function redraw() {
     handles: editor.handles(),
     axisNames: ["x", "y", "z"].filter((_, i) => p.axes.includes(i)),
   });
+}
+
+const MARKER_NAMES = {
+  target: "target",
+  minimum: "stable spurious equilibrium",
+  saddle: "saddle",
+  source: "unstable equilibrium",
+  degenerate: "degenerate",
+};
+
+/** The markers' key, with counts of those drawn. */
+function showMarkers(drawn) {
+  const ul = $("markers");
+  const counts = new Map([["target", 1]]);
+  for (const e of drawn) counts.set(e.kind, (counts.get(e.kind) || 0) + 1);
+  const sig = JSON.stringify([...counts]);
+  if (ul.dataset.sig === sig) return;
+  ul.dataset.sig = sig;
+  ul.textContent = "";
+  for (const [kind, n] of counts) {
+    const li = document.createElement("li");
+    const c = document.createElement("canvas");
+    const dpr = window.devicePixelRatio || 1;
+    c.width = 16 * dpr;
+    c.height = 16 * dpr;
+    const v = Object.create(View.prototype);
+    v.ctx = c.getContext("2d");
+    v.ctx.scale(dpr, dpr);
+    v.marker(kind, [8, 8]);
+    const t = document.createElement("span");
+    t.textContent = kind === "target" ? "target" : `${MARKER_NAMES[kind]} (${n})`;
+    li.append(c, t);
+    ul.appendChild(li);
+  }
 }
 
 function offPlane(e, p) {
@@ -307,7 +342,7 @@ function showLegend(summary, full) {
   let inAttractors = 0;
   for (const a of atts) {
     const c = (pal.attractors || [])[a.id - 1] || pal.other_attractors;
-    const at = (a.position || []).map((v) => fmtNum(v, 3)).join(", ");
+    const at = (a.position || []).map((v) => (Math.abs(v) < 5e-3 ? "0" : v.toFixed(2)).replace("-", "\u2212")).join(", ");
     item(rgb(c), `min ${a.id} (${at}) ${a.type || ""}`, pct(a.fraction));
     inAttractors += a.fraction || 0;
   }
