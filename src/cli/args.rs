@@ -241,13 +241,20 @@ impl Selected {
     }
 }
 
-impl BackendArgs {
-    pub fn select(&self) -> Result<Selected> {
-        let flag = self.backend.map(|b| match b {
+impl BackendArg {
+    /// The engine's name for the choice.
+    pub fn choice(self) -> BackendChoice {
+        match self {
             BackendArg::Auto => BackendChoice::Auto,
             BackendArg::Cpu => BackendChoice::Cpu,
             BackendArg::Gpu => BackendChoice::Gpu,
-        });
+        }
+    }
+}
+
+impl BackendArgs {
+    pub fn select(&self) -> Result<Selected> {
+        let flag = self.backend.map(BackendArg::choice);
         let precision = self.precision.map(Precision::from);
         let (backend, note) = select_backend(BackendChoice::resolve(flag)?, precision)?;
         Ok(Selected { backend, note })

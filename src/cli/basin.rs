@@ -10,7 +10,7 @@ use navfield::numbers::fmt;
 use navfield::output::OutputSet;
 use navfield::provenance::{Provenance, world_record};
 use navfield::render::basin::{basin_picture_in, steps_range};
-use navfield::render::colormap::{STEPS_RANGE_KEY, ScaleChoice};
+use navfield::render::colormap::ScaleChoice;
 use navfield::render::formats::{Format, write_figure};
 use navfield::render::picture_title;
 use navfield::text::printable;
@@ -368,11 +368,7 @@ pub fn stage_map(
     }
     let steps = paths.steps.range(&STEPS_SCALE, || steps_range(&map))?;
     // The summary records the range the picture is shaded over, which --scale-from reads.
-    let summary = |output: &str| -> navfield::Result<serde_json::Value> {
-        let mut s = navfield::maps::summary(&map, record(output))?;
-        s[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
-        Ok(s)
-    };
+    let summary = |output: &str| navfield::maps::picture_summary(&map, record(output), steps);
     if let Some(path) = paths.json {
         outputs.write_json(path, &summary("basin summary")?)?;
     }

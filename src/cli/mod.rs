@@ -14,6 +14,8 @@ mod field;
 mod merge_basin;
 mod peak;
 mod random;
+#[cfg(feature = "serve")]
+mod serve;
 mod simulate;
 mod sweep;
 mod view;
@@ -50,6 +52,8 @@ enum Command {
     MergeBasin(merge_basin::MergeBasinArgs),
     Devices(devices::DevicesArgs),
     Bench(bench::BenchArgs),
+    #[cfg(feature = "serve")]
+    Serve(serve::ServeArgs),
 }
 
 /// Parses the command line; a usage error becomes one line, like every other error.
@@ -135,5 +139,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::MergeBasin(a) => merge_basin::run(a),
         Command::Devices(a) => devices::run(a),
         Command::Bench(a) => bench::run(a),
+        #[cfg(feature = "serve")]
+        Command::Serve(a) => serve::run(a),
     }
 }

@@ -5,13 +5,23 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The layers, bottom first, and the front end: the navfield crates each may use.
-const LAYERS: [(&str, &str, &[&str]); 5] = [
+/// The layers, bottom first, and the front ends: the navfield crates each may use.
+const LAYERS: [(&str, &str, &[&str]); 6] = [
     ("navfield-math", "crates/math", &[]),
     ("navfield-engine", "crates/engine", &["navfield-math"]),
     ("navfield-analysis", "crates/analysis", &["navfield-math", "navfield-engine"]),
     ("navfield-files", "crates/files", &["navfield-math", "navfield-engine", "navfield-analysis"]),
-    ("navfield", ".", &["navfield-math", "navfield-engine", "navfield-analysis", "navfield-files"]),
+    // The explorer's server is a front end beside the command line, which starts it.
+    (
+        "navfield-server",
+        "crates/server",
+        &["navfield-math", "navfield-engine", "navfield-analysis", "navfield-files"],
+    ),
+    (
+        "navfield",
+        ".",
+        &["navfield-math", "navfield-engine", "navfield-analysis", "navfield-files", "navfield-server"],
+    ),
 ];
 
 #[test]

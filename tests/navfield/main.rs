@@ -34,6 +34,7 @@ mod print;
 mod refine;
 mod robustness;
 mod scales;
+mod serve;
 mod shaders;
 mod stops;
 mod sweep;

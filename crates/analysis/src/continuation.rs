@@ -331,6 +331,9 @@ pub fn continue_in_k(
     let mut tipping: Vec<(usize, i64, i64, usize)> = Vec::new();
     let mut previous_keys: Option<Vec<Option<i64>>> = None;
     for (i, &k) in ks.iter().enumerate() {
+        // A caller that can be interrupted (Ctrl-C in Python, a newer request in the
+        // explorer) is asked once per k, where no backend runs to ask for it.
+        navfield_engine::interrupt::check()?;
         let f = Field { k, ..*field };
         // Continue every live branch from the previous k.
         let mut continued: Vec<(usize, Vec<f64>)> = Vec::new();

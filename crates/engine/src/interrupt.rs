@@ -25,12 +25,22 @@ pub struct Interruptible<'a> {
     chunk: usize,
     /// True when the run must stop.
     stop: &'a dyn Fn() -> bool,
+    /// What a chunk of a backend that runs them one at a time should take.
+    chunk_time: Duration,
 }
 
 impl<'a> Interruptible<'a> {
     /// `inner` in chunks of `chunk` agents (at least 1), stopping when `stop` returns true.
     pub fn new(inner: &'a dyn Backend, chunk: usize, stop: &'a dyn Fn() -> bool) -> Self {
-        Interruptible { inner, chunk: chunk.max(1), stop }
+        Interruptible { inner, chunk: chunk.max(1), stop, chunk_time: CHUNK_TIME }
+    }
+
+    /// The same, with chunks sized to take about `chunk_time` (`CHUNK_TIME` by default):
+    /// shorter for a caller that must see a stop sooner (the explorer, where a newer request
+    /// ends an older one), at the cost of a little overhead per chunk.
+    pub fn with_chunk_time(mut self, chunk_time: Duration) -> Self {
+        self.chunk_time = chunk_time;
+        self
     }
 
     fn check(&self) -> Result<()> {
@@ -38,8 +48,9 @@ impl<'a> Interruptible<'a> {
     }
 
     /// Runs `f` with `stop` as this thread's [`check`], so that the inner backend can ask
-    /// within a chunk too.
-    fn scoped<T>(&self, f: impl FnOnce() -> T) -> T {
+    /// within a chunk too, and so can work that uses no backend (an analysis that asks
+    /// between its steps, as `continue_in_k` does between values of k).
+    pub fn scoped<T>(&self, f: impl FnOnce() -> T) -> T {
         let stop: *const (dyn Fn() -> bool + '_) = self.stop;
         // SAFETY: only the lifetime is erased. The pointer is stored in this thread's slot
         // for the duration of `f` alone: `Restore` puts the previous value back when this
@@ -51,19 +62,26 @@ impl<'a> Interruptible<'a> {
     }
 }
 
-/// What one chunk of a backend that runs them one at a time should take: a stop waits for
-/// the chunk running when it is asked.
+/// What one chunk of a backend that runs them one at a time should take by default: a stop
+/// waits for the chunk running when it is asked.
 const CHUNK_TIME: Duration = Duration::from_millis(200);
 /// The fewest agents of such a chunk, however slow they are: enough for every core.
 const MIN_CHUNK: usize = 256;
-/// The first chunk, before any has been timed.
+/// The first chunk, before any has been timed, at `CHUNK_TIME`.
 const FIRST_CHUNK: usize = 4 * MIN_CHUNK;
 
-/// The agents that take about `CHUNK_TIME`, from a chunk of `len` that took `took`: at
+/// The first chunk for chunks of `chunk_time`: `FIRST_CHUNK` at `CHUNK_TIME`, in proportion
+/// for a shorter one, at least `MIN_CHUNK`.
+fn first_chunk(chunk_time: Duration) -> usize {
+    let share = chunk_time.as_secs_f64() / CHUNK_TIME.as_secs_f64();
+    ((FIRST_CHUNK as f64 * share) as usize).clamp(MIN_CHUNK, FIRST_CHUNK)
+}
+
+/// The agents that take about `chunk_time`, from a chunk of `len` that took `took`: at
 /// least `MIN_CHUNK`, and at most four times `len`, so that one fast chunk does not make
 /// the next one huge.
-fn rescaled(len: usize, took: Duration) -> usize {
-    let wanted = len as f64 * CHUNK_TIME.as_secs_f64() / took.as_secs_f64().max(1e-6);
+fn rescaled(len: usize, took: Duration, chunk_time: Duration) -> usize {
+    let wanted = len as f64 * chunk_time.as_secs_f64() / took.as_secs_f64().max(1e-6);
     (wanted as usize).clamp(MIN_CHUNK, 4 * len.max(MIN_CHUNK))
 }
 
@@ -130,7 +148,7 @@ impl Backend for Interruptible<'_> {
         let pending: RefCell<VecDeque<usize>> = RefCell::new(VecDeque::new());
         // Chunks handed to the inner backend, and those whose results came back.
         let (handed, returned) = (Cell::new(0usize), Cell::new(0usize));
-        let mut size = self.chunk.min(FIRST_CHUNK);
+        let mut size = self.chunk.min(first_chunk(self.chunk_time));
         let mut last: Option<(Instant, usize)> = None;
         let mut current: Option<(Batch, usize)> = None;
         let mut next_chunk = || -> Result<Option<Batch>> {
@@ -142,7 +160,7 @@ impl Backend for Interruptible<'_> {
                         size = match last {
                             // The last chunk ran alone: its time says what a chunk costs.
                             Some((started, len)) if returned.get() == handed.get() => {
-                                rescaled(len, started.elapsed()).min(self.chunk)
+                                rescaled(len, started.elapsed(), self.chunk_time).min(self.chunk)
                             }
                             Some(_) => self.chunk,
                             None => size,

@@ -5,7 +5,7 @@ use navfield_analysis::basin::{Attractor, BasinMap, saddle_code};
 use navfield_engine::grid::Grid;
 
 use crate::error::Result;
-use crate::output::OutputSet;
+use crate::output::{OutputSet, encode_npy};
 use crate::provenance::{Provenance, field_record, flow_record};
 use crate::render::colormap::STEPS_RANGE_KEY;
 
@@ -28,6 +28,48 @@ pub fn npy_files(prefix: &str) -> [std::path::PathBuf; 6] {
         .map(|what| std::path::PathBuf::from(format!("{prefix}.{what}")))
 }
 
+/// The arrays of a map's `--npy PREFIX`, in the order of `npy_files`, with their dtypes.
+pub const ARRAYS: [(&str, &str); 5] = [
+    ("labels", "uint8"),
+    ("attractor", "int32"),
+    ("steps", "uint32"),
+    ("final", "float32"),
+    ("computed", "uint8"),
+];
+
+/// The shape of array `name` of `map`: H x W, and H x W x n for the end points.
+fn array_shape(map: &BasinMap, name: &str) -> Vec<u64> {
+    let (h, w) = (u64::from(map.grid.height), u64::from(map.grid.width));
+    if name == "final" { vec![h, w, map.dim as u64] } else { vec![h, w] }
+}
+
+/// Writes array `name` of `map` (one of `ARRAYS`) as the `.npy` bytes `--npy` writes: the
+/// one encoding of a map's arrays, for files and for the explorer's answers alike.
+pub fn encode_array(map: &BasinMap, name: &str, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let shape = array_shape(map, name);
+    match name {
+        "labels" => encode_npy(w, map.labels.iter().copied(), &shape),
+        "attractor" => encode_npy(w, map.attractor.iter().copied(), &shape),
+        "steps" => encode_npy(w, map.steps.iter().copied(), &shape),
+        "final" => encode_npy(w, map.finals.iter().copied(), &shape),
+        "computed" => encode_npy(w, map.computed_flags(), &shape),
+        _ => Err(std::io::Error::other(format!("a basin map has no array '{name}'"))),
+    }
+}
+
+/// Refuses an array name that is not one of `ARRAYS`, naming those there are.
+pub fn check_array_name(name: &str) -> Result<()> {
+    if ARRAYS.iter().any(|(n, _)| *n == name) {
+        return Ok(());
+    }
+    let names: Vec<&str> = ARRAYS.iter().map(|(n, _)| *n).collect();
+    Err(crate::error::Error::input(format!(
+        "array '{}': a basin map's arrays are {}",
+        navfield_math::text::printable(name),
+        names.join(", ")
+    )))
+}
+
 /// Stages `PREFIX.labels.npy` (u8, H x W), `PREFIX.attractor.npy` (i32),
 /// `PREFIX.steps.npy` (u32), `PREFIX.final.npy` (f32, H x W x n), `PREFIX.computed.npy`
 /// (u8: 1 where the pixel's own flow was run, 0 where a refined map inherited its label;
@@ -35,38 +77,26 @@ pub fn npy_files(prefix: &str) -> [std::path::PathBuf; 6] {
 /// `record`, what made the map) and each array's file, dtype, shape and SHA-256. All must
 /// have been declared.
 pub fn stage_npy(map: &BasinMap, outputs: &mut OutputSet, prefix: &str, record: Provenance) -> Result<()> {
-    let (h, w) = (u64::from(map.grid.height), u64::from(map.grid.width));
     let files = npy_files(prefix);
-    let hw = [h, w];
-    let hwn = [h, w, map.dim as u64];
-    let hashes = [
-        outputs.write_npy(&files[0], &map.labels, &hw)?,
-        outputs.write_npy(&files[1], &map.attractor, &hw)?,
-        outputs.write_npy(&files[2], &map.steps, &hw)?,
-        outputs.write_npy(&files[3], &map.finals, &hwn)?,
-        outputs.write_npy_from(&files[4], map.computed_flags(), &hw)?,
-    ];
-    let dtypes = ["uint8", "int32", "uint32", "float32", "uint8"];
-    let arrays: serde_json::Map<String, serde_json::Value> = [
-        "labels",
-        "attractor",
-        "steps",
-        "final",
-        "computed",
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, name)| {
-        let shape: &[u64] = if i == 3 { &hwn } else { &hw };
+    let mut arrays = serde_json::Map::new();
+    for (i, (name, dtype)) in ARRAYS.iter().enumerate() {
+        let sha256 = outputs.write_hashed(&files[i], |w| encode_array(map, name, w))?;
         let file = files[i].file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-        (
+        arrays.insert(
             (*name).to_string(),
-            serde_json::json!({ "file": file, "dtype": dtypes[i], "shape": shape, "sha256": hashes[i] }),
-        )
-    })
-    .collect();
+            serde_json::json!({ "file": file, "dtype": dtype, "shape": array_shape(map, name), "sha256": sha256 }),
+        );
+    }
     let manifest = summary(map, record.with("output", "basin arrays").with("arrays", arrays))?;
     outputs.write_json(&files[5], &manifest)
+}
+
+/// The summary of a map drawn with its target basin shaded over `steps`: `summary` with the
+/// range recorded (`steps_range`, which `--scale-from` reads back).
+pub fn picture_summary(map: &BasinMap, record: Provenance, steps: (f64, f64)) -> Result<serde_json::Value> {
+    let mut s = summary(map, record)?;
+    s[STEPS_RANGE_KEY] = serde_json::json!([steps.0, steps.1]);
+    Ok(s)
 }
 
 /// The JSON summary: `record` (version, command, world: see `provenance`), the field and

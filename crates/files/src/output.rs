@@ -381,12 +381,7 @@ impl OutputSet {
         data: impl IntoIterator<Item = T>,
         shape: &[u64],
     ) -> Result<String> {
-        self.write_hashed(path, |w| {
-            use npyz::WriterBuilder;
-            let mut npy = npyz::WriteOptions::<T>::new().default_dtype().shape(shape).writer(w).begin_nd()?;
-            npy.extend(data)?;
-            npy.finish()
-        })
+        self.write_hashed(path, |w| encode_npy(w, data, shape))
     }
 
     /// Puts every staged output in place. Devices and FIFOs are written first, since only
@@ -448,6 +443,18 @@ pub fn file_sha256(path: &Path) -> Result<String> {
         }
         hash.update(&buf[..n]);
     }
+}
+
+/// The `.npy` bytes of an array of `shape` (C order), made as they are written.
+pub fn encode_npy<T: npyz::AutoSerialize>(
+    w: &mut dyn Write,
+    data: impl IntoIterator<Item = T>,
+    shape: &[u64],
+) -> std::io::Result<()> {
+    use npyz::WriterBuilder;
+    let mut npy = npyz::WriteOptions::<T>::new().default_dtype().shape(shape).writer(w).begin_nd()?;
+    npy.extend(data)?;
+    npy.finish()
 }
 
 /// PNG bytes of `img`, with navfield's provenance in an iTXt chunk (keyword

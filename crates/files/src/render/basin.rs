@@ -160,16 +160,10 @@ pub fn basin_picture(world: &World, map: &BasinMap, title: &str, print: &Print) 
     basin_picture_in(world, map, title, steps_range(map), print)
 }
 
-/// `basin_picture` with the target basin shaded over a given range of steps, for panels
-/// compared on one scale.
-pub fn basin_picture_in(
-    world: &World,
-    map: &BasinMap,
-    title: &str,
-    steps: (f64, f64),
-    print: &Print,
-) -> Result<Figure> {
-    let mut canvas = Canvas::new(world, &map.grid, print);
+/// Paints each free pixel of `canvas` by where its flow ends: the target's basin on the blue
+/// ramp by its steps over `steps`, each spurious attractor's in its hue, every other outcome
+/// in its colour. The explorer's raster is this painting alone.
+pub fn paint_basins(canvas: &mut Canvas, map: &BasinMap, steps: (f64, f64)) {
     let picture_steps = map.picture_steps();
     canvas.paint(|i| {
         let a = map.attractor[i];
@@ -182,6 +176,19 @@ pub fn basin_picture_in(
             failure_colour(o)
         }
     });
+}
+
+/// `basin_picture` with the target basin shaded over a given range of steps, for panels
+/// compared on one scale.
+pub fn basin_picture_in(
+    world: &World,
+    map: &BasinMap,
+    title: &str,
+    steps: (f64, f64),
+    print: &Print,
+) -> Result<Figure> {
+    let mut canvas = Canvas::new(world, &map.grid, print);
+    paint_basins(&mut canvas, map, steps);
     for a in &map.attractors {
         canvas.marker(Marker::Minimum, canvas.to_px(&a.position));
     }

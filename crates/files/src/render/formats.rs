@@ -10,7 +10,7 @@ use std::sync::{Arc, OnceLock};
 use resvg::{tiny_skia, usvg};
 
 use crate::error::{Error, Result};
-use crate::output::OutputSet;
+use crate::output::{OutputSet, encode_png};
 use crate::provenance::{VERSION, svg_with_metadata};
 use crate::render::print::{Print, SvgText};
 use crate::render::svg::Figure;
@@ -126,16 +126,40 @@ pub fn png_scale(figure: &Figure, print: &Print) -> f64 {
     (MIN_PNG_DPI / dpi).ceil().max(1.0)
 }
 
-/// Stages `figure` at `path` (declared before) in the format its extension names, printed
-/// at `print` (SVG in points, the PDF's page, the PNG's pHYs), with `record`.
-pub fn write_figure(
-    outputs: &mut OutputSet,
-    path: &Path,
+impl Format {
+    /// The format named `png`, `svg` or `pdf`, as a request names it (the explorer's API).
+    pub fn named(name: &str) -> Result<Format> {
+        match name {
+            "png" => Ok(Format::Png),
+            "svg" => Ok(Format::Svg),
+            "pdf" => Ok(Format::Pdf),
+            _ => Err(Error::input(format!(
+                "format '{}': figures are png, svg or pdf",
+                navfield_math::text::printable(name)
+            ))),
+        }
+    }
+
+    /// The media type of the format, for an HTTP answer.
+    pub fn media_type(self) -> &'static str {
+        match self {
+            Format::Png => "image/png",
+            Format::Svg => "image/svg+xml",
+            Format::Pdf => "application/pdf",
+        }
+    }
+}
+
+/// The bytes of `figure` in `format`, printed at `print` (SVG in points, the PDF's page,
+/// the PNG's pHYs), with `record`: the one encoding of a figure, for files and for the
+/// explorer's downloads alike.
+pub fn figure_bytes(
+    format: Format,
     figure: &Figure,
     print: &Print,
     record: &serde_json::Value,
-) -> Result<()> {
-    match Format::of("the figure", path)? {
+) -> Result<Vec<u8>> {
+    match format {
         Format::Svg => {
             let svg = figure.svg_printed(print);
             let svg = match print.svg_text {
@@ -146,18 +170,30 @@ pub fn write_figure(
                     tree(&svg)?.to_string(&options)
                 }
             };
-            let svg = svg_with_metadata(&svg, record);
-            outputs.write(path, |w| w.write_all(svg.as_bytes()))
+            Ok(svg_with_metadata(&svg, record).into_bytes())
         }
         Format::Png => {
             // In the figure's own units, not the points the printed SVG declares.
             let img = rasterize(&figure.svg(), png_scale(figure, print))?;
             let dpi = f64::from(img.width()) / print.width_in();
-            outputs.write_png_at(path, &img, dpi, record)
+            let mut bytes = Vec::new();
+            encode_png(&mut bytes, &img, Some(dpi), record)
+                .map_err(|e| Error::internal(format!("a PNG: {e}")))?;
+            Ok(bytes)
         }
-        Format::Pdf => {
-            let bytes = pdf(&figure.svg(), figure.printed_size(print), record)?;
-            outputs.write(path, |w| w.write_all(&bytes))
-        }
+        Format::Pdf => pdf(&figure.svg(), figure.printed_size(print), record),
     }
+}
+
+/// Stages `figure` at `path` (declared before) in the format its extension names, printed
+/// at `print`, with `record` (`figure_bytes`).
+pub fn write_figure(
+    outputs: &mut OutputSet,
+    path: &Path,
+    figure: &Figure,
+    print: &Print,
+    record: &serde_json::Value,
+) -> Result<()> {
+    let bytes = figure_bytes(Format::of("the figure", path)?, figure, print, record)?;
+    outputs.write(path, |w| w.write_all(&bytes))
 }
