@@ -16,6 +16,11 @@ export class KPanel {
     this.events = root.querySelector("[data-role=k-events]");
     this.note = root.querySelector("[data-role=k-note]");
     this.button.addEventListener("click", () => this.scan());
+    this.out.title = "click to enlarge";
+    this.out.addEventListener("click", () => this.out.classList.toggle("big"));
+    document.addEventListener("keydown", (e) => {
+      if (e.key === "Escape") this.out.classList.remove("big");
+    });
     this.last = null;
   }
 
