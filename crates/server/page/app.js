@@ -406,6 +406,7 @@ async function showBasin(r, req, full, wkey) {
   const img = await loadImage(r.raster);
   const box = gridBox(r.grid) || workspaceBox();
   layer.basin.data = { img, box, summary: r, request: req, full, world: wkey };
+  if (!full) layer.basin.key = null; // a coarse map or a preview: the refined one is not drawn
   const m = ui.map;
   m.width = img.naturalWidth;
   m.height = img.naturalHeight;
