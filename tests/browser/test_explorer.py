@@ -170,3 +170,41 @@ def test_exported_toml_passes_check(explorer, tmp_path):
     assert text.count("[[obstacles]]") == 9, text
     r = subprocess.run([str(navfield_bin()), "check", str(path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def test_k_panel_scan_and_jump(explorer):
+    explorer.wait_settled()
+    page = explorer.page
+    page.fill("[data-role=k-scan-range]", "5..30:5")
+    page.click("[data-role=k-scan]")
+    page.wait_for_selector("[data-role=k-svg] svg", timeout=120_000)
+    note = page.inner_text("[data-role=k-note]")
+    assert "6 values of k" in note, note
+    buttons = page.locator("[data-role=k-events] button")
+    assert buttons.count() > 0
+    k = float(buttons.first.get_attribute("data-k"))
+    n = explorer.marks()
+    buttons.first.click()
+    explorer.wait_settled(since=n)
+    assert abs(explorer.explorer_state()["settings"]["k"] - k) <= 1e-3 * k
+    assert explorer.errors == [], explorer.errors
+
+
+def test_3d_world_slices(open_explorer):
+    from conftest import ROOT, Server
+
+    s = Server(ROOT / "worlds" / "ellipsoids3d.toml")
+    try:
+        e = open_explorer(s.url + "#res=96")
+        e.wait_settled()
+        page = e.page
+        assert page.locator("[data-role=slice-box]").is_visible()
+        assert e.page.evaluate("window.navfieldExplorer.lastBasinRequest.slice") == "xy@0,0,0"
+        n = e.marks()
+        page.select_option("[data-role=slice-plane]", "xz")
+        e.wait_settled(since=n)
+        assert e.page.evaluate("window.navfieldExplorer.lastBasinRequest.slice") == "xz@0,0,0"
+        assert "slice=xz%400%2C0%2C0" in page.input_value("[data-role=share-url]")
+        assert e.errors == [], e.errors
+    finally:
+        s.stop()
