@@ -7,11 +7,13 @@ use std::net::IpAddr;
 
 /// Whether a `Host` header names this server: an IP address or `localhost`, at `port`.
 pub fn host_allowed(host: &str, port: u16) -> bool {
+    // Without a port the Host names port 80 (an IPv6 literal is bracketed, so its colons
+    // are not a port's).
     let (name, p) = match host.rsplit_once(':') {
-        Some((n, p)) if !n.is_empty() => (n, p),
-        _ => return false,
+        Some((n, p)) if !n.is_empty() && !p.ends_with(']') => (n, p.parse::<u16>().ok()),
+        _ => (host, Some(80)),
     };
-    if p.parse::<u16>().ok() != Some(port) {
+    if name.is_empty() || p != Some(port) {
         return false;
     }
     let name = name.strip_prefix('[').and_then(|n| n.strip_suffix(']')).unwrap_or(name);

@@ -51,11 +51,12 @@ pub fn serve(options: Options) -> Result<()> {
 }
 
 async fn run(options: Options) -> Result<()> {
-    let jobs = jobs::Jobs::start(options.backend)?;
     let addr = SocketAddr::new(options.bind, options.port);
     let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
         Error::input(format!("--bind {} --port {}: cannot listen there: {e}", options.bind, options.port))
     })?;
+    // The port first: a busy one is refused before a GPU is set up.
+    let jobs = jobs::Jobs::start(options.backend)?;
     let local = listener.local_addr().map_err(|e| Error::internal(format!("the server's address: {e}")))?;
     let app = Arc::new(routes::App { jobs, start: (options.world_toml, options.source), port: local.port() });
     let url = format!("http://{local}/");
