@@ -116,7 +116,7 @@ def main():
             coarse = page.evaluate("window.navfieldExplorer.coarseRes")
 
             # ---- drags ----
-            first, refined = [], []
+            first, refined, first_server, refined_server = [], [], [], []
             for i in range(a.drags):
                 y0, y1 = (10.0, 8.5) if i % 2 == 0 else (8.5, 10.0)
                 n = nmarks(page)
@@ -132,6 +132,8 @@ def main():
                 r = next(m for m in after if m["name"] == "refined")
                 first.append(f["t"] - up["t"])
                 refined.append(r["t"] - up["t"])
+                first_server.append(1000 * (f.get("server_s") or 0))
+                refined_server.append(1000 * (r.get("server_s") or 0))
 
             # ---- typing k ----
             typing = []
@@ -184,9 +186,16 @@ def main():
     )
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
     print()
-    print("drag, pointerup ->            median      min      max   (ms, %d drags)" % len(first))
-    print(f"  first updated map        {fmt(statistics.median(first))}  {fmt(min(first))}  {fmt(max(first))}   target <= 150")
-    print(f"  refined {a.res}x{a.res} map     {fmt(statistics.median(refined))}  {fmt(min(refined))}  {fmt(max(refined))}   target <= 1500")
+    print("drag, pointerup ->            median      min      max   server's own (median)   (ms, %d drags)" % len(first))
+    print(
+        f"  first updated map        {fmt(statistics.median(first))}  {fmt(min(first))}  {fmt(max(first))}"
+        f"   {fmt(statistics.median(first_server))}                 target <= 150"
+    )
+    print(
+        f"  refined {a.res}x{a.res} map     {fmt(statistics.median(refined))}  {fmt(min(refined))}  {fmt(max(refined))}"
+        f"   {fmt(statistics.median(refined_server))}                 target <= 1500"
+    )
+    print("  (server's own: the map's wall_seconds in its summary, the compute alone)")
     print()
     print("typing 10 values of k:")
     for label, ks, n_sent, n_ok, n_end, done_ks, dc in typing:

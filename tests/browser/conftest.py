@@ -40,6 +40,9 @@ def navfield_bin():
 
 class Server:
     def __init__(self, world):
+        world = Path(world)
+        if world.is_absolute() and world.is_relative_to(ROOT):
+            world = world.relative_to(ROOT)  # run from ROOT: the page shows worlds/NAME.toml
         self.proc = subprocess.Popen(
             [str(navfield_bin()), "serve", str(world), "--port", "0"],
             cwd=ROOT,

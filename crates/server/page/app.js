@@ -419,7 +419,7 @@ async function showBasin(r, req, full, wkey) {
   explorer.lastBasinRequest = replay;
   showLegend(r, full);
   redraw();
-  explorer.mark(full ? "refined" : "map", { res: img.naturalWidth });
+  explorer.mark(full ? "refined" : "map", { res: img.naturalWidth, server_s: r.wall_seconds });
 }
 
 /**
