@@ -56,7 +56,15 @@ export class Editor {
 
   /** What lies under plane point p: a handle, the target, an obstacle, or nothing. */
   hit(p) {
-    for (const h of this.handles()) if (h.kind !== "move" && this.pxDist(h.at, p) <= HIT_PX) return { kind: h.kind };
+    // the nearest of the selection's handles (its centre one of them, so that a thin
+    // obstacle's centre still moves it rather than stretching it)
+    let best = null;
+    for (const h of this.handles()) {
+      const d = this.pxDist(h.at, p);
+      if (d <= HIT_PX && (best === null || d < best.d)) best = { d, kind: h.kind };
+    }
+    if (best && best.kind !== "move") return { kind: best.kind };
+    if (best) return { kind: "move", index: this.selected };
     const w = this.host.world();
     if (!w) return null;
     const plane = this.host.plane();
