@@ -17,7 +17,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from playwright.sync_api import sync_playwright
+
+try:
+    from playwright.sync_api import sync_playwright
+except ImportError:  # the tests are skipped, with the reason (tests/browser/requirements.txt)
+    sync_playwright = None
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM_ARGS = [
@@ -113,10 +117,13 @@ def server():
 
 @pytest.fixture(scope="session")
 def browser():
+    if sync_playwright is None:
+        pytest.skip("the Python package playwright is not installed (tests/browser/requirements.txt)")
+    chromium = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+    if not Path(chromium).exists():
+        pytest.skip(f"no Chromium at {chromium} (set CHROMIUM to one)")
     with sync_playwright() as p:
-        b = p.chromium.launch(
-            executable_path=os.environ.get("CHROMIUM", "/usr/bin/chromium"), headless=True, args=CHROMIUM_ARGS
-        )
+        b = p.chromium.launch(executable_path=chromium, headless=True, args=CHROMIUM_ARGS)
         yield b
         b.close()
 
