@@ -250,6 +250,10 @@ function redraw() {
       ends.push({ kind, at: toPlane(last, p) });
     });
   }
+  const note = $("field-note");
+  const range = field && field.record && field.record.log10_g_range;
+  note.hidden = !(s.layers.field && range);
+  if (range) note.textContent = `field picture: streaks along the field, coloured by log10 |g| from ${range[0].toFixed(1)} (dark) to ${range[1].toFixed(1)} (yellow)`;
   const eqs = s.layers.equilibria && layer.equilibria.data ? layer.equilibria.data : [];
   showMarkers(eqs.filter((e) => !offPlane(e, p)));
   view.draw({
