@@ -141,7 +141,7 @@ def main():
                 if debounce is not None:
                     page.evaluate("(d) => { window.navfieldExplorer.kDebounceMs = d; }", debounce)
                 wait_ready(page, 0)
-                sent, answered, ended = [], [], []
+                sent, answered, ended, all_ok = [], [], [], []
                 ks = [float(v) for v in (11, 12.5, 14, 16, 18, 21, 24, 27, 31, 35 if debounce is None else 33)]
 
                 def on_request(req):
@@ -149,8 +149,11 @@ def main():
                         sent.append((req, json.loads(req.post_data)))
 
                 def on_finished(req):
+                    resp = req.response()
+                    if "/api/" in req.url and req.method == "POST" and not req.url.endswith("/api/check"):
+                        if resp and resp.status == 200:
+                            all_ok.append(req)
                     if req.url.endswith("/api/basin"):
-                        resp = req.response()
                         (answered if resp and resp.status == 200 else ended).append(req)
 
                 def on_failed(req):
@@ -174,7 +177,9 @@ def main():
                 page.remove_listener("requestfailed", on_failed)
                 by_req = {id(r): b for r, b in sent}
                 done_ks = sorted({by_req[id(r)]["k"] for r in answered if id(r) in by_req})
-                typing.append((label, ks, len(sent), len(answered), len(ended), done_ks, {k: c1[k] - c0[k] for k in c0}))
+                typing.append(
+                    (label, ks, len(sent), len(answered), len(ended), done_ks, {k: c1[k] - c0[k] for k in c0}, len(all_ok))
+                )
             browser.close()
     finally:
         proc.terminate()
@@ -198,13 +203,17 @@ def main():
     print("  (server's own: the map's wall_seconds in its summary, the compute alone)")
     print()
     print("typing 10 values of k:")
-    for label, ks, n_sent, n_ok, n_end, done_ks, dc in typing:
+    for label, ks, n_sent, n_ok, n_end, done_ks, dc, n_view in typing:
         only = done_ks == [ks[-1]]
         print(
             f"  {label:16s} basin requests sent {n_sent:2d}, answered {n_ok:2d} (k = {', '.join('%g' % k for k in done_ks)}),"
-            f" ended {n_end:2d}; server jobs started {dc['started']}, cancelled {dc['cancelled']}, finished {dc['finished']}"
-            f" -> {'only the latest k ran to the end' if only else 'NOT only the latest'}"
+            f" ended {n_end:2d} -> {'the page drew only the latest k' if only else 'NOT only the latest k drawn'}"
         )
+        print(
+            f"  {'':16s} server jobs started {dc['started']}, cancelled {dc['cancelled']}, finished {dc['finished']}"
+            f" ({n_view} answered for the final view, {dc['finished'] - n_view} ran to the end but were replaced)"
+        )
+    print("  (check runs inline on the server and is not counted as a job)")
 
 
 if __name__ == "__main__":
