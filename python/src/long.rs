@@ -97,7 +97,9 @@ pub fn run<T: Send>(
                 On::Cpu => Box::new(CpuBackend::default()),
             };
             let interruptible = Interruptible::new(backend.as_ref(), chunk_for(backend.as_ref()), &stop);
-            work(&interruptible, &report)
+            // Scoped, so that analyses that use no backend (an equilibrium search, the steps
+            // of a continuation) ask for Ctrl-C between their blocks too.
+            interruptible.scoped(|| work(&interruptible, &report))
         }));
         (result, pending.into_inner().unwrap_or_else(|p| p.into_inner()))
     });

@@ -585,6 +585,9 @@ pub fn equilibrium_at(z: Vec<f64>, world: &World, scene: &Scene, field: &Field) 
     })
 }
 
+/// Seeds per block of the search: about 10 ms of Newton solves on two cores.
+const SEED_BLOCK: usize = 1024;
+
 /// Finds the equilibria of `field` in `world`'s free space. A k outside the range rule
 /// (`run_range::k_problem`) is refused: there `h` is no number everywhere.
 pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) -> Result<EquilibriumSet> {
@@ -611,11 +614,19 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
     let counts = SeedCounts { grid: grid.len(), rings: rings.len() + near_target.len(), extra: extra.len() };
     let all: Vec<Vec<f64>> =
         std::iter::once(target.clone()).chain(grid).chain(rings).chain(near_target).chain(extra).collect();
-    let zeros: Vec<(Vec<f64>, (Kind, usize))> = all
-        .par_iter()
-        .filter_map(|x| newton(x, &scene, field))
-        .filter_map(|z| type_at(&z, &scene, field).map(|t| (z, t)))
-        .collect();
+    // In blocks of seeds, in order (the zeros are those of one pass over all seeds), asking
+    // between blocks whether the caller wants to stop (`interrupt::check`: the explorer
+    // ends a search that a newer request made stale).
+    let mut zeros: Vec<(Vec<f64>, (Kind, usize))> = Vec::new();
+    for block in all.chunks(SEED_BLOCK) {
+        navfield_engine::interrupt::check()?;
+        zeros.par_extend(
+            block
+                .par_iter()
+                .filter_map(|x| newton(x, &scene, field))
+                .filter_map(|z| type_at(&z, &scene, field).map(|t| (z, t))),
+        );
+    }
     let converged = zeros.len();
     // The target first: it is an equilibrium whether or not a seed's iteration ends there.
     let mut distinct: Vec<(Vec<f64>, (Kind, usize))> = vec![(target.clone(), TARGET_TYPE)];

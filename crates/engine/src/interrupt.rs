@@ -67,15 +67,8 @@ impl<'a> Interruptible<'a> {
 const CHUNK_TIME: Duration = Duration::from_millis(200);
 /// The fewest agents of such a chunk, however slow they are: enough for every core.
 const MIN_CHUNK: usize = 256;
-/// The first chunk, before any has been timed, at `CHUNK_TIME`.
+/// The first chunk, before any has been timed.
 const FIRST_CHUNK: usize = 4 * MIN_CHUNK;
-
-/// The first chunk for chunks of `chunk_time`: `FIRST_CHUNK` at `CHUNK_TIME`, in proportion
-/// for a shorter one, at least `MIN_CHUNK`.
-fn first_chunk(chunk_time: Duration) -> usize {
-    let share = chunk_time.as_secs_f64() / CHUNK_TIME.as_secs_f64();
-    ((FIRST_CHUNK as f64 * share) as usize).clamp(MIN_CHUNK, FIRST_CHUNK)
-}
 
 /// The agents that take about `chunk_time`, from a chunk of `len` that took `took`: at
 /// least `MIN_CHUNK`, and at most four times `len`, so that one fast chunk does not make
@@ -148,7 +141,7 @@ impl Backend for Interruptible<'_> {
         let pending: RefCell<VecDeque<usize>> = RefCell::new(VecDeque::new());
         // Chunks handed to the inner backend, and those whose results came back.
         let (handed, returned) = (Cell::new(0usize), Cell::new(0usize));
-        let mut size = self.chunk.min(first_chunk(self.chunk_time));
+        let mut size = self.chunk.min(FIRST_CHUNK);
         let mut last: Option<(Instant, usize)> = None;
         let mut current: Option<(Batch, usize)> = None;
         let mut next_chunk = || -> Result<Option<Batch>> {

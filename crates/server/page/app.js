@@ -55,7 +55,9 @@ const marks = [];
 const explorer = {
   marks,
   lastBasinRequest: null,
-  coarseRes: 48,
+  // 32^2: about 75 ms of the server's on eight.toml (48^2 takes 125 ms), so that the first
+  // map after a drag is on screen within 150 ms on a 2-core machine (BENCHMARKS.md).
+  coarseRes: 32,
   kDebounceMs: 80,
   mark(name, extra = {}) {
     marks.push({ name, t: performance.now(), gen: state.gen, ...extra });

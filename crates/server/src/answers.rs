@@ -444,7 +444,9 @@ pub fn continuation(req: &Request, backend: &dyn Backend, job: &Job) -> Result<A
         _ => {
             let mut v = rec.value();
             if figure {
-                let print = Print::PAGE;
+                // The diagram alone prints at a column, as `continue --plot` is shown in the
+                // guide; with the basin fractions beside it, at a page.
+                let print = if res.is_some() { Print::PAGE } else { Print::COLUMN };
                 let picture = navfield_files::render::continuation::figure(&c, target, &title, &print);
                 v["svg"] = picture.svg_printed(&print).into();
             }
