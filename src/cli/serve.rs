@@ -29,7 +29,7 @@ pub struct ServeArgs {
     /// The port; 0 picks a free one
     #[arg(long, default_value_t = 8765)]
     pub port: u16,
-    /// The address to listen on; another than the loopback address lets other machines in
+    /// The address to listen on; one other than the loopback address lets other machines in
     #[arg(long, default_value = "127.0.0.1")]
     pub bind: IpAddr,
     /// Where every computation runs [default: NAVFIELD_BACKEND, else auto]
