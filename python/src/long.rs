@@ -7,7 +7,6 @@ use std::sync::Mutex;
 
 use navfield::engine::interrupt::Interruptible;
 use navfield::{Backend, BackendChoice, CpuBackend, Precision, select_backend};
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
 use crate::convert::py_err;
@@ -109,19 +108,12 @@ pub fn run<T: Send>(
     if let Some(e) = pending {
         return Err(e);
     }
-    // Ctrl-C during the last chunk, or during work that asks no `stop` (the equilibrium
-    // search): raised here, before the results become Python values, rather than from
+    // Ctrl-C during the last chunk, or during work that asks no `stop` between its last
+    // question and its end: raised here, before the results become Python values, rather than from
     // whichever Python code first runs while they are converted.
     py.check_signals()?;
     match result {
         Ok(r) => r.map_err(py_err),
-        Err(panic) => {
-            let message = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "a panic".into());
-            Err(PyRuntimeError::new_err(format!("internal error: {message}")))
-        }
+        Err(panic) => Err(py_err(navfield::engine::Error::from_panic(&*panic))),
     }
 }

@@ -24,6 +24,18 @@ pub enum Error {
 }
 
 impl Error {
+    /// A panic's payload as the internal error it is: its message where it carries one. The
+    /// front ends that keep running after a panic (the explorer's server, the Python package)
+    /// answer with it.
+    pub fn from_panic(payload: &(dyn std::any::Any + Send)) -> Error {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        Error::Internal(message)
+    }
+
     /// True when the caller's input is at fault (exit status 2), false for internal failures.
     pub fn is_input(&self) -> bool {
         !matches!(self, Error::Internal(_) | Error::Gpu(_) | Error::Interrupted)

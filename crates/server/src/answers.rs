@@ -120,10 +120,17 @@ fn figure_answer(format: Format, stem: &str, bytes: Vec<u8>) -> Answer {
     Answer::Bytes { media: format.media_type(), bytes, file: format!("{stem}.{ext}") }
 }
 
-/// A map's pixels as a PNG data URL: the raster alone, one pixel per grid point.
-fn raster_url(img: &image::RgbImage, record: &Value) -> Result<String> {
+/// A map's pixels as a PNG data URL: the raster alone, one pixel per grid point, painted
+/// by `paint` as its figure paints it (the regions outside free space as figures show them).
+fn raster_url(
+    world: &World,
+    grid: &navfield_engine::Grid,
+    paint: impl FnOnce(&mut Canvas),
+) -> Result<String> {
+    let mut canvas = Canvas::new(world, grid, &Print::COLUMN);
+    paint(&mut canvas);
     let mut png = Vec::new();
-    navfield_files::output::encode_png(&mut png, img, None, record)
+    navfield_files::output::encode_png(&mut png, &canvas.img, None, &Value::Null)
         .map_err(|e| Error::internal(format!("a PNG: {e}")))?;
     Ok(format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(png)))
 }
@@ -208,9 +215,7 @@ pub fn basin(req: &Request, backend: &dyn Backend, job: &Job) -> Result<Answer> 
         Shape::Json => {
             let mut s = summary("basin summary")?;
             if raster {
-                let mut canvas = Canvas::new(&world, &map.grid, &Print::COLUMN);
-                paint_basins(&mut canvas, &map, steps);
-                s["raster"] = raster_url(&canvas.img, &Value::Null)?.into();
+                s["raster"] = raster_url(&world, &map.grid, |c| paint_basins(c, &map, steps))?.into();
             }
             Ok(Answer::Json(s))
         }
@@ -259,13 +264,10 @@ pub fn field(req: &Request, backend: &dyn Backend, job: &Job) -> Result<Answer> 
         _ => {
             let mut v = rec.value();
             if raster {
-                let mut canvas = Canvas::new(&world, &grid, &Print::COLUMN);
-                if potential {
-                    paint_potential(&mut canvas, &samples);
-                } else {
-                    paint_field(&mut canvas, &samples, range);
-                }
-                v["raster"] = raster_url(&canvas.img, &Value::Null)?.into();
+                let url = raster_url(&world, &grid, |c| {
+                    if potential { paint_potential(c, &samples) } else { paint_field(c, &samples, range) }
+                })?;
+                v["raster"] = url.into();
             }
             Ok(Answer::Json(v))
         }

@@ -258,14 +258,7 @@ fn serve_task(task: Task, backend: &dyn Backend, counts: &Counts) {
         let chunk = CHUNK.max(backend.batch_len() / 16);
         let interruptible = Interruptible::new(backend, chunk, &stop).with_chunk_time(CHUNK_TIME);
         let result = catch_unwind(AssertUnwindSafe(|| interruptible.scoped(|| work(&interruptible, &job))))
-            .unwrap_or_else(|panic| {
-                let why = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "a panic".into());
-                Err(Error::internal(format!("the request failed: {why}")))
-            });
+            .unwrap_or_else(|panic| Err(navfield_engine::Error::from_panic(&*panic).into()));
         counts.running.fetch_sub(1, Ordering::Relaxed);
         result
     };
