@@ -419,3 +419,27 @@ fn a_newer_request_ends_the_older_ones_work() {
     let after = server.post("/api/basin", &json!({"world": eight(), "k": 15, "res": 16}));
     assert_eq!(after.status, 200);
 }
+
+#[test]
+#[cfg(unix)]
+fn ctrl_c_ends_the_server_and_it_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy("worlds/eight.toml", dir.path().join("w.toml")).unwrap();
+    let mut server = Server::start(&[dir.path().join("w.toml").to_str().unwrap()]);
+    // A job in flight when the signal comes.
+    let body = json!({"world": eight(), "k": 15, "res": 1024, "stall": false, "channel": "c"}).to_string();
+    let mut s = TcpStream::connect(("127.0.0.1", server.port)).unwrap();
+    write!(
+        s,
+        "POST /api/basin HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Length: {}\r\n\r\n{body}",
+        server.port,
+        body.len()
+    )
+    .unwrap();
+    wait_for(&server, "c", |p| p["running"] == true);
+    assert_eq!(unsafe { libc::kill(server.child.id() as i32, libc::SIGINT) }, 0);
+    let status = server.child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    let files: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(files, ["w.toml"], "the server wrote no file beside its world");
+}
