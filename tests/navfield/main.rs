@@ -1,6 +1,7 @@
 //! navfield's tests in one binary: the library's reference math and the command line.
 
 mod architecture;
+mod batched_search;
 mod check_command;
 mod cli;
 mod common;

@@ -29,6 +29,7 @@ use rayon::prelude::*;
 use serde_json::{Value, json};
 
 use crate::{Error, Result};
+use navfield_engine::simd::{HJacobian, Isa, JacobianLanes};
 use navfield_math::field::{Field, Scene, norm, pow2};
 use navfield_math::flow::in_free_space;
 use navfield_math::geometry::{Ellipsoid, symmetric_eigenvalues};
@@ -362,6 +363,220 @@ fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> O
     None
 }
 
+/// `newton_fixed` as a state machine, so that many seeds can advance together: each waits
+/// for `h` and `grad h` at its `trial` point, which a batched evaluation (the SIMD kernel, a
+/// backend's `h_jacobian`) gives for all of them at once. The same steps, damping rules,
+/// acceptance and tolerance as `newton_fixed`, in the same order of operations: with `h`
+/// and `grad h` equal to `h_jacobian`'s bit for bit, the zeros are too.
+#[derive(Clone, Debug)]
+struct Lm<const N: usize> {
+    /// The point whose `h` and `grad h` the seed waits for: the seed itself, then each trial
+    /// step.
+    trial: SVector<f64, N>,
+    /// Whether the seed's own evaluation came back.
+    started: bool,
+    x: SVector<f64, N>,
+    h: SVector<f64, N>,
+    j: SMatrix<f64, N, N>,
+    jtj: SMatrix<f64, N, N>,
+    grad: SVector<f64, N>,
+    floor: f64,
+    r: f64,
+    damping: f64,
+    iterations: usize,
+}
+
+/// A seed's end: `Some(zero)` or `None`, as `newton_fixed` returns.
+type LmEnd<const N: usize> = Option<[f64; N]>;
+
+impl<const N: usize> Lm<N> {
+    fn new(x0: [f64; N]) -> Self {
+        let z = SVector::zeros();
+        Lm {
+            trial: SVector::from(x0),
+            started: false,
+            x: z,
+            h: z,
+            j: SMatrix::zeros(),
+            jtj: SMatrix::zeros(),
+            grad: z,
+            floor: 0.0,
+            r: 0.0,
+            damping: 1e-3,
+            iterations: 0,
+        }
+    }
+
+    /// The trial point, padded to 3-D.
+    fn point(&self) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        p[..N].copy_from_slice(self.trial.as_slice());
+        p
+    }
+
+    /// Takes `h` and `grad h` at the trial point (`None` outside the free space); `Some(end)`
+    /// when the seed is done, `None` when it waits on a new trial point.
+    fn advance(
+        &mut self,
+        at_trial: Option<(SVector<f64, N>, SMatrix<f64, N, N>)>,
+        scene: &Scene,
+        tol: f64,
+    ) -> Option<LmEnd<N>> {
+        if !self.started {
+            self.started = true;
+            let Some((h, j)) = at_trial else { return Some(None) };
+            (self.x, self.h, self.j) = (self.trial, h, j);
+            return self.iterate(scene, tol);
+        }
+        if let Some((h1, j1)) = at_trial
+            && lm_size(&h1) < self.r
+        {
+            (self.x, self.h, self.j) = (self.trial, h1, j1);
+            self.damping = (self.damping * 0.1).max(1e-12);
+            return self.iterate(scene, tol);
+        }
+        self.damping *= 10.0;
+        if self.damping > MAX_DAMPING {
+            return Some(None);
+        }
+        self.propose()
+    }
+
+    /// The start of one of `newton_fixed`'s iterations: the Newton step's test, then the
+    /// damped system.
+    fn iterate(&mut self, scene: &Scene, tol: f64) -> Option<LmEnd<N>> {
+        if self.iterations == MAX_ITERATIONS {
+            return Some(None);
+        }
+        self.iterations += 1;
+        let s = common_scale(self.j.iter());
+        let (hs, js) = (self.h * s, self.j * s);
+        if let Some(inv) = js.try_inverse() {
+            let step = -(inv * hs);
+            if lm_size(&step) < tol {
+                let x1 = self.x + step;
+                return Some(in_free_space(&x1.into(), scene).then(|| x1.into()));
+            }
+        }
+        self.jtj = js.transpose() * js;
+        self.grad = js.transpose() * hs;
+        self.floor = 1e-12 * self.jtj.diagonal().max();
+        self.r = lm_size(&self.h);
+        self.propose()
+    }
+
+    /// The next trial point at the current damping (raised where the system has no Cholesky
+    /// factor), or the end where damping runs out.
+    fn propose(&mut self) -> Option<LmEnd<N>> {
+        loop {
+            let mut a = self.jtj;
+            for i in 0..N {
+                a[(i, i)] += self.damping * self.jtj[(i, i)].max(self.floor);
+            }
+            if let Some(c) = a.cholesky() {
+                self.trial = self.x - c.solve(&self.grad);
+                return None;
+            }
+            self.damping *= 10.0;
+            if self.damping > MAX_DAMPING {
+                return Some(None);
+            }
+        }
+    }
+}
+
+/// `|v|`, as `newton_fixed` takes it.
+fn lm_size<const N: usize>(v: &SVector<f64, N>) -> f64 {
+    norm(&v.data.0[0])
+}
+
+/// `h` and `grad h` at points padded to 3-D, a batch at a time: `out` gets one entry per point.
+type Evaluate<'a> = dyn FnMut(&[[f64; 3]], &mut Vec<HJacobian>) -> Result<()> + 'a;
+
+/// Seeds a round of `lm_batch` keeps in flight: a few vectors of the SIMD kernel's lanes.
+const LM_ACTIVE: usize = 4 * navfield_engine::simd::LANES;
+
+/// `newton_fixed` for every seed, `active` of them in flight at a time: each round evaluates
+/// the trial points of the seeds in flight in one call of `eval`, and a seed that ends
+/// makes room for the next. One end per seed, in the seeds' order; the same ends as
+/// `newton_fixed`'s where `eval` gives `h_jacobian`'s numbers.
+fn lm_batch<const N: usize>(
+    seeds: &[[f64; N]],
+    scene: &Scene,
+    tol: f64,
+    active: usize,
+    eval: &mut Evaluate<'_>,
+) -> Result<Vec<LmEnd<N>>> {
+    let mut ends: Vec<Option<LmEnd<N>>> = vec![None; seeds.len()];
+    let mut flight: Vec<(usize, Lm<N>)> = Vec::with_capacity(active);
+    let mut next = 0;
+    let mut points = Vec::with_capacity(active);
+    let mut values = Vec::with_capacity(active);
+    loop {
+        while flight.len() < active.max(1) && next < seeds.len() {
+            flight.push((next, Lm::new(seeds[next])));
+            next += 1;
+        }
+        if flight.is_empty() {
+            break;
+        }
+        points.clear();
+        points.extend(flight.iter().map(|(_, s)| s.point()));
+        eval(&points, &mut values)?;
+        if values.len() != points.len() {
+            return Err(Error::Internal(format!("{} values of h for {} points", values.len(), points.len())));
+        }
+        let mut n = 0;
+        flight.retain_mut(|(i, lm)| {
+            let at =
+                values[n].map(|(h, j)| (SVector::from_fn(|a, _| h[a]), SMatrix::from_fn(|a, b| j[a][b])));
+            n += 1;
+            match lm.advance(at, scene, tol) {
+                Some(end) => {
+                    ends[*i] = Some(end);
+                    false
+                }
+                None => true,
+            }
+        });
+    }
+    Ok(ends.into_iter().map(|e| e.expect("every seed ends")).collect())
+}
+
+/// `newton` for every seed (each of the scene's dimension, else `None`), batched on the SIMD
+/// kernel in f64 lanes: `newton`'s ends bit for bit, in the seeds' order.
+pub fn newton_batch(seeds: &[Vec<f64>], scene: &Scene, field: &Field) -> Result<Vec<Option<Vec<f64>>>> {
+    let lanes = JacobianLanes::new(scene, field, Isa::best())?;
+    let fits: Vec<Vec<f64>> = seeds.iter().filter(|x| x.len() == scene.dim).cloned().collect();
+    let mut ends = block_zeros(&fits, scene, field, &lanes, Runner::Lanes)?.into_iter();
+    Ok(seeds.iter().map(|x| if x.len() == scene.dim { ends.next().flatten() } else { None }).collect())
+}
+
+/// Seeds per task of the CPU's batched search: rayon balances seeds that run to the
+/// iteration limit against seeds that converge at once.
+const LM_PART: usize = 128;
+
+/// The ends of `newton` for `seeds` (all of the scene's dimension `N`), batched on the SIMD
+/// kernel in f64 lanes, parts of the seeds in parallel: `newton`'s ends bit for bit.
+fn lm_lanes<const N: usize>(
+    seeds: &[Vec<f64>],
+    scene: &Scene,
+    lanes: &JacobianLanes,
+) -> Result<Vec<LmEnd<N>>> {
+    let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
+    let fixed: Vec<[f64; N]> = seeds.iter().map(|x| std::array::from_fn(|d| x[d])).collect();
+    let parts: Vec<Vec<LmEnd<N>>> = fixed
+        .par_chunks(LM_PART)
+        .map(|part| {
+            lm_batch(part, scene, tol, LM_ACTIVE, &mut |p, out| {
+                lanes.h_jacobian(p, out);
+                Ok(())
+            })
+        })
+        .collect::<Result<_>>()?;
+    Ok(parts.concat())
+}
+
 /// Type and number of unstable directions from the eigenvalues of the Jacobian.
 pub fn classify(eigenvalues: &[Complex<f64>]) -> (Kind, usize) {
     let scale = eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max);
@@ -498,7 +713,7 @@ fn target_saddle(world: &World, scene: &Scene, field: &Field) -> Option<(Vec<f64
 }
 
 /// The grid seeds and the ring seeds of a world (with the gap seeds), free points only.
-fn seeds(world: &World, scene: &Scene, options: &SearchOptions) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+pub(crate) fn seeds(world: &World, scene: &Scene, options: &SearchOptions) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let dim = world.dim;
     let (c0, r0) = (world.center0.as_slice(), world.radius0);
     let g = options.grid;
@@ -590,7 +805,102 @@ const SEED_BLOCK: usize = 1024;
 
 /// Finds the equilibria of `field` in `world`'s free space. A k outside the range rule
 /// (`run_range::k_problem`) is refused: there `h` is no number everywhere.
+///
+/// The seeds' Levenberg–Marquardt iterations run batched (`lm_batch`) on the SIMD CPU
+/// kernel in f64 lanes (`engine::simd::JacobianLanes`), whose `h` and `grad h` are
+/// `h_jacobian`'s bit for bit: the zeros are those of `newton` seed by seed.
 pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) -> Result<EquilibriumSet> {
+    search(world, field, options, Runner::Lanes)
+}
+
+/// `find_equilibria` with each seed's `newton` run one at a time on the scalar path, as the
+/// search ran before it was batched: the reference the batched search is tested against.
+pub fn find_equilibria_serial(
+    world: &World,
+    field: &Field,
+    options: &SearchOptions,
+) -> Result<EquilibriumSet> {
+    search(world, field, options, Runner::Serial)
+}
+
+/// `find_equilibria` with the seeds' iterations batched on `backend` (its `h_jacobian`),
+/// every block of seeds one batch per round. On a CPU backend (identity `cpu`, numbers equal
+/// to `h_jacobian`'s bit for bit) the zeros are `find_equilibria`'s exactly. On another
+/// (the GPU's f32 kernel) the iteration stops at a looser step (`LOOSE_STEP_TOL`) and each
+/// point it ends at is polished by `newton` in f64 on the CPU, so that the zeros are f64
+/// zeros to the same 1e-9.
+pub fn find_equilibria_on(
+    world: &World,
+    field: &Field,
+    options: &SearchOptions,
+    backend: &dyn navfield_engine::Backend,
+) -> Result<EquilibriumSet> {
+    search(world, field, options, Runner::Backend(backend))
+}
+
+/// How a search runs its seeds' iterations.
+#[derive(Clone, Copy)]
+enum Runner<'a> {
+    /// Batched on the SIMD kernel's f64 lanes.
+    Lanes,
+    /// `newton` seed by seed.
+    Serial,
+    /// Batched on a backend's `h_jacobian`.
+    Backend(&'a dyn navfield_engine::Backend),
+}
+
+/// A step below this times the workspace radius ends the batched iteration on a backend
+/// whose `h` is not f64's (the GPU's f32): f32's rounding keeps steps far above `STEP_TOL`,
+/// and the f64 polish (`newton`) takes the point the rest of the way.
+const LOOSE_STEP_TOL: f64 = 1e-5;
+
+/// The zeros that `newton` finds from `seeds`, in the seeds' order (`None` where it finds
+/// none): on the SIMD kernel's lanes, or on `backend`.
+fn block_zeros(
+    seeds: &[Vec<f64>],
+    scene: &Scene,
+    field: &Field,
+    lanes: &JacobianLanes,
+    runner: Runner<'_>,
+) -> Result<Vec<Option<Vec<f64>>>> {
+    fn boxed<const N: usize>(ends: Vec<LmEnd<N>>) -> Vec<Option<Vec<f64>>> {
+        ends.into_iter().map(|e| e.map(|z| z.to_vec())).collect()
+    }
+    let backend = match runner {
+        Runner::Lanes => {
+            return Ok(match scene.dim {
+                2 => boxed(lm_lanes::<2>(seeds, scene, lanes)?),
+                _ => boxed(lm_lanes::<3>(seeds, scene, lanes)?),
+            });
+        }
+        Runner::Serial => return Ok(seeds.par_iter().map(|x| newton(x, scene, field)).collect()),
+        Runner::Backend(b) => b,
+    };
+    let exact = backend.identity() == "cpu";
+    let tol = if exact { STEP_TOL } else { LOOSE_STEP_TOL } * scene.radius0_sq.sqrt().max(1.0);
+    let mut eval = |p: &[[f64; 3]], out: &mut Vec<HJacobian>| {
+        *out = backend.h_jacobian(scene, field, p)?;
+        Ok(())
+    };
+    fn fixed<const N: usize>(seeds: &[Vec<f64>]) -> Vec<[f64; N]> {
+        seeds.iter().map(|x| std::array::from_fn(|d| x[d])).collect()
+    }
+    let ends = match scene.dim {
+        2 => boxed(lm_batch::<2>(&fixed(seeds), scene, tol, seeds.len(), &mut eval)?),
+        _ => boxed(lm_batch::<3>(&fixed(seeds), scene, tol, seeds.len(), &mut eval)?),
+    };
+    if exact {
+        return Ok(ends);
+    }
+    Ok(ends.into_par_iter().map(|z| z.and_then(|z| newton(&z, scene, field))).collect())
+}
+
+fn search(
+    world: &World,
+    field: &Field,
+    options: &SearchOptions,
+    runner: Runner<'_>,
+) -> Result<EquilibriumSet> {
     let started = std::time::Instant::now();
     let scene = Scene::from_world(world);
     let dim = world.dim;
@@ -618,13 +928,12 @@ pub fn find_equilibria(world: &World, field: &Field, options: &SearchOptions) ->
     // between blocks whether the caller wants to stop (`interrupt::check`: the explorer
     // ends a search that a newer request made stale).
     let mut zeros: Vec<(Vec<f64>, (Kind, usize))> = Vec::new();
+    let lanes = JacobianLanes::new(&scene, field, Isa::best())?;
     for block in all.chunks(SEED_BLOCK) {
         navfield_engine::interrupt::check()?;
+        let ends = block_zeros(block, &scene, field, &lanes, runner)?;
         zeros.par_extend(
-            block
-                .par_iter()
-                .filter_map(|x| newton(x, &scene, field))
-                .filter_map(|z| type_at(&z, &scene, field).map(|t| (z, t))),
+            ends.into_par_iter().flatten().filter_map(|z| type_at(&z, &scene, field).map(|t| (z, t))),
         );
     }
     let converged = zeros.len();

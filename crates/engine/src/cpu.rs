@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::simd::{self, Isa};
+use super::simd::{self, HJacobian, Isa, JacobianLanes};
 use super::{Agent, Backend, Batch};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
@@ -93,6 +93,9 @@ impl CpuBackend {
     }
 }
 
+/// Points per task of `h_jacobian` on the lanes kernel: a few vectors of lanes each.
+const JACOBIAN_CHUNK: usize = 16 * simd::LANES;
+
 fn sample_at(scene: &Scene, field: &Field, x: &[f64; 3]) -> FieldSample {
     match scene.dim {
         2 => field_sample::<2>(&[x[0], x[1]], scene, field),
@@ -140,6 +143,29 @@ impl Backend for CpuBackend {
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>> {
         k_in_range(scene, field)?;
         self.install(|| points.par_iter().map(|x| sample_at(scene, field, x)).collect())
+    }
+
+    fn h_jacobian(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<HJacobian>> {
+        k_in_range(scene, field)?;
+        match self.kernel {
+            CpuKernel::Lanes(isa) => {
+                let lanes = JacobianLanes::new(scene, field, isa)?;
+                self.install(|| {
+                    let parts: Vec<Vec<HJacobian>> = points
+                        .par_chunks(JACOBIAN_CHUNK)
+                        .map(|c| {
+                            let mut out = Vec::new();
+                            lanes.h_jacobian(c, &mut out);
+                            out
+                        })
+                        .collect();
+                    parts.concat()
+                })
+            }
+            CpuKernel::Reference => self.install(|| {
+                points.par_iter().with_max_len(64).map(|p| simd::jacobian::scalar(p, scene, field)).collect()
+            }),
+        }
     }
 
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {

@@ -110,6 +110,15 @@ impl Backend for Interruptible<'_> {
         self.inner.name()
     }
 
+    fn h_jacobian(
+        &self,
+        scene: &Scene,
+        field: &Field,
+        points: &[[f64; 3]],
+    ) -> Result<Vec<crate::simd::HJacobian>> {
+        self.inner.h_jacobian(scene, field, points)
+    }
+
     fn identity(&self) -> String {
         self.inner.identity()
     }

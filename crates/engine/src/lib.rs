@@ -231,6 +231,15 @@ pub trait Backend {
     fn sample(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<FieldSample>>;
     /// The field at every pixel centre of `grid`, row-major.
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>>;
+    /// `h` and `grad h` (`navfield_math::jacobian::h_jacobian`) at each point (padded to
+    /// 3-D), padded to 3-D, `None` outside the free space: what an equilibrium search's
+    /// Levenberg–Marquardt steps evaluate, a batch of trial points at a time. The CPU's
+    /// numbers are the scalar function's bit for bit; the GPU's are f32 (or f64) kernels' and
+    /// agree to their precision. This default runs the scalar function point by point.
+    fn h_jacobian(&self, scene: &Scene, field: &Field, points: &[[f64; 3]]) -> Result<Vec<simd::HJacobian>> {
+        run_range::k_problem(scene, field).map_or(Ok(()), |p| Err(Error::Input(p)))?;
+        Ok(points.iter().map(|p| simd::jacobian::scalar(p, scene, field)).collect())
+    }
     /// How many agents a caller that splits a large job (a basin map) should hand one `run`:
     /// enough to keep the backend busy, few enough for steady progress reports.
     fn batch_len(&self) -> usize {

@@ -177,7 +177,10 @@ fn eps_over_p(eps: F64s, mantissa: F64s, exponent: F64s) -> F64s {
 
 /// One obstacle's `x - c_i`, `A_i (x - c_i)` and `beta_i`, as `field::beta_i` computes them.
 #[inline(always)]
-fn obstacle_terms<const N: usize>(x: &[F64s; N], ob: &ObstacleLanes<N>) -> ([F64s; N], [F64s; N], F64s) {
+pub(super) fn obstacle_terms<const N: usize>(
+    x: &[F64s; N],
+    ob: &ObstacleLanes<N>,
+) -> ([F64s; N], [F64s; N], F64s) {
     let zero = F64s::splat(0.0);
     let mut d = [zero; N];
     for i in 0..N {

@@ -5,6 +5,7 @@
 //! Results equal `flow::run_agent`'s bit for bit on every instruction set: each lane does the
 //! oracle's IEEE operations in the oracle's order, and nothing is fused or reassociated.
 
+pub mod jacobian;
 mod kernel;
 mod lane_world;
 mod lanes;
@@ -16,6 +17,7 @@ use crate::error::{Error, Result};
 use navfield_math::field::FieldKind;
 use navfield_math::flow::AgentResult;
 
+pub use jacobian::{HJacobian, JacobianLanes};
 pub use lanes::W as LANES;
 
 /// The instruction set the kernel is compiled for.
