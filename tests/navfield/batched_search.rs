@@ -190,3 +190,145 @@ fn batched_search_at_extreme_k() {
         }
     }
 }
+
+/// shaders/jacobian.wgsl's module parses and validates with naga in both precisions, with
+/// its one entry point.
+#[test]
+fn the_jacobian_module_validates() {
+    use naga::valid::Capabilities;
+    use navfield::Precision;
+    for p in [Precision::F32, Precision::F64] {
+        let source = navfield::shaders::jacobian_module(p);
+        let module =
+            naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        let caps = match p {
+            Precision::F32 => Capabilities::default(),
+            Precision::F64 => Capabilities::default() | Capabilities::FLOAT64 | Capabilities::SHADER_INT64,
+        };
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        let entries: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(entries, ["jacobian"]);
+    }
+}
+
+/// The largest error of the GPU's `h` and `grad h` against the f64 reference at `points`,
+/// each relative to its own scale: `h`'s the larger of `|h|` and the attraction's size
+/// (`h` is a difference of attraction and repulsion, which cancel near an equilibrium),
+/// `grad h`'s its largest entry.
+#[cfg(feature = "gpu")]
+fn gpu_errors(world: &World, field: &Field, gpu: &dyn Backend, points: &[[f64; 3]]) -> (f64, f64) {
+    let scene = Scene::from_world(world);
+    let got = gpu.h_jacobian(&scene, field, points).unwrap();
+    let (mut eh, mut ej) = (0.0f64, 0.0f64);
+    for (p, g) in points.iter().zip(&got) {
+        let want = scalar(p, &scene, field).expect("a free point");
+        let (h, j) = g.expect("the GPU says the free point is free");
+        let n = world.dim;
+        let dx: Vec<f64> = (0..n).map(|d| p[d] - world.target[d]).collect();
+        let attraction = (0..n)
+            .map(|i| {
+                let a = match field.kind {
+                    navfield::FieldKind::Navigation => {
+                        2.0 * (0..n).map(|k| world.q[(i, k)] * dx[k]).sum::<f64>()
+                    }
+                    navfield::FieldKind::Corrected => dx[i],
+                };
+                a * a
+            })
+            .sum::<f64>()
+            .sqrt();
+        let hs = (0..n).map(|i| want.0[i] * want.0[i]).sum::<f64>().sqrt().max(attraction);
+        let js = (0..n)
+            .flat_map(|i| (0..n).map(move |k| (i, k)))
+            .map(|(i, k)| want.1[i][k].abs())
+            .fold(0.0, f64::max);
+        for i in 0..n {
+            eh = eh.max((h[i] - want.0[i]).abs() / hs);
+            for (got, w) in j[i].iter().zip(&want.1[i]).take(n) {
+                ej = ej.max((got - w).abs() / js);
+            }
+        }
+    }
+    (eh, ej)
+}
+
+/// The GPU kernel's `h` and `grad h` against the f64 reference at random free points of
+/// generated worlds (2-D and 3-D, both fields, with and without the outer barrier), and
+/// `None` at points outside the free space.
+#[cfg(feature = "gpu")]
+#[test]
+fn gpu_h_jacobian_matches_the_f64_reference() {
+    let Some(gpu) = crate::gpu::gpu() else { return };
+    gpu_h_jacobian_against_f64(&gpu);
+    // The f64 kernel, where the adapter has SHADER_F64.
+    match navfield::engine::gpu::GpuBackend::with_precision(navfield::Precision::F64) {
+        Ok(g) => gpu_h_jacobian_against_f64(&g),
+        Err(e) => eprintln!("note: no f64 GPU kernel to test: {e}"),
+    }
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_h_jacobian_against_f64(gpu: &navfield::engine::gpu::GpuBackend) {
+    let mut rng = Draws::new(2803);
+    let (mut worst_h, mut worst_j) = (0.0f64, 0.0f64);
+    for world in worlds() {
+        let scene = Scene::from_world(&world);
+        let free: Vec<[f64; 3]> = (0..300).map(|_| to3(&free_point(&world, &mut rng, 1e-2))).collect();
+        let any = points(&world, &mut rng, 100);
+        for k in [2.0, 12.0] {
+            for field in all_fields(k) {
+                let (eh, ej) = gpu_errors(&world, &field, gpu, &free);
+                eprintln!(
+                    "{}-D m = {} {field:?}: h {eh:.2e}, grad h {ej:.2e}",
+                    world.dim,
+                    world.obstacles.len()
+                );
+                worst_h = worst_h.max(eh);
+                worst_j = worst_j.max(ej);
+                let got = gpu.h_jacobian(&scene, &field, &any).unwrap();
+                let want: Vec<HJacobian> = any.iter().map(|p| scalar(p, &scene, &field)).collect();
+                let mismatched = got.iter().zip(&want).filter(|(g, w)| g.is_some() != w.is_some()).count();
+                // f32 may tell a point within rounding of a barrier either way.
+                assert!(
+                    mismatched <= any.len() / 100,
+                    "{mismatched} of {} free-space verdicts differ",
+                    any.len()
+                );
+            }
+        }
+    }
+    eprintln!("worst: h {worst_h:.2e}, grad h {worst_j:.2e} ({})", gpu.name());
+    let tol = match gpu.precision() {
+        navfield::Precision::F32 => 1e-3,
+        navfield::Precision::F64 => 1e-9,
+    };
+    assert!(worst_h < tol && worst_j < tol, "h {worst_h:.2e}, grad h {worst_j:.2e}");
+}
+
+/// The search on the GPU (f32 Levenberg–Marquardt, then `newton`'s f64 polish) finds the
+/// f64 search's equilibria, to 1e-9 of the workspace radius, with the same types.
+#[cfg(feature = "gpu")]
+#[test]
+fn gpu_search_finds_the_f64_search_equilibria() {
+    let Some(gpu) = crate::gpu::gpu() else { return };
+    let mut compared = 0;
+    for world in worlds().into_iter().take(4) {
+        for field in all_fields(8.0) {
+            let options = SearchOptions::for_dim(world.dim);
+            let want = find_equilibria(&world, &field, &options).unwrap();
+            let got = find_equilibria_on(&world, &field, &options, &gpu).unwrap();
+            let what = format!("{}-D m = {} {field:?}", world.dim, world.obstacles.len());
+            assert_eq!(got.equilibria.len(), want.equilibria.len(), "{what}");
+            for (a, b) in got.equilibria.iter().zip(&want.equilibria) {
+                let d = (0..3).map(|i| (a.position[i] - b.position[i]).powi(2)).sum::<f64>().sqrt();
+                assert!(d < 1e-9 * world.radius0.max(1.0), "{what}: {:?} vs {:?}", a.position, b.position);
+                assert_eq!((a.kind, a.unstable, a.target), (b.kind, b.unstable, b.target), "{what}");
+            }
+            assert_eq!(got.check.holds(), want.check.holds(), "{what}");
+            compared += want.equilibria.len();
+        }
+    }
+    assert!(compared > 20);
+}

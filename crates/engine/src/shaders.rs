@@ -26,6 +26,9 @@ pub const SCENE: &str = include_str!("../../../shaders/scene.wgsl");
 pub const ADVANCE: &str = include_str!("../../../shaders/advance.wgsl");
 /// `shaders/raster.wgsl`: the `raster` and `sample` entry points, field values in f32.
 pub const RASTER: &str = include_str!("../../../shaders/raster.wgsl");
+/// `shaders/jacobian.wgsl`: the `jacobian` entry point, `h` and `grad h` at given points
+/// (`navfield_math::jacobian::h_jacobian`) for the batched equilibrium search.
+pub const JACOBIAN: &str = include_str!("../../../shaders/jacobian.wgsl");
 
 // The constants the shaders share with the engine; the math's own (outcome codes, stall
 // detection, the f64 pair constants) come from `navfield_math::consts`.
@@ -245,6 +248,17 @@ pub fn raster_module() -> String {
     format!(
         "{}\n{F32}\n{DIM3}\n{FIELD}\n{}{SCENE}\n{RASTER}",
         wgsl_prelude(Precision::F32),
+        ObstacleBinding::Storage.declaration()
+    )
+}
+
+/// The module with the `jacobian` entry point, in `precision` (f64 needs no log or exp
+/// there), with the 3-D records, which hold 2-D worlds too; obstacles from storage.
+pub fn jacobian_module(precision: Precision) -> String {
+    format!(
+        "{}\n{}\n{DIM3}\n{FIELD}\n{}{SCENE}\n{JACOBIAN}",
+        wgsl_prelude(precision),
+        precision.source(),
         ObstacleBinding::Storage.declaration()
     )
 }

@@ -5,6 +5,7 @@
 //! The f64 CPU path is the reference both are tested against.
 
 mod context;
+mod jacobian;
 pub mod layout;
 mod stream;
 
@@ -53,6 +54,8 @@ pub struct GpuBackend {
     pub specialize: bool,
     raster: wgpu::ComputePipeline,
     sample: wgpu::ComputePipeline,
+    /// The `jacobian` pipeline (`Backend::h_jacobian`), built when first needed.
+    jacobian: Mutex<Option<wgpu::ComputePipeline>>,
     /// Agents per tile; `None` fills one storage binding.
     pub max_tile: Option<usize>,
     /// Where the time of `run` went, summed over every call (`Backend::phases`).
@@ -391,6 +394,7 @@ impl GpuBackend {
             specialize: true,
             raster,
             sample,
+            jacobian: Mutex::new(None),
             max_tile: None,
             phases: Mutex::default(),
         })
@@ -929,6 +933,17 @@ impl Backend for GpuBackend {
             Precision::F32 => self.run_samples(scene, field, points.len(), None, points),
             Precision::F64 => CpuBackend::default().sample(scene, field, points),
         }
+    }
+
+    /// In the backend's precision (f32, or f64), from `shaders/jacobian.wgsl`.
+    fn h_jacobian(
+        &self,
+        scene: &Scene,
+        field: &Field,
+        points: &[[f64; 3]],
+    ) -> Result<Vec<crate::simd::HJacobian>> {
+        run_range::k_problem(scene, field).map_or(Ok(()), |p| Err(Error::Input(p)))?;
+        self.run_h_jacobian(scene, field, points)
     }
 
     fn raster(&self, scene: &Scene, field: &Field, grid: &Grid) -> Result<Vec<FieldSample>> {
