@@ -174,6 +174,24 @@ fn timing_on_paper_worlds() {
     for (t, kind, s, b) in rows {
         println!("m = 7 trial {t} {kind}: one at a time {s:.1} ms, batched {b:.1} ms (medians of 5)");
     }
+    let mut others: Vec<World> = (2..7u32).map(|m| paper_world(2028, m, 0).unwrap().world).collect();
+    others.extend(worlds().into_iter().filter(|w| w.dim == 3));
+    for world in others {
+        let field = Field::new(navfield::FieldKind::Navigation, None, 6.0);
+        let options = SearchOptions::for_dim(world.dim);
+        let time = |f: &dyn Fn() -> EquilibriumSet| {
+            let mut v: Vec<f64> = (0..5).map(|_| f().wall_seconds * 1e3).collect();
+            v.sort_by(f64::total_cmp);
+            v[2]
+        };
+        let s = time(&|| find_equilibria_serial(&world, &field, &options).unwrap());
+        let b = time(&|| find_equilibria(&world, &field, &options).unwrap());
+        println!(
+            "{}-D m = {} navigation k = 6: one at a time {s:.1} ms, batched {b:.1} ms (medians of 5)",
+            world.dim,
+            world.obstacles.len()
+        );
+    }
 }
 
 /// At the ends of k's range (`h` and `grad h` beyond 1e150, scaled by `common_scale`) the

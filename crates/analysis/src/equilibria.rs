@@ -548,9 +548,21 @@ fn lm_batch<const N: usize>(
 pub fn newton_batch(seeds: &[Vec<f64>], scene: &Scene, field: &Field) -> Result<Vec<Option<Vec<f64>>>> {
     let lanes = JacobianLanes::new(scene, field, Isa::best())?;
     let fits: Vec<Vec<f64>> = seeds.iter().filter(|x| x.len() == scene.dim).cloned().collect();
-    let mut ends = block_zeros(&fits, scene, field, &lanes, Runner::Lanes)?.into_iter();
+    fn boxed<const N: usize>(ends: Vec<LmEnd<N>>) -> Vec<Option<Vec<f64>>> {
+        ends.into_iter().map(|e| e.map(|z| z.to_vec())).collect()
+    }
+    let ends = match scene.dim {
+        2 => boxed(lm_lanes::<2>(&fits, scene, &lanes)?),
+        _ => boxed(lm_lanes::<3>(&fits, scene, &lanes)?),
+    };
+    let mut ends = ends.into_iter();
     Ok(seeds.iter().map(|x| if x.len() == scene.dim { ends.next().flatten() } else { None }).collect())
 }
+
+/// The fewest obstacles for which `find_equilibria` batches its seeds on the SIMD kernel
+/// (measured on one core, medians of 5: 2-D m = 2 and 3 took 12 ms one seed at a time and
+/// 15-16 ms batched, 3-D m = 3 38 and 45 ms; m = 4 to 7 took 1.3 to 2.3 times less batched).
+const LANES_FROM_OBSTACLES: usize = 4;
 
 /// Seeds per task of the CPU's batched search: rayon balances seeds that run to the
 /// iteration limit against seeds that converge at once.
@@ -867,6 +879,12 @@ fn block_zeros(
         ends.into_iter().map(|e| e.map(|z| z.to_vec())).collect()
     }
     let backend = match runner {
+        // With few obstacles `h` and `grad h` cost little beside the steps' own algebra, and
+        // batching them gains less than its bookkeeping costs: `newton` seed by seed, the
+        // same zeros bit for bit.
+        Runner::Lanes if scene.obstacles.len() < LANES_FROM_OBSTACLES => {
+            return Ok(seeds.par_iter().map(|x| newton(x, scene, field)).collect());
+        }
         Runner::Lanes => {
             return Ok(match scene.dim {
                 2 => boxed(lm_lanes::<2>(seeds, scene, lanes)?),
