@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use navfield::continuation::{continue_in_k, parse_k_range};
+use navfield::continuation::{Method, continue_with, parse_k_range};
 use navfield::numbers::{fmt, fmt_sig};
 use navfield::output::OutputSet;
 use navfield::provenance::run_record;
@@ -28,13 +28,18 @@ use super::view::{progress_in, square_res};
   navfield continue worlds/eight.toml --field corrected --outer-barrier on --k 1..30:1 --out cont.csv
   navfield continue worlds/flat.toml --field navigation --k 2..40:2 --res 96 --out cont.csv --json cont.json
 
-At each k the equilibria of the previous k are continued by Newton's method (in substeps of k,
-each keeping the zero near and its number of unstable directions), and a full search as in
-'navfield equilibria' catches new ones. A branch keeps its id (0 the target, then in order of
-appearance) over the range; where one ends or begins (a saddle-node: a stable equilibrium and
-a saddle meeting), the k is bisected to 1e-3 relative. k* is the smallest k above which the
-only stable equilibrium is the target within the range, bisected between the scanned values
-(or 'none up to k_max').
+In 2-D without --res, the equilibria of every k are traced at once: h = a + (f0/k) r with a
+and r free of k, so the equilibria of all k lie on the curves where a and r are antiparallel,
+each point at one k. The curves are traced from the search's seeds; births and deaths are the
+turns of k along them (saddle-nodes), found to about 1e-9 relative, and so are windows that
+lie between two scanned values, which a search at each k cannot see. Every equilibrium that
+full searches at the first and last k find must lie on a traced branch, and each branch's
+point at each scanned k is polished by Newton's method; where a check fails, or with
+--scan-every-k, in 3-D and with --res, a full search as in 'navfield equilibria' runs at each
+k instead, the equilibria of the previous k are continued by Newton's method between them,
+and births and deaths are bisected to 1e-3 relative. A branch keeps its id (0 the target,
+then in order of appearance) over the range. k* is the smallest k above which the only stable
+equilibrium is the target within the range (or 'none up to k_max').
 
 With --res N, a basin map of N x N pixels at each k (the paper's flow parameters, or the world's
 [run] table) gives every stable equilibrium's basin fraction, each trapped pixel attributed to
@@ -50,7 +55,7 @@ CSV (--out): k,id,type,unstable,target,x,y[,z],basin_fraction, one row per equil
 with the manifest OUT.json. Tipping CSV (--tipping, with --res):
 k_from,k_to,from,to,pixels,probability, one row per pair of basins that share starts (each
 from's probabilities sum to 1), with its manifest. JSON (--json): the provenance, ks, branches
-(id, target, born, died, first_k, last_k, types), critical_k (k_star, status),
+(id, target, born, died, unstable, first_k, last_k, types), critical_k (k_star, status), method,
 boundary_fractions, boundary_fraction_at_critical_k, and tipping (the CSV's rows; branch ids
 as numbers, outcomes as names)."
 )]
@@ -87,6 +92,10 @@ pub struct ContinueArgs {
     /// by type (the bifurcation diagram), and with --res the basin fractions as stacked areas
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Search at every scanned k instead of tracing the equilibrium curves (the slower path
+    /// the traced curves are checked against)
+    #[arg(long)]
+    pub scan_every_k: bool,
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
@@ -139,9 +148,9 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
         selected.announce();
     }
     let bar = progress_in(args.quiet, args.k.0.len(), "continue", "values of k");
-    let c = continue_in_k(&world, &field, &args.k.0, args.res.map(|r| (r, flow, backend)), &|i| {
-        bar.set_position(i as u64)
-    })?;
+    let basin = args.res.map(|r| (r, flow, backend));
+    let c =
+        continue_with(&world, &field, &args.k.0, basin, args.scan_every_k, &|i| bar.set_position(i as u64))?;
     bar.finish_and_clear();
     let source = args.world.display().to_string();
     let record = run_record(
@@ -190,6 +199,10 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
         c.branches.len(),
         c.wall_seconds
     );
+    match &c.method {
+        Method::Curves => println!("  branches read off the traced equilibrium curves"),
+        Method::Scan(why) => println!("  a full search at every k ({why})"),
+    }
     for b in &c.branches {
         let kinds: std::collections::BTreeSet<&str> = b.points.iter().map(|p| p.kind.name()).collect();
         let span = |v: Option<f64>, what: &str| {
@@ -199,7 +212,11 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
             "  branch {:>3}{}: {}{}{}",
             b.id,
             if b.target { " (target)" } else { "" },
-            kinds.into_iter().collect::<Vec<_>>().join(" / "),
+            if kinds.is_empty() {
+                "only between two scanned values of k".to_string()
+            } else {
+                kinds.into_iter().collect::<Vec<_>>().join(" / ")
+            },
             span(b.born, "born"),
             span(b.died, "dies")
         );

@@ -62,13 +62,15 @@ equilibrium that is not stable), trapped_none and trapped_target.
 
 --critical-k: instead of running the flow, for each trial's world (the same worlds) and each
 field, k* = the smallest k above which the only stable equilibrium in free space is the target,
-as 'navfield continue' finds it over the scanned values of k (--k, default 1..100:1), bisected
-to 1e-3 relative between them. It counts equilibria only: starts the corrected field without
+as 'navfield continue' finds it over the range of k (--k, default 1..100:1): from the traced
+equilibrium curves, which also see spurious minima that live only between two scanned values,
+else by a search at every scanned k, bisected to 1e-3 relative between them. It counts equilibria only: starts the corrected field without
 its outer barrier loses through the workspace boundary are no equilibria. No flow runs, so the
 flow flags, --backend and --plot are refused, and the manifest names no backend. Rows (OUT):
 m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda with status found,
 at-or-below (k_star is then the first k) or none (a spurious stable equilibrium remains at
-k_max; k_star empty); spurious_stable counts the spurious stable equilibria met over the range.
+k_max; k_star empty); spurious_stable counts the spurious stable equilibria seen at the scanned
+values of k.
 Summary: m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,
 share_below_20,share_below_40,share_below_60 (a none world counts as k* = inf, an at-or-below
 world at the first k; a share that those leave undecided is empty). Shards, --resume and
@@ -438,7 +440,7 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
         );
     }
     println!(
-        "\nk* over k = {}..{} ({} values), bisected to 1e-3 relative; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.",
+        "\nk* over k = {}..{} ({} values), located to 1e-3 relative or better; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.",
         fmt(ks.first().copied().unwrap_or(f64::NAN)),
         fmt(k_max),
         ks.len()

@@ -58,7 +58,9 @@ fn births_deaths_and_the_critical_k_agree_with_the_scan() {
     let field = Field::new(FieldKind::Corrected, Some(true), 1.0);
     let ks = parse_k_range("1..10:1").unwrap();
     let c = continue_in_k(&world, &field, &ks, None, &|_| {}).unwrap();
-    for b in &c.branches {
+    // Branches that live only between two scanned values (the traced curves find those too)
+    // have no points.
+    for b in c.branches.iter().filter(|b| !b.points.is_empty()) {
         let (first, last) = (b.points[0].k_index, b.points[b.points.len() - 1].k_index);
         // Seen at every scanned k between its first and last.
         assert_eq!(b.points.len(), last - first + 1, "branch {}", b.id);

@@ -8,6 +8,7 @@ mod common;
 mod continuation;
 mod contract;
 mod critical_k;
+mod curves;
 mod determinism;
 mod docs;
 mod edges;

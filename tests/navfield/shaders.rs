@@ -3,7 +3,7 @@
 //! constants come from one place.
 
 use navfield::shaders::{
-    ADVANCE, DIM2, DIM3, Dimension, F32, F64, FIELD, ObstacleBinding, Precision, RASTER, SCENE,
+    ADVANCE, DIM2, DIM3, Dimension, F32, F64, FIELD, JACOBIAN, ObstacleBinding, Precision, RASTER, SCENE,
     advance_module, raster_module,
 };
 
@@ -165,6 +165,30 @@ fn every_field_function_has_a_rust_twin_of_the_same_name() {
     assert!(names.len() >= 12, "{names:?}");
 }
 
+/// The h-and-Jacobian kernel's functions (its entry point aside) have twins of the same name in
+/// the f64 reference (`jacobian.rs`) or the SIMD lanes that mirror it term by term.
+#[test]
+fn every_jacobian_function_has_a_rust_twin_of_the_same_name() {
+    let rust = [
+        include_str!("../../crates/math/src/jacobian.rs"),
+        include_str!("../../crates/engine/src/simd/jacobian.rs"),
+    ]
+    .concat();
+    let names: Vec<&str> = JACOBIAN
+        .lines()
+        .filter_map(|l| l.strip_prefix("fn "))
+        .map(|rest| rest.split('(').next().unwrap())
+        .filter(|name| *name != "jacobian")
+        .collect();
+    for name in &names {
+        assert!(
+            rust.contains(&format!("fn {name}(")) || rust.contains(&format!("fn {name}<")),
+            "shaders/jacobian.wgsl fn {name} has no twin in jacobian.rs or simd/jacobian.rs"
+        );
+    }
+    assert!(names.len() >= 2, "{names:?}");
+}
+
 #[test]
 fn shader_constants_have_one_source() {
     let sources = [
@@ -176,6 +200,7 @@ fn shader_constants_have_one_source() {
         ("scene", SCENE),
         ("advance", ADVANCE),
         ("raster", RASTER),
+        ("jacobian", JACOBIAN),
     ];
     for (name, source) in sources {
         assert!(
@@ -207,7 +232,7 @@ fn shader_constants_have_one_source() {
 #[test]
 fn every_shader_loop_counts_up_to_a_bound() {
     let mut loops = 0;
-    for source in [FIELD, F32, F64, DIM2, DIM3, SCENE, ADVANCE, RASTER] {
+    for source in [FIELD, F32, F64, DIM2, DIM3, SCENE, ADVANCE, RASTER, JACOBIAN] {
         for line in source.lines().map(str::trim_start).filter(|l| !l.starts_with("//")) {
             let words: Vec<&str> = line.split(|c: char| !(c.is_alphanumeric() || c == '_')).collect();
             assert!(!words.contains(&"loop") && !words.contains(&"while"), "an uncounted loop: {line}");

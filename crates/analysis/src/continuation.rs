@@ -44,7 +44,7 @@ const SAME_TOL: f64 = 1e-6;
 /// Plain Newton from `x` (no damping: the start is next to the zero, and the nearest zero is
 /// the one wanted). `None` when it leaves free space, jumps more than `jump`, or does not
 /// converge.
-fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec<f64>> {
+pub(crate) fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec<f64>> {
     let tol = STEP_TOL * scene.radius0_sq.sqrt().max(1.0);
     let start = nalgebra::DVector::from_column_slice(x);
     let mut y = start.clone();
@@ -63,7 +63,7 @@ fn newton_near(x: &[f64], scene: &Scene, field: &Field, jump: f64) -> Option<Vec
 }
 
 /// The number of unstable directions of the zero `x`, with its type.
-fn kind_at(x: &[f64], scene: &Scene, field: &Field) -> Option<(Kind, usize)> {
+pub(crate) fn kind_at(x: &[f64], scene: &Scene, field: &Field) -> Option<(Kind, usize)> {
     let (_, j, _) = h_and_jacobian(x, scene, field)?;
     Some(classify(&eigenvalues(&j)))
 }
@@ -129,6 +129,9 @@ pub struct Branch {
     /// Where it ends: `None` when it reaches the last scanned k, else the bisected k of its
     /// death.
     pub died: Option<f64>,
+    /// Its number of unstable directions, the same all along (a branch whose `u` would change
+    /// ends there): 0 for a stable equilibrium.
+    pub unstable: usize,
     /// Its position, type and `u` at each scanned k where it exists: (index into `ks`, ...).
     pub points: Vec<BranchPoint>,
 }
@@ -186,9 +189,32 @@ pub struct Continuation {
     /// With a basin map per k: for each pair of consecutive scanned values, where the starts
     /// of each basin at the lower k lie at the higher.
     pub tipping: Option<Vec<Tipping>>,
+    /// How the branches were found.
+    pub method: Method,
     /// Wall-clock seconds of the whole continuation: searches, continuation, bisections and
     /// basin maps.
     pub wall_seconds: f64,
+}
+
+/// How a continuation found its branches.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    /// Read off the equilibrium curves traced over every k at once (`curves`), checked
+    /// against full searches at the first and the last k.
+    Curves,
+    /// A full search at every scanned k, branches continued between them; with why the
+    /// curves were not used.
+    Scan(String),
+}
+
+impl Method {
+    /// As the JSON writes it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Curves => "traced curves",
+            Method::Scan(_) => "search at every k",
+        }
+    }
 }
 
 /// A basin of a continuation's maps: a stable branch's, or an outcome's for the pixels in
@@ -301,6 +327,19 @@ pub fn continue_in_k(
     basin: Option<(u32, FlowParams, &dyn Backend)>,
     progress: &dyn Fn(usize),
 ) -> Result<Continuation> {
+    continue_with(world, field, ks, basin, false, progress)
+}
+
+/// `continue_in_k`, with `force_scan` making it search at every k even where the curves could
+/// be traced: the reference the traced curves are tested and timed against.
+pub fn continue_with(
+    world: &World,
+    field: &Field,
+    ks: &[f64],
+    basin: Option<(u32, FlowParams, &dyn Backend)>,
+    force_scan: bool,
+    progress: &dyn Fn(usize),
+) -> Result<Continuation> {
     let started = std::time::Instant::now();
     // Finite first, so that the order test compares numbers.
     if ks.is_empty() || ks.iter().any(|k| !(k.is_finite() && *k > 0.0)) || ks.windows(2).any(|w| w[0] >= w[1])
@@ -320,6 +359,21 @@ pub fn continue_in_k(
     if let Some(why) = ks.iter().find_map(|&k| k_problem(&scene, &Field { k, ..*field })) {
         return Err(Error::Input(why));
     }
+    let method = match (world.dim, basin) {
+        (3, _) => Method::Scan("curves are traced in 2-D only".into()),
+        (_, Some(_)) => {
+            Method::Scan("basin maps need a full search at every k to attribute their trapped pixels".into())
+        }
+        _ if force_scan => Method::Scan("asked for".into()),
+        _ => match continue_by_curves(world, field, ks, &scene)? {
+            Ok(mut c) => {
+                c.wall_seconds = started.elapsed().as_secs_f64();
+                progress(ks.len());
+                return Ok(c);
+            }
+            Err(why) => Method::Scan(format!("the curves could not be trusted: {why}")),
+        },
+    };
     let dim = world.dim;
     let same = SAME_TOL * world.radius0.max(1.0);
     let options = SearchOptions::for_dim(dim);
@@ -381,7 +435,14 @@ pub fn continue_in_k(
                 let (start, _) = bisect_end(&p, &scene, &f, k, ks[i - 1]);
                 Some(start)
             };
-            branches.push(Branch { id, target: e.target, born, died: None, points: Vec::new() });
+            branches.push(Branch {
+                id,
+                target: e.target,
+                born,
+                died: None,
+                unstable: e.unstable,
+                points: Vec::new(),
+            });
             zeros.push((branches.len() - 1, p));
         }
         if let (Some(m), Some((_, flow, _))) = (&mut map, basin) {
@@ -503,8 +564,171 @@ pub fn continue_in_k(
         boundary_fractions: boundary,
         boundary_at_critical,
         tipping,
+        method,
         wall_seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The continuation read off the traced equilibrium curves (`curves`): 2-D, no basin maps.
+/// The inner `Err` says why the curves cannot be trusted, and the caller scans instead.
+fn continue_by_curves(
+    world: &World,
+    field: &Field,
+    ks: &[f64],
+    scene: &Scene,
+) -> Result<std::result::Result<Continuation, String>> {
+    let (k_first, k_last) = (ks[0], ks[ks.len() - 1]);
+    let same = SAME_TOL * world.radius0.max(1.0);
+    let jump = MAX_JUMP * world.radius0;
+    let options = SearchOptions::for_dim(2);
+    // Full searches at both ends of the range: their zeros seed the curves, and every one of
+    // them must lie on a traced branch.
+    let mut checks = Vec::new();
+    for k in [k_first, k_last] {
+        navfield_engine::interrupt::check()?;
+        let set = find_equilibria(world, &Field { k, ..*field }, &options)?;
+        checks.push((k, set));
+    }
+    let extra: Vec<[f64; 2]> = checks
+        .iter()
+        .flat_map(|(_, set)| {
+            set.equilibria.iter().filter(|e| !e.target).map(|e| [e.position[0], e.position[1]])
+        })
+        .collect();
+    navfield_engine::interrupt::check()?;
+    let traced = match crate::curves::trace_branches(world, field, k_last, &extra) {
+        Ok(b) => b,
+        Err(why) => return Ok(Err(why.0)),
+    };
+    let target = pad(world.target.as_slice());
+    let mut branches = vec![Branch {
+        id: 0,
+        target: true,
+        born: None,
+        died: None,
+        unstable: 0,
+        points: (0..ks.len())
+            .map(|i| BranchPoint {
+                k_index: i,
+                position: target,
+                kind: Kind::StableNode,
+                unstable: 0,
+                basin_fraction: None,
+            })
+            .collect(),
+    }];
+    // Each traced branch in the range, with its points at the scanned values of k inside its
+    // interval, polished by Newton's method on h and keeping its u.
+    let mut found: Vec<(f64, Branch)> = Vec::new();
+    for b in traced.iter().filter(|b| b.k_hi > k_first && b.k_lo < k_last) {
+        let mut points = Vec::new();
+        for (i, &k) in ks.iter().enumerate().filter(|(_, k)| b.k_lo < **k && **k < b.k_hi) {
+            let f = Field { k, ..*field };
+            let Some(guess) = b.at(k, world, field) else {
+                return Ok(Err(format!("a traced branch has no point at k = {}", fmt(k))));
+            };
+            let Some(z) = newton_near(&guess, scene, &f, jump) else {
+                return Ok(Err(format!(
+                    "the point at k = {} of the traced branch over k = {}..{} (u = {}) did not converge from ({}, {})",
+                    fmt(k),
+                    fmt(b.k_lo),
+                    fmt(b.k_hi),
+                    b.unstable,
+                    guess[0],
+                    guess[1]
+                )));
+            };
+            let Some((kind, unstable)) = kind_at(&z, scene, &f) else {
+                return Ok(Err(format!("a traced branch's point at k = {} left free space", fmt(k))));
+            };
+            if unstable != b.unstable {
+                return Ok(Err(format!(
+                    "a traced branch's point at k = {} changed its number of unstable directions",
+                    fmt(k)
+                )));
+            }
+            points.push(BranchPoint { k_index: i, position: pad(&z), kind, unstable, basin_fraction: None });
+        }
+        let born = (b.k_lo > k_first).then_some(b.k_lo);
+        let died = (b.k_hi < k_last).then_some(b.k_hi);
+        found.push((b.k_lo, Branch { id: 0, target: false, born, died, unstable: b.unstable, points }));
+    }
+    // No two branches at one zero, and every zero of the checking searches on a branch.
+    for (i, &k) in ks.iter().enumerate() {
+        let at: Vec<&[f64; 3]> = found
+            .iter()
+            .flat_map(|(_, b)| b.points.iter().filter(|p| p.k_index == i).map(|p| &p.position))
+            .collect();
+        for (n, p) in at.iter().enumerate() {
+            if let Some(q) = at[..n].iter().find(|q| dist(&p[..2], &q[..2]) < same) {
+                return Ok(Err(format!(
+                    "two traced branches meet at k = {}, at ({}, {}) and ({}, {})",
+                    fmt(k),
+                    p[0],
+                    p[1],
+                    q[0],
+                    q[1]
+                )));
+            }
+        }
+    }
+    for (k, set) in &checks {
+        let i = ks.iter().position(|v| v == k).unwrap_or(0);
+        for e in set.equilibria.iter().filter(|e| !e.target && e.kind != Kind::Degenerate) {
+            let on_branch = found.iter().any(|(_, b)| {
+                b.points.iter().any(|p| p.k_index == i && dist(&p.position[..2], &e.position[..2]) < same)
+            });
+            if !on_branch {
+                return Ok(Err(format!(
+                    "the search at k = {} found an equilibrium at ({}, {}) on no traced branch",
+                    fmt(*k),
+                    e.position[0],
+                    e.position[1]
+                )));
+            }
+        }
+    }
+    // Ids in order of appearance: first scanned k, then as a search orders equilibria (stable,
+    // saddles by u, unstable), then by distance to the target there.
+    let rank = |b: &Branch| {
+        let first = b.points.first();
+        let index = first.map_or(ks.partition_point(|k| *k < b.born.unwrap_or(0.0)), |p| p.k_index);
+        let (stable, unstable, distance) = first.map_or((true, 0, 0.0), |p| {
+            (p.kind.is_stable(), p.unstable, dist(&p.position[..2], &target[..2]))
+        });
+        (index, !stable, unstable, distance)
+    };
+    found.sort_by(|(ka, a), (kb, b)| {
+        let (ra, rb) = (rank(a), rank(b));
+        (ra.0, ra.1, ra.2).cmp(&(rb.0, rb.1, rb.2)).then(ra.3.total_cmp(&rb.3)).then(ka.total_cmp(kb))
+    });
+    for (n, (_, mut b)) in found.into_iter().enumerate() {
+        b.id = n as u32 + 1;
+        branches.push(b);
+    }
+    // k*: the largest k at which a spurious stable branch exists in the range.
+    let stable_ends: Vec<f64> = traced
+        .iter()
+        .filter(|b| b.unstable == 0 && b.k_hi > k_first && b.k_lo < k_last)
+        .map(|b| b.k_hi)
+        .collect();
+    let critical_k =
+        match stable_ends.iter().copied().fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k)))) {
+            None => CriticalK::AtOrBelow(k_first),
+            Some(k) if k >= k_last => CriticalK::NoneUpTo(k_last),
+            Some(k) => CriticalK::At(k),
+        };
+    Ok(Ok(Continuation {
+        dim: 2,
+        ks: ks.to_vec(),
+        branches,
+        critical_k,
+        boundary_fractions: None,
+        boundary_at_critical: None,
+        tipping: None,
+        method: Method::Curves,
+        wall_seconds: 0.0,
+    }))
 }
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
@@ -521,7 +745,7 @@ impl CriticalK {
     /// One line for people.
     pub fn describe(&self) -> String {
         match self {
-            CriticalK::At(k) => format!("k* = {} (bisected to {K_RTOL} relative)", fmt_sig(*k, 6)),
+            CriticalK::At(k) => format!("k* = {} (to {K_RTOL} relative or better)", fmt_sig(*k, 6)),
             CriticalK::AtOrBelow(k) => {
                 format!("k* <= {}: the target is the only stable equilibrium over the whole range", fmt(*k))
             }
@@ -603,6 +827,7 @@ impl Continuation {
                     "target": b.target,
                     "born": b.born,
                     "died": b.died,
+                    "unstable": b.unstable,
                     "first_k": b.points.first().map(|p| self.ks[p.k_index]),
                     "last_k": b.points.last().map(|p| self.ks[p.k_index]),
                     "types": b.points.iter().map(|p| p.kind.name()).collect::<std::collections::BTreeSet<_>>(),
@@ -623,6 +848,8 @@ impl Continuation {
                 "pixels": r.pixels,
                 "probability": r.probability,
             })).collect::<Vec<_>>()),
+            "method": self.method.name(),
+            "method_note": match &self.method { Method::Scan(why) => Some(why.as_str()), Method::Curves => None },
             "wall_seconds": self.wall_seconds,
         })
     }

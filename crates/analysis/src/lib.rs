@@ -13,6 +13,7 @@
 pub mod attractors;
 pub mod basin;
 pub mod continuation;
+pub mod curves;
 pub mod ends;
 pub mod entropy;
 pub mod equilibria;

@@ -75,6 +75,58 @@ pub fn h_jacobian<const N: usize>(
     factored::<N, false>(x, scene, field).map(|f| (f.h, f.jh))
 }
 
+/// The parts of `h` that do not depend on k: `h = a + (f0 / k) r`, with `a` the attraction
+/// (`-2 Q (x - x*)` or `-(x - x*)`) and `r` the repulsion in brackets, so that
+/// `grad h = grad a + (r (grad f0)^T + f0 grad r) / k`. Over every k at once the equilibria
+/// are the free points where `a` and `r` are antiparallel, each at the one k that
+/// `KParts::k_zero` gives (`curves` traces them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KParts<const N: usize> {
+    /// The attraction `a`.
+    pub a: [f64; N],
+    /// `grad a`: `-2 Q` or `-I`.
+    pub ja: [[f64; N]; N],
+    /// `f0 = (x - x*)^T Q (x - x*)`.
+    pub f0: f64,
+    /// `grad f0 = 2 Q (x - x*)`.
+    pub grad_f0: [f64; N],
+    /// The repulsion `r`, the factor of `f0 / k`.
+    pub r: [f64; N],
+    /// `grad r`, row `i` the gradient of `r_i`.
+    pub jr: [[f64; N]; N],
+}
+
+impl<const N: usize> KParts<N> {
+    /// `h` at this k: `a + (f0 / k) r`.
+    pub fn h(&self, k: f64) -> [f64; N] {
+        std::array::from_fn(|i| self.a[i] + self.f0 * self.r[i] / k)
+    }
+
+    /// `grad h` at this k, in the order of operations `field_jacobian` uses.
+    pub fn jh(&self, k: f64) -> [[f64; N]; N] {
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                self.ja[i][j] + (self.r[i] * self.grad_f0[j] + self.f0 * self.jr[i][j]) / k
+            })
+        })
+    }
+
+    /// The k at which `h` would vanish here if `a` and `r` were antiparallel: the k that
+    /// best cancels them, `-f0 |r|^2 / (a . r)`. Negative where they point the same way, not a
+    /// number at the target (`f0 = 0`, `a = 0`) or where `r` vanishes.
+    pub fn k_zero(&self) -> f64 {
+        let rr: f64 = self.r.iter().map(|v| v * v).sum();
+        let ar: f64 = (0..N).map(|i| self.a[i] * self.r[i]).sum();
+        -self.f0 * rr / ar
+    }
+}
+
+/// `a`, `f0`, `r` and their gradients at a point of free space (`field`'s k ignored); `None`
+/// outside it.
+pub fn k_parts<const N: usize>(x: &[f64; N], scene: &Scene, field: &Field) -> Option<KParts<N>> {
+    parts::<N, false>(x, scene, field).map(|(p, ..)| p)
+}
+
 /// `field_jacobian`, with `log P` and `grad log P` left at zero unless `LOG_P`. Free space is
 /// told by the very `beta_i` the Jacobian is made of (the same numbers as
 /// `flow::in_free_space`'s), so a point outside it costs no more than that test.
@@ -83,6 +135,18 @@ fn factored<const N: usize, const LOG_P: bool>(
     scene: &Scene,
     field: &Field,
 ) -> Option<FactoredJacobian<N>> {
+    let (p, log_p, s) = parts::<N, LOG_P>(x, scene, field)?;
+    let jh = p.jh(field.k);
+    let (h, _) = field_h(x, scene, field);
+    Some(FactoredJacobian { h, log_p, grad_log_p: s, jh })
+}
+
+/// The k-free parts at `x`, with `log P` and `grad log P` where `LOG_P` (else zeros).
+fn parts<const N: usize, const LOG_P: bool>(
+    x: &[f64; N],
+    scene: &Scene,
+    field: &Field,
+) -> Option<(KParts<N>, f64, [f64; N])> {
     let b0 = beta0(x, scene);
     if b0 <= 0.0 {
         return None;
@@ -145,18 +209,19 @@ fn factored<const N: usize, const LOG_P: bool>(
             }
         }
     }
-    let f = f0(x, scene);
+    let f0 = f0(x, scene);
     let dt: [f64; N] = std::array::from_fn(|i| x[i] - scene.target[i]);
-    let grad_f0: [f64; N] = std::array::from_fn(|i| 2.0 * (0..N).map(|j| scene.q[i][j] * dt[j]).sum::<f64>());
-    let jh = std::array::from_fn(|i| {
-        std::array::from_fn(|k| {
-            let attraction = match field.kind {
-                FieldKind::Navigation => -2.0 * scene.q[i][k],
-                FieldKind::Corrected => -f64::from(u8::from(i == k)),
-            };
-            attraction + (r[i] * grad_f0[k] + f * jr[i][k]) / field.k
-        })
-    });
-    let (h, _) = field_h(x, scene, field);
-    Some(FactoredJacobian { h, log_p, grad_log_p: s, jh })
+    let qd: [f64; N] = std::array::from_fn(|i| (0..N).map(|j| scene.q[i][j] * dt[j]).sum::<f64>());
+    let grad_f0: [f64; N] = std::array::from_fn(|i| 2.0 * qd[i]);
+    let (a, ja) = match field.kind {
+        FieldKind::Navigation => (
+            std::array::from_fn(|i| -2.0 * qd[i]),
+            std::array::from_fn(|i| std::array::from_fn(|k| -2.0 * scene.q[i][k])),
+        ),
+        FieldKind::Corrected => (
+            std::array::from_fn(|i| -dt[i]),
+            std::array::from_fn(|i| std::array::from_fn(|k| -f64::from(u8::from(i == k)))),
+        ),
+    };
+    Some((KParts { a, ja, f0, grad_f0, r, jr }, log_p, s))
 }

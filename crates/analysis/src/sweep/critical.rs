@@ -37,7 +37,7 @@ pub struct CriticalRow {
     /// k* over the sweep's values of k: bisected, at or below the first k, or none up to
     /// the last.
     pub critical: CriticalK,
-    /// Spurious stable equilibria (branches followed over k) met anywhere in the range.
+    /// Spurious stable equilibria (branches followed over k) seen at the scanned values of k.
     pub spurious_stable: u32,
     /// The world's target `x*`.
     pub target: [f64; 2],
