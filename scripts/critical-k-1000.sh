@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The full critical-k run of REPRODUCTION.md ("The critical k per world"): 1000 worlds per m,
+# The first edition of the critical-k table of REPRODUCTION.md ("The critical k per world",
+# docs/reproduction/critical-k-1000-scan.csv, from a binary that searched at every integer k): 1000 worlds per m,
 # m = 2..7, both fields, as 64 shards run one after another at the lowest priority, so that
 # it can go on beside other work and across sessions. A finished shard is skipped, a partial
 # one resumes (--resume), and STATUS says how far it has come. When all 64 are there:
 #   navfield merge docs/reproduction/critical-k-1000/kstar-part-*.csv \
-#       --out docs/reproduction/critical-k-1000.csv --summary docs/reproduction/critical-k-1000-summary.csv
+#       --out docs/reproduction/critical-k-1000-scan.csv --summary docs/reproduction/critical-k-1000-scan-summary.csv
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${NAVFIELD_BIN:-target/release/navfield}
