@@ -624,7 +624,7 @@ fn continue_by_curves(
         let mut points = Vec::new();
         for (i, &k) in ks.iter().enumerate().filter(|(_, k)| b.k_lo < **k && **k < b.k_hi) {
             let f = Field { k, ..*field };
-            let Some(guess) = b.at(k, world, field) else {
+            let Some(guess) = b.at(k, scene, field) else {
                 return Ok(Err(format!("a traced branch has no point at k = {}", fmt(k))));
             };
             let Some(z) = newton_near(&guess, scene, &f, jump) else {

@@ -94,13 +94,12 @@ pub struct CurveBranch {
 impl CurveBranch {
     /// The branch's point at `k` (inside its interval): on the traced segment whose ends'
     /// k bracket it, by regula falsi (Illinois) along the curve to 1e-10 relative in k.
-    pub fn at(&self, k: f64, world: &World, field: &Field) -> Option<[f64; 2]> {
-        let scene = Scene::from_world(world);
+    pub fn at(&self, k: f64, scene: &Scene, field: &Field) -> Option<[f64; 2]> {
         let j = self.points.windows(2).position(|w| w[0].1 <= k && k <= w[1].1)?;
         let ((p, kp), (q, kq)) = (self.points[j], self.points[j + 1]);
         let value = |s: f64| -> Option<([f64; 2], f64)> {
-            let x = between(p, q, s, &scene, field)?;
-            Some((x, parts(x, &scene, field)?.k_zero() - k))
+            let x = between(p, q, s, scene, field)?;
+            Some((x, parts(x, scene, field)?.k_zero() - k))
         };
         let (mut a, mut fa, mut b, mut fb) = (0.0, kp - k, 1.0, kq - k);
         let mut best = if fa.abs() < fb.abs() { (p, fa) } else { (q, fb) };
@@ -391,18 +390,12 @@ fn boundary_between(
     inside: &dyn Fn([f64; 2]) -> bool,
     scene: &Scene,
     field: &Field,
-    project_points: bool,
 ) -> ([f64; 2], f64) {
     let (mut lo, mut hi) = (0.0, 1.0);
     let mut last = p;
     for _ in 0..REFINE_STEPS {
         let mid = 0.5 * (lo + hi);
-        let y = if project_points {
-            between(p, q, mid, scene, field)
-        } else {
-            Some([p[0] + mid * (q[0] - p[0]), p[1] + mid * (q[1] - p[1])])
-        };
-        match y.filter(|y| inside(*y)) {
+        match between(p, q, mid, scene, field).filter(|y| inside(*y)) {
             Some(y) => {
                 lo = mid;
                 last = y;
@@ -456,7 +449,7 @@ fn branches_of(curve: &Curve, scene: &Scene, field: &Field) -> Result<Vec<CurveB
         let mut run: Vec<[f64; 2]> = pts[start..=end].to_vec();
         let mut run_info: Vec<(f64, Option<usize>)> = info[start..=end].to_vec();
         let lo = if start > 0 {
-            let (x, _) = boundary_between(pts[start], pts[start - 1], &inside, scene, field, true);
+            let (x, _) = boundary_between(pts[start], pts[start - 1], &inside, scene, field);
             run.insert(0, x);
             run_info.insert(0, k_and_u(x, scene, field));
             0.0
@@ -466,7 +459,7 @@ fn branches_of(curve: &Curve, scene: &Scene, field: &Field) -> Result<Vec<CurveB
             end_k(curve, 0, &pts, scene, field, &mut run, &mut run_info)
         };
         let hi = if end + 1 < pts.len() {
-            let (x, _) = boundary_between(pts[end], pts[end + 1], &inside, scene, field, true);
+            let (x, _) = boundary_between(pts[end], pts[end + 1], &inside, scene, field);
             run.push(x);
             run_info.push(k_and_u(x, scene, field));
             0.0
@@ -507,7 +500,7 @@ fn end_k(
             };
             let radius = scene.radius0_sq.sqrt();
             let q = [last[0] + STEP_MAX * radius * out[0], last[1] + STEP_MAX * radius * out[1]];
-            let (x, k) = boundary_between(last, q, &|y| in_free_space(&y, scene), scene, field, true);
+            let (x, k) = boundary_between(last, q, &|y| in_free_space(&y, scene), scene, field);
             if which == 0 {
                 run.insert(0, x);
                 run_info.insert(0, k_and_u(x, scene, field));
@@ -596,7 +589,7 @@ fn split_run(
             let ((j0, u0), (j1, u1)) = (pair[0], pair[1]);
             if u1 != u0 {
                 let same_u = |y: [f64; 2]| k_and_u(y, scene, field).1 == Some(u0);
-                let (xe, ke) = boundary_between(pts[j0], pts[j1], &same_u, scene, field, true);
+                let (xe, ke) = boundary_between(pts[j0], pts[j1], &same_u, scene, field);
                 cut_at.push((j0 - a, ke, xe));
                 units.push(u1);
             }
