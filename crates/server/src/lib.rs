@@ -2,7 +2,7 @@
 //!
 //! The page (plain ES modules in `page/`, embedded in the binary) draws one world and asks the
 //! server for its basin map, field picture, equilibria, trajectories and continuation in k
-//! through a JSON API (`/api/...`, README "The explorer's API"). The server is a front end:
+//! through a JSON API (`/api/...`, the guide's explorer page, "The API"). The server is a front end:
 //! each endpoint runs the analyses the command line runs, on the backend `--backend` chose,
 //! and answers with the command's own outputs. It reads no file but the starting world and
 //! writes none: exports are downloads.
