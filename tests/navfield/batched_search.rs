@@ -153,26 +153,31 @@ fn batched_search_finds_the_one_at_a_time_search_equilibria() {
 #[test]
 #[ignore]
 fn timing_on_paper_worlds() {
-    let mut rows = Vec::new();
-    for t in 0..6u32 {
+    // 80 searches: seed 2028, m = 7, trials 0..8, both fields, k = 2, 5, 10, 20, 50; each the
+    // best of 3.
+    let (mut serial, mut batched) = (Vec::new(), Vec::new());
+    for t in 0..8u32 {
         let world = paper_world(2028, 7, t).unwrap().world;
-        for field in [
-            Field::new(navfield::FieldKind::Navigation, None, 10.0),
-            Field::new(navfield::FieldKind::Corrected, Some(true), 10.0),
-        ] {
-            let options = SearchOptions::for_dim(2);
-            let time = |f: &dyn Fn() -> EquilibriumSet| {
-                let mut v: Vec<f64> = (0..5).map(|_| f().wall_seconds * 1e3).collect();
-                v.sort_by(f64::total_cmp);
-                v[2]
-            };
-            let serial = time(&|| find_equilibria_serial(&world, &field, &options).unwrap());
-            let batched = time(&|| find_equilibria(&world, &field, &options).unwrap());
-            rows.push((t, field.kind.name(), serial, batched));
+        for kind in [navfield::FieldKind::Navigation, navfield::FieldKind::Corrected] {
+            for k in [2.0, 5.0, 10.0, 20.0, 50.0] {
+                let field = Field::new(kind, (kind == navfield::FieldKind::Corrected).then_some(true), k);
+                let options = SearchOptions::for_dim(2);
+                let best = |f: &dyn Fn() -> EquilibriumSet| {
+                    (0..3).map(|_| f().wall_seconds * 1e3).fold(f64::INFINITY, f64::min)
+                };
+                serial.push(best(&|| find_equilibria_serial(&world, &field, &options).unwrap()));
+                batched.push(best(&|| find_equilibria(&world, &field, &options).unwrap()));
+            }
         }
     }
-    for (t, kind, s, b) in rows {
-        println!("m = 7 trial {t} {kind}: one at a time {s:.1} ms, batched {b:.1} ms (medians of 5)");
+    for (name, mut v) in [("one at a time", serial), ("batched", batched)] {
+        v.sort_by(f64::total_cmp);
+        println!(
+            "m = 7, 80 searches, {name}: min {:.1} ms, median {:.1} ms, max {:.1} ms",
+            v[0],
+            v[v.len() / 2],
+            v[v.len() - 1]
+        );
     }
     let mut others: Vec<World> = (2..7u32).map(|m| paper_world(2028, m, 0).unwrap().world).collect();
     others.extend(worlds().into_iter().filter(|w| w.dim == 3));

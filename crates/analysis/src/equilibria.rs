@@ -206,6 +206,12 @@ pub(crate) const STEP_TOL: f64 = 1e-11;
 const SAME_TOL: f64 = 1e-7;
 /// Levenberg–Marquardt iterations per seed, at most.
 const MAX_ITERATIONS: usize = 200;
+/// A seed whose `|h|` has not halved in this many iterations is given up: it creeps along
+/// a valley of `|h|` towards a minimum that is no zero. Before this rule 1.6% of the seeds
+/// of m = 7 paper worlds ran the full `MAX_ITERATIONS` and took a fifth of the iterations;
+/// with it the equilibria of 80 such searches and of 1104 near the births and deaths of
+/// spurious minima (m = 2..7) came out the same to 1e-8 (BENCHMARKS.md).
+const STALL_ITERATIONS: usize = 20;
 /// Damping beyond this means no step lowers `|h|`: a local minimum of `|h|` that is no zero.
 const MAX_DAMPING: f64 = 1e12;
 /// An eigenvalue whose real part is below this times the largest modulus counts as zero.
@@ -294,7 +300,8 @@ pub(crate) fn h_and_jacobian(
 }
 
 /// Drives `x0` to a zero of `h` in free space, or `None` when the iteration leaves no way
-/// down (`|h|` has a local minimum that is no zero) or runs out of iterations.
+/// down (`|h|` has a local minimum that is no zero), stops halving `|h|`
+/// (`STALL_ITERATIONS`) or runs out of iterations.
 pub fn newton(x0: &[f64], scene: &Scene, field: &Field) -> Option<Vec<f64>> {
     if x0.len() != scene.dim {
         return None;
@@ -324,6 +331,7 @@ fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> O
     let (mut h, mut j) = h_and_grad(&x, scene, field)?;
     let mut damping = 1e-3;
     let size = |v: &SVector<f64, N>| norm(&v.data.0[0]);
+    let mut stall = Stall::new();
     for _ in 0..MAX_ITERATIONS {
         let s = common_scale(j.iter());
         let (hs, js) = (h * s, j * s);
@@ -338,6 +346,9 @@ fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> O
         let grad = js.transpose() * hs;
         let floor = 1e-12 * jtj.diagonal().max();
         let r = size(&h);
+        if stall.stalls(r) {
+            return None;
+        }
         loop {
             let mut a = jtj;
             for i in 0..N {
@@ -363,6 +374,29 @@ fn newton_fixed<const N: usize>(x0: [f64; N], scene: &Scene, field: &Field) -> O
     None
 }
 
+/// `STALL_ITERATIONS`' rule: `|h|` at the last halving, and the iterations since.
+#[derive(Clone, Copy, Debug)]
+struct Stall {
+    best: f64,
+    since: usize,
+}
+
+impl Stall {
+    fn new() -> Stall {
+        Stall { best: f64::INFINITY, since: 0 }
+    }
+
+    /// Takes an iteration's `|h|`; true when the seed is to be given up.
+    fn stalls(&mut self, r: f64) -> bool {
+        if r <= 0.5 * self.best {
+            (self.best, self.since) = (r, 0);
+        } else {
+            self.since += 1;
+        }
+        self.since == STALL_ITERATIONS
+    }
+}
+
 /// `newton_fixed` as a state machine, so that many seeds can advance together: each waits
 /// for `h` and `grad h` at its `trial` point, which a batched evaluation (the SIMD kernel, a
 /// backend's `h_jacobian`) gives for all of them at once. The same steps, damping rules,
@@ -384,6 +418,7 @@ struct Lm<const N: usize> {
     r: f64,
     damping: f64,
     iterations: usize,
+    stall: Stall,
 }
 
 /// A seed's end: `Some(zero)` or `None`, as `newton_fixed` returns.
@@ -404,6 +439,7 @@ impl<const N: usize> Lm<N> {
             r: 0.0,
             damping: 1e-3,
             iterations: 0,
+            stall: Stall::new(),
         }
     }
 
@@ -462,6 +498,9 @@ impl<const N: usize> Lm<N> {
         self.grad = js.transpose() * hs;
         self.floor = 1e-12 * self.jtj.diagonal().max();
         self.r = lm_size(&self.h);
+        if self.stall.stalls(self.r) {
+            return Some(None);
+        }
         self.propose()
     }
 
