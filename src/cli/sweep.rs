@@ -405,7 +405,7 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
     let k_max = ks.last().copied().unwrap_or(f64::NAN);
     let shares: Vec<String> = THRESHOLDS.iter().map(|t| format!("{:>7}", format!("k*<{t}"))).collect();
     println!(
-        "{:<16} {:>3} {:>7} {:>5} {:>5} {:>5} {:>9} {:>9} {:>9} {}",
+        "{:<16} {:>3} {:>7} {:>5} {:>5} {:>5} {:>9} {:>9} {:>9} {} {:>7} {:>7} {:>7} {:>7}",
         "field",
         "m",
         "trials",
@@ -415,7 +415,11 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
         "q1",
         "median",
         "q3",
-        shares.join(" ")
+        shares.join(" "),
+        "nonmono",
+        "windows",
+        "len<1",
+        "between"
     );
     for c in cells {
         // k* is bisected to 1e-3 relative: four significant digits.
@@ -426,7 +430,7 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
             .map(|b| format!("{:>7}", b.map_or("?".to_string(), |b| format!("{:.1}%", 100.0 * b))))
             .collect();
         println!(
-            "{:<16} {:>3} {:>7} {:>5} {:>5} {:>5} {:>9} {:>9} {:>9} {}",
+            "{:<16} {:>3} {:>7} {:>5} {:>5} {:>5} {:>9} {:>9} {:>9} {} {:>7} {:>7} {:>7} {:>7}",
             c.field.name(),
             c.m,
             c.trials,
@@ -436,11 +440,15 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
             q(c.quartiles[0]),
             q(c.quartiles[1]),
             q(c.quartiles[2]),
-            shares.join(" ")
+            shares.join(" "),
+            c.non_monotone,
+            c.windows,
+            c.inside_shorter_than(1.0),
+            c.between_ks
         );
     }
     println!(
-        "\nk* over k = {}..{} ({} values), located to 1e-3 relative or better; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.",
+        "\nk* over k = {}..{} ({} values), located to 1e-3 relative or better; <=k0: no spurious stable equilibrium even at the first k; none: one remains at k_max.\nnonmono: worlds whose count of spurious stable equilibria rises somewhere with k; windows: the intervals of k with a spurious stable equilibrium, over all worlds; len<1: those inside the range shorter than 1; between: those that hold none of the scanned values of k.",
         fmt(ks.first().copied().unwrap_or(f64::NAN)),
         fmt(k_max),
         ks.len()

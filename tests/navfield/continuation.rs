@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use navfield::continuation::{CriticalK, continue_in_k, parse_k_range};
+use navfield::continuation::{Continuation, CriticalK, continue_in_k, parse_k_range};
 use navfield::equilibria::{SearchOptions, find_equilibria};
 use navfield::{CpuBackend, Field, FieldKind, FlowParams, World};
 
@@ -157,4 +157,49 @@ fn the_library_applies_the_commands_limits_to_every_caller() {
     }
     let e = navfield::attractors::basin_seed_map(&world, &field, flow, 100_000, &backend).unwrap_err();
     assert!(matches!(e, navfield::engine::Error::Input(_)) && e.to_string().contains("8192"), "{e}");
+}
+
+/// The windows of spurious stability and the rises of their count, on hand-made branches:
+/// unstable and target branches do not count, a death and a birth at one k leave one
+/// window and no rise, and windows are cut at the range's ends.
+#[test]
+fn spurious_windows_and_rises_of_hand_made_branches() {
+    use navfield::continuation::{Branch, Method};
+    let branch = |id: u32, born: Option<f64>, died: Option<f64>, unstable: usize| Branch {
+        id,
+        target: id == 0,
+        born,
+        died,
+        unstable,
+        points: Vec::new(),
+    };
+    let c = |branches: Vec<Branch>| Continuation {
+        dim: 2,
+        ks: (1..=10).map(f64::from).collect(),
+        branches,
+        critical_k: CriticalK::AtOrBelow(1.0),
+        boundary_fractions: None,
+        boundary_at_critical: None,
+        tipping: None,
+        method: Method::Curves,
+        wall_seconds: 0.0,
+    };
+    let a = c(vec![
+        branch(0, None, None, 0),
+        branch(1, None, Some(3.0), 0),
+        branch(2, Some(2.5), Some(6.0), 0),
+        branch(3, Some(7.0), Some(7.5), 0),
+        branch(4, Some(1.5), Some(9.0), 1),
+        branch(5, Some(9.5), None, 0),
+    ]);
+    assert_eq!(a.spurious_windows(), vec![[1.0, 6.0], [7.0, 7.5], [9.5, 10.0]]);
+    assert_eq!(a.spurious_rises(), vec![2.5, 7.0, 9.5]);
+    let b = c(vec![
+        branch(1, None, Some(4.0), 0),
+        branch(2, Some(4.0), Some(5.0), 0),
+        branch(3, Some(0.5), Some(0.8), 0),
+    ]);
+    assert_eq!(b.spurious_windows(), vec![[1.0, 5.0]]);
+    assert!(b.spurious_rises().is_empty());
+    assert!(c(vec![branch(0, None, None, 0)]).spurious_windows().is_empty());
 }

@@ -102,8 +102,20 @@ fn the_bisected_k_star_is_where_a_fine_scan_sees_the_last_spurious_minimum_go() 
     }
 }
 
-fn row(field: SweepField, trial: u32, critical: CriticalK) -> CriticalRow {
-    CriticalRow { m: 2, field, trial, critical, spurious_stable: 1, target: [1.0, -2.5], lambda: 3.0 }
+fn row(field: SweepField, trial: u32, critical: CriticalK, windows: &[[f64; 2]]) -> CriticalRow {
+    let rises = windows.iter().filter(|w| w[0] > 1.0).count() as u32;
+    let (windows, spurious_stable) = (windows.to_vec(), windows.len() as u32);
+    CriticalRow {
+        m: 2,
+        field,
+        trial,
+        critical,
+        spurious_stable,
+        target: [1.0, -2.5],
+        lambda: 3.0,
+        rises,
+        windows,
+    }
 }
 
 #[test]
@@ -115,16 +127,16 @@ fn the_summary_statistics_of_a_hand_made_input() {
     let nav = SweepField::Navigation;
     let ks: Vec<f64> = (1..=100).map(f64::from).collect();
     let input: Vec<CriticalRow> = [
-        CriticalK::At(30.0),
-        CriticalK::NoneUpTo(100.0),
-        CriticalK::At(5.0),
-        CriticalK::AtOrBelow(1.0),
-        CriticalK::At(50.0),
-        CriticalK::At(10.0),
+        (CriticalK::At(30.0), vec![[1.0, 4.0], [12.0, 30.0]]),
+        (CriticalK::NoneUpTo(100.0), vec![[1.0, 100.0]]),
+        (CriticalK::At(5.0), vec![[2.5, 2.75], [4.25, 5.0]]),
+        (CriticalK::AtOrBelow(1.0), vec![]),
+        (CriticalK::At(50.0), vec![[1.0, 50.0]]),
+        (CriticalK::At(10.0), vec![[1.0, 10.0]]),
     ]
     .into_iter()
     .enumerate()
-    .map(|(i, c)| row(nav, i as u32, c))
+    .map(|(i, (c, w))| row(nav, i as u32, c, &w))
     .collect();
     // Sorted: 1 (at or below), 5, 10, 30, 50, inf (none): numpy's quantiles are 6.25, 20, 45.
     let cells = critical_cells(&input, &ks).unwrap();
@@ -133,19 +145,34 @@ fn the_summary_statistics_of_a_hand_made_input() {
     assert_eq!((c.trials, c.found, c.at_or_below, c.none), (6, 4, 1, 1));
     assert_eq!(c.quartiles, [6.25, 20.0, 45.0]);
     assert_eq!(c.below, [Some(0.5), Some(4.0 / 6.0), Some(5.0 / 6.0)]);
+    // Two worlds whose count rises; 7 windows, 3 inside the range (lengths 0.25, 0.75 and 18),
+    // two of those shorter than 1, and 2.5..2.75 holds no scanned k.
+    assert_eq!(
+        (c.non_monotone, c.windows, c.inside.clone(), c.between_ks),
+        (2, 7, vec![0.25, 0.75, 18.0], 1)
+    );
+    assert_eq!(c.inside_shorter_than(1.0), 2);
     assert_eq!(
         critical_summary_csv(&cells),
-        "m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,share_below_20,share_below_40,share_below_60\n\
-         2,navigation,6,4,1,1,6.250000,20.000000,45.000000,0.500000,0.666667,0.833333\n"
+        "m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,share_below_20,share_below_40,share_below_60,\
+         non_monotone,windows,windows_inside,window_q1,window_median,window_q3,windows_below_1,windows_between_ks\n\
+         2,navigation,6,4,1,1,6.250000,20.000000,45.000000,0.500000,0.666667,0.833333,2,7,3,0.500000,0.750000,9.375000,2,1\n"
     );
     // With k_max = 50 a none world may lie below 60: that share is undecided. A median that
     // reaches a none world is infinite, written inf.
     let short = [1.0, 50.0];
-    let two = vec![row(nav, 0, CriticalK::At(10.0)), row(nav, 1, CriticalK::NoneUpTo(50.0))];
+    let two = vec![
+        row(nav, 0, CriticalK::At(10.0), &[[1.0, 10.0]]),
+        row(nav, 1, CriticalK::NoneUpTo(50.0), &[[1.0, 50.0]]),
+    ];
     let c = &critical_cells(&two, &short).unwrap()[0];
     assert_eq!(c.quartiles, [f64::INFINITY; 3]);
     assert_eq!(c.below, [Some(0.5), Some(0.5), None]);
-    assert!(critical_summary_csv(std::slice::from_ref(c)).ends_with(",inf,inf,inf,0.500000,0.500000,\n"));
+    // No window inside the range: its quartiles are empty.
+    assert!(
+        critical_summary_csv(std::slice::from_ref(c))
+            .ends_with(",inf,inf,inf,0.500000,0.500000,,0,2,0,,,,0,0\n")
+    );
     // Rows read back as written; a none row takes k_max from the manifest.
     let plan = SweepPlan {
         seed: 1,
@@ -162,7 +189,13 @@ fn the_summary_statistics_of_a_hand_made_input() {
     for r in &input {
         assert_eq!(CriticalRow::parse(&r.line(false), &manifest.k, &manifest.eta).as_ref(), Some(r));
     }
-    assert_eq!(input[1].line(false), "2,navigation,1,none,,1,1.0,-2.5,3.0");
+    assert_eq!(input[1].line(false), "2,navigation,1,none,,1,1.0,-2.5,3.0,0,1.0:100.0");
+    assert_eq!(input[2].line(false), "2,navigation,2,found,5.0,2,1.0,-2.5,3.0,2,2.5:2.75;4.25:5.0");
+    // A malformed windows column is no row.
+    for bad in ["1.0:", "2.0:1.0", "1.0:2.0;", "nan:2.0"] {
+        let line = format!("2,navigation,1,none,,1,1.0,-2.5,3.0,0,{bad}");
+        assert_eq!(CriticalRow::parse(&line, &manifest.k, &manifest.eta), None, "{bad}");
+    }
 }
 
 const SMALL: [&str; 11] = [

@@ -33,6 +33,22 @@ fn spurious(world: &World, field: &Field, k: f64) -> bool {
     set.equilibria.iter().any(|e| e.kind.is_stable() && !e.target)
 }
 
+/// The windows of spurious stability end at k*: the last one's end is k* (a window reaching
+/// the last k means none), and no window means k* is at or below the first k.
+fn windows_end_at_k_star(c: &Continuation, name: &str) {
+    let windows = c.spurious_windows();
+    let last = *c.ks.last().unwrap();
+    match (windows.last(), &c.critical_k) {
+        (None, CriticalK::AtOrBelow(_)) => {}
+        (Some(w), CriticalK::NoneUpTo(_)) if w[1] == last => {}
+        // The scan bisects k* by full searches and a branch's death by continuation.
+        (Some(w), CriticalK::At(k)) if (w[1] - k).abs() <= 2e-3 * k => {}
+        (w, k) => panic!("{name}: last window {w:?}, k* {k:?}"),
+    }
+    assert!(windows.windows(2).all(|p| p[0][1] < p[1][0]), "{name}: {windows:?}");
+    assert!(windows.iter().all(|w| w[0] < w[1]), "{name}: {windows:?}");
+}
+
 #[test]
 fn traced_branches_hold_every_equilibrium_the_scan_finds() {
     let ks: Vec<f64> = (1..=24).map(f64::from).collect();
@@ -43,6 +59,8 @@ fn traced_branches_hold_every_equilibrium_the_scan_finds() {
             let field = kind.field(1.0);
             let (traced, scanned) = both(&world, &field, &ks);
             let name = format!("m {m} trial {trial} {}", kind.name());
+            windows_end_at_k_star(&traced, &name);
+            windows_end_at_k_star(&scanned, &name);
             if traced.method != Method::Curves {
                 // A fallback is the scan itself: nothing to compare.
                 continue;
@@ -68,6 +86,15 @@ fn traced_branches_hold_every_equilibrium_the_scan_finds() {
                 assert!(
                     b.died.is_none_or(|k| last + 1 < ks.len() && ks[last] <= k && k < ks[last + 1]),
                     "{name}"
+                );
+            }
+            // Every window the scan sees lies in one the curves see; these may see more, between
+            // scanned values.
+            let tw = traced.spurious_windows();
+            for [a, b] in scanned.spurious_windows() {
+                assert!(
+                    tw.iter().any(|[c, d]| *c <= a + 2e-3 * a && *d >= b - 2e-3 * b),
+                    "{name}: the scan's window {a}..{b} is in none of {tw:?}"
                 );
             }
             match (&traced.critical_k, &scanned.critical_k) {
@@ -105,6 +132,9 @@ fn a_window_shorter_than_the_scan_step_is_found() {
     let window = c.branches.iter().find(|b| b.died == Some(k_star) && b.unstable == 0).unwrap();
     let born = window.born.unwrap();
     assert!(window.points.is_empty() && born > 7.0 && born < k_star, "{window:?}");
+    // It is the world's one window, and its birth the one rise of the count.
+    assert_eq!(c.spurious_windows(), vec![[born, k_star]]);
+    assert_eq!(c.spurious_rises(), vec![born]);
     // A full search inside the window finds the minimum; just above it and at the scanned
     // values beside it, none.
     assert!(spurious(&world, &field, 0.5 * (born + k_star)));

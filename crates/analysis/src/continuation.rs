@@ -767,6 +767,63 @@ impl CriticalK {
 }
 
 impl Continuation {
+    /// The windows of spurious stability: the maximal intervals of k, within the scanned
+    /// range, where some stable equilibrium other than the target exists, from the births and
+    /// deaths of the stable branches. A window open at the first or the last scanned k is cut
+    /// there. k* is the end of the last window (`critical_k`).
+    pub fn spurious_windows(&self) -> Vec<[f64; 2]> {
+        let mut windows: Vec<[f64; 2]> = Vec::new();
+        let mut count = 0isize;
+        for (k, step) in self.spurious_events() {
+            let before = count;
+            count += step;
+            match (before, count) {
+                (0, c) if c > 0 => match windows.last_mut() {
+                    // A death and a birth at one k leave no gap: one window.
+                    Some(w) if w[1] == k => w[1] = f64::NAN,
+                    _ => windows.push([k, f64::NAN]),
+                },
+                (b, 0) if b > 0 => windows.last_mut().expect("a window is open")[1] = k,
+                _ => {}
+            }
+        }
+        windows
+    }
+
+    /// The values of k, above the first scanned one, where the number of spurious stable
+    /// equilibria rises: a birth, or a branch that turns stable, not matched by a death at the
+    /// same k. The count is monotone in k (it never rises) exactly where this is empty.
+    pub fn spurious_rises(&self) -> Vec<f64> {
+        let events = self.spurious_events();
+        let mut rises: Vec<f64> = Vec::new();
+        let mut i = 0;
+        while i < events.len() {
+            let k = events[i].0;
+            let net: isize = events[i..].iter().take_while(|e| e.0 == k).map(|e| e.1).sum();
+            i += events[i..].iter().take_while(|e| e.0 == k).count();
+            if net > 0 && k > self.ks[0] {
+                rises.push(k);
+            }
+        }
+        rises
+    }
+
+    /// (k, +1) where a spurious stable branch begins and (k, -1) where it ends, within the
+    /// scanned range, in order of k with the ends first at equal k.
+    fn spurious_events(&self) -> Vec<(f64, isize)> {
+        let (first, last) = (self.ks[0], self.ks[self.ks.len() - 1]);
+        let mut events = Vec::new();
+        for b in self.branches.iter().filter(|b| !b.target && b.unstable == 0) {
+            let (lo, hi) = (b.born.unwrap_or(first).max(first), b.died.unwrap_or(last).min(last));
+            if lo < hi {
+                events.push((lo, 1));
+                events.push((hi, -1));
+            }
+        }
+        events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        events
+    }
+
     /// CSV rows `k,id,type,unstable,target,x,y[,z],basin_fraction` with their header.
     pub fn write_csv(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
         let axes = ["x", "y", "z"][..self.dim].join(",");
@@ -815,7 +872,8 @@ impl Continuation {
     }
 
     /// The JSON record: the ks, each branch (id, target, born, died, its type at each k it
-    /// exists), the critical k, and, where basin maps were computed, the boundary losses and
+    /// exists), the critical k, the windows of spurious stability and the rises of their
+    /// count, and, where basin maps were computed, the boundary losses and
     /// the tipping between consecutive values of k.
     pub fn to_json(&self) -> Value {
         let branches: Vec<Value> = self
@@ -838,6 +896,8 @@ impl Continuation {
             "ks": self.ks,
             "branches": branches,
             "critical_k": self.critical_k.to_json(),
+            "spurious_windows": self.spurious_windows(),
+            "spurious_rises": self.spurious_rises(),
             "boundary_fractions": self.boundary_fractions,
             "boundary_fraction_at_critical_k": self.boundary_at_critical,
             "tipping": self.tipping.as_ref().map(|rows| rows.iter().map(|r| json!({

@@ -1,8 +1,9 @@
 //! The critical k over the paper's random worlds (`navfield sweep --critical-k`): for each
 //! trial's world and each field, k* — the smallest k above which the only stable equilibrium
 //! in free space is the target — as `continuation::continue_in_k` finds it over the scanned
-//! values of k, and per (field, m) its quartiles and the share of worlds with k* below 20, 40
-//! and 60.
+//! values of k, its windows of spurious stability, and per (field, m) the quartiles of k*, the
+//! share of worlds with k* below 20, 40 and 60, the share whose count of spurious stable
+//! equilibria is not monotone in k, and the lengths of the windows.
 //!
 //! The worlds are those of the flow sweep for the same (seed, m, trial); the rows go through
 //! the same journal, manifests, shards and merge (`Row`). k* counts equilibria only: starts the
@@ -37,15 +38,40 @@ pub struct CriticalRow {
     /// k* over the sweep's values of k: bisected, at or below the first k, or none up to
     /// the last.
     pub critical: CriticalK,
-    /// Spurious stable equilibria (branches followed over k) seen at the scanned values of k.
+    /// Spurious stable equilibria (stable branches other than the target's) that exist
+    /// somewhere in the scanned range, also those that live only between two scanned values.
     pub spurious_stable: u32,
     /// The world's target `x*`.
     pub target: [f64; 2],
     /// The second eigenvalue of the world's `Q = diag(1, lambda)`.
     pub lambda: f64,
+    /// How many times the count of spurious stable equilibria rises with k above the first
+    /// scanned value (`Continuation::spurious_rises`): 0 where it is monotone.
+    pub rises: u32,
+    /// The windows of spurious stability within the scanned range, in order
+    /// (`Continuation::spurious_windows`).
+    pub windows: Vec<[f64; 2]>,
 }
 
-const HEADER: &str = "m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda";
+const HEADER: &str = "m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda,rises,windows";
+
+/// The windows column: `lo:hi` per window, `;` between them, empty where there is none.
+fn windows_text(windows: &[[f64; 2]]) -> String {
+    windows.iter().map(|[lo, hi]| format!("{lo:?}:{hi:?}")).collect::<Vec<_>>().join(";")
+}
+
+fn parse_windows(s: &str) -> Option<Vec<[f64; 2]>> {
+    if s.is_empty() {
+        return Some(Vec::new());
+    }
+    s.split(';')
+        .map(|w| {
+            let (lo, hi) = w.split_once(':')?;
+            let (lo, hi) = (lo.parse::<f64>().ok()?, hi.parse::<f64>().ok()?);
+            (lo.is_finite() && hi.is_finite() && lo < hi).then_some([lo, hi])
+        })
+        .collect()
+}
 
 impl CriticalRow {
     /// The status column: `found` (bisected between two scanned values), `at-or-below` (no
@@ -75,7 +101,7 @@ impl Row for CriticalRow {
             CriticalK::NoneUpTo(_) => String::new(),
         };
         format!(
-            "{},{},{},{},{k},{},{:?},{:?},{:?}",
+            "{},{},{},{},{k},{},{:?},{:?},{:?},{},{}",
             self.m,
             self.field.name(),
             self.trial,
@@ -83,14 +109,16 @@ impl Row for CriticalRow {
             self.spurious_stable,
             self.target[0],
             self.target[1],
-            self.lambda
+            self.lambda,
+            self.rises,
+            windows_text(&self.windows)
         )
     }
 
     /// A `none` row's k_max is the sweep's last k, which the manifest holds.
     fn parse(line: &str, k: &[f64], _eta: &[f64]) -> Option<CriticalRow> {
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 9 {
+        if f.len() != 11 {
             return None;
         }
         let num = |i: usize| f[i].parse::<f64>().ok().filter(|v| v.is_finite());
@@ -108,6 +136,8 @@ impl Row for CriticalRow {
             spurious_stable: f[5].parse().ok()?,
             target: [num(6)?, num(7)?],
             lambda: num(8)?,
+            rises: f[9].parse().ok()?,
+            windows: parse_windows(f[10])?,
         })
     }
 }
@@ -133,19 +163,18 @@ pub fn run_critical_units(
         .par_iter()
         .map(|(u, field, pw)| {
             let c = continue_in_k(&pw.world, &field.field(plan.ks[0]), &plan.ks, None, &|_| {})?;
-            let spurious_stable = c
-                .branches
-                .iter()
-                .filter(|b| !b.target && b.points.iter().any(|p| p.kind.is_stable()))
-                .count();
+            let windows = c.spurious_windows();
+            let spurious_stable = c.branches.iter().filter(|b| !b.target && b.unstable == 0).count();
             Ok(CriticalRow {
                 m: u.m,
                 field: *field,
                 trial: u.trial,
-                critical: c.critical_k,
+                critical: c.critical_k.clone(),
                 spurious_stable: spurious_stable as u32,
                 target: [pw.world.target[0], pw.world.target[1]],
                 lambda: pw.lambda,
+                rises: c.spurious_rises().len() as u32,
+                windows,
             })
         })
         .collect::<Result<_>>()?;
@@ -175,6 +204,31 @@ pub struct CriticalCell {
     /// The share of worlds with k* below each of `THRESHOLDS`; `None` where some world's k*
     /// is not known to be on either side (a threshold above k_max, or not above the first k).
     pub below: [Option<f64>; 3],
+    /// Worlds whose count of spurious stable equilibria is not monotone in k: it rises
+    /// somewhere above the first k.
+    pub non_monotone: usize,
+    /// Windows of spurious stability in all the cell's worlds.
+    pub windows: usize,
+    /// The lengths of the windows inside the range (opened by a birth above the first k and
+    /// closed by a death below the last), whose whole length the range shows, in increasing
+    /// order.
+    pub inside: Vec<f64>,
+    /// Windows that contain none of the scanned values of k: a search at those values alone
+    /// misses them.
+    pub between_ks: usize,
+}
+
+impl CriticalCell {
+    /// The first quartile, median and third quartile of the lengths of the windows inside
+    /// the range; NaN where there is none.
+    pub fn window_quartiles(&self) -> [f64; 3] {
+        [0.25, 0.5, 0.75].map(|p| quantile(&self.inside, p))
+    }
+
+    /// Windows inside the range shorter than `length` in k.
+    pub fn inside_shorter_than(&self, length: f64) -> usize {
+        self.inside.partition_point(|l| *l < length)
+    }
 }
 
 /// Quantile `p` of sorted `v` by linear interpolation between order statistics (numpy's
@@ -215,6 +269,15 @@ pub fn critical_cells(rows: &[CriticalRow], ks: &[f64]) -> Result<Vec<CriticalCe
                 })
                 .collect();
             values.sort_by(f64::total_cmp);
+            let windows: Vec<[f64; 2]> = these.iter().flat_map(|r| r.windows.iter().copied()).collect();
+            let mut inside: Vec<f64> = windows
+                .iter()
+                .filter(|[lo, hi]| *lo > k_first && *hi < k_max)
+                .map(|[lo, hi]| hi - lo)
+                .collect();
+            inside.sort_by(f64::total_cmp);
+            let between_ks =
+                windows.iter().filter(|[lo, hi]| !ks.iter().any(|k| (*lo..=*hi).contains(k))).count();
             let n = these.len();
             let below = THRESHOLDS.map(|t| {
                 let unknown = (t > k_max && count("none") > 0) || (t <= k_first && count("at-or-below") > 0);
@@ -229,19 +292,24 @@ pub fn critical_cells(rows: &[CriticalRow], ks: &[f64]) -> Result<Vec<CriticalCe
                 none: count("none"),
                 quartiles: [0.25, 0.5, 0.75].map(|p| quantile(&values, p)),
                 below,
+                non_monotone: these.iter().filter(|r| r.rises > 0).count(),
+                windows: windows.len(),
+                inside,
+                between_ks,
             }
         })
         .collect())
 }
 
 /// The summary CSV: one line per (field, m); an infinite quartile is `inf` (above k_max), an
-/// undecided share empty.
+/// undecided share empty, and the quartiles of window lengths empty where no window lies
+/// inside the range.
 pub fn critical_summary_csv(cells: &[CriticalCell]) -> String {
     let mut s = String::from("m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3");
     for t in THRESHOLDS {
         s.push_str(&format!(",share_below_{t}"));
     }
-    s.push('\n');
+    s.push_str(",non_monotone,windows,windows_inside,window_q1,window_median,window_q3,windows_below_1,windows_between_ks\n");
     for c in cells {
         let [q1, q2, q3] = c.quartiles;
         s.push_str(&format!(
@@ -259,7 +327,14 @@ pub fn critical_summary_csv(cells: &[CriticalCell]) -> String {
                 s.push_str(&format!("{b:.6}"));
             }
         }
-        s.push('\n');
+        s.push_str(&format!(",{},{},{}", c.non_monotone, c.windows, c.inside.len()));
+        for q in c.window_quartiles() {
+            s.push(',');
+            if q.is_finite() {
+                s.push_str(&format!("{q:.6}"));
+            }
+        }
+        s.push_str(&format!(",{},{}\n", c.inside_shorter_than(1.0), c.between_ks));
     }
     s
 }
