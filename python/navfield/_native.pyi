@@ -332,8 +332,10 @@ def continuation(
 ) -> Dict[str, Any]:
     """Follows the equilibria over increasing values of k, as ``navfield continue --json``
     reports them, without the provenance: ``ks``, ``branches`` (id, target, born, died,
-    points with k, position, type, unstable, basin_fraction), ``critical_k`` and, with
-    ``res``, the boundary fractions.
+    points with k, position, type, unstable, basin_fraction), ``critical_k``,
+    ``spurious_windows`` (the intervals of k with a spurious stable equilibrium, as [lo, hi]
+    pairs), ``spurious_rises`` (the k where their count rises) and, with ``res``, the
+    boundary fractions.
 
     - ``world``: the :class:`World`. No default.
     - ``ks``: the values of k, increasing: a sequence, or the range "A..B:STEP" (e.g.

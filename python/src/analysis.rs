@@ -246,7 +246,9 @@ pub fn equilibria<'py>(
 /// Follows the equilibria of the field over increasing values of k, as ``navfield continue
 /// --json`` reports them (without the provenance): a dict with ``ks``, ``branches`` (id,
 /// target, born, died, points with k, position, type, unstable, basin_fraction),
-/// ``critical_k`` and, with ``res``, the boundary fractions and ``tipping`` (for consecutive
+/// ``critical_k``, ``spurious_windows`` (the intervals of k with a spurious stable
+/// equilibrium, as [lo, hi] pairs), ``spurious_rises`` (the k where their count rises) and,
+/// with ``res``, the boundary fractions and ``tipping`` (for consecutive
 /// values of k, of the starts in basin ``from`` at the lower, the share in basin ``to`` at
 /// the higher: ``navfield continue --tipping``'s rows, branch ids as ints, outcomes as names).
 ///

@@ -67,13 +67,18 @@ equilibrium curves, which also see spurious minima that live only between two sc
 else by a search at every scanned k, bisected to 1e-3 relative between them. It counts equilibria only: starts the corrected field without
 its outer barrier loses through the workspace boundary are no equilibria. No flow runs, so the
 flow flags, --backend and --plot are refused, and the manifest names no backend. Rows (OUT):
-m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda with status found,
-at-or-below (k_star is then the first k) or none (a spurious stable equilibrium remains at
-k_max; k_star empty); spurious_stable counts the spurious stable equilibria seen at the scanned
-values of k.
+m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda,method,rises,windows with
+status found, at-or-below (k_star is then the first k) or none (a spurious stable equilibrium
+remains at k_max; k_star empty); spurious_stable counts the spurious stable equilibria
+(branches) in the range, method is curves or scan (a fallback to the search at every k, which
+sees only windows that hold a scanned k), windows lists the intervals of k where one exists as lo:hi;lo:hi (cut at the first
+and last k), and rises counts the k where their number rises (0: monotone in k).
 Summary: m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,
 share_below_20,share_below_40,share_below_60 (a none world counts as k* = inf, an at-or-below
-world at the first k; a share that those leave undecided is empty). Shards, --resume and
+world at the first k; a share that those leave undecided is empty), non_monotone (worlds with
+a rise), windows, windows_inside (opened and closed inside the range), window_q1,
+window_median, window_q3 (their lengths), windows_below_1 (of those, shorter than 1),
+windows_between_ks (holding no scanned k), scanned (worlds whose method is scan). Shards, --resume and
 merge work as for the flow sweep.")]
 pub struct SweepArgs {
     /// Obstacle counts
@@ -453,6 +458,12 @@ fn print_critical(cells: &[CriticalCell], ks: &[f64]) {
         fmt(k_max),
         ks.len()
     );
+    let (scanned, all) = cells.iter().fold((0, 0), |(s, n), c| (s + c.scanned, n + c.trials));
+    if scanned > 0 {
+        println!(
+            "{scanned} of the {all} world-fields fell back to the search at every k, which sees only the windows that hold a scanned k."
+        );
+    }
     if cells.iter().any(|c| c.field == SweepField::Corrected) {
         println!(
             "k* counts equilibria only: the corrected field without its outer barrier also loses starts through the workspace boundary, which are no equilibria."

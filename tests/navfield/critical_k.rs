@@ -105,6 +105,8 @@ fn the_bisected_k_star_is_where_a_fine_scan_sees_the_last_spurious_minimum_go() 
 fn row(field: SweepField, trial: u32, critical: CriticalK, windows: &[[f64; 2]]) -> CriticalRow {
     let rises = windows.iter().filter(|w| w[0] > 1.0).count() as u32;
     let (windows, spurious_stable) = (windows.to_vec(), windows.len() as u32);
+    // The at-or-below world fell back to the scan.
+    let traced = !matches!(critical, CriticalK::AtOrBelow(_));
     CriticalRow {
         m: 2,
         field,
@@ -113,6 +115,7 @@ fn row(field: SweepField, trial: u32, critical: CriticalK, windows: &[[f64; 2]])
         spurious_stable,
         target: [1.0, -2.5],
         lambda: 3.0,
+        traced,
         rises,
         windows,
     }
@@ -155,8 +158,8 @@ fn the_summary_statistics_of_a_hand_made_input() {
     assert_eq!(
         critical_summary_csv(&cells),
         "m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,share_below_20,share_below_40,share_below_60,\
-         non_monotone,windows,windows_inside,window_q1,window_median,window_q3,windows_below_1,windows_between_ks\n\
-         2,navigation,6,4,1,1,6.250000,20.000000,45.000000,0.500000,0.666667,0.833333,2,7,3,0.500000,0.750000,9.375000,2,1\n"
+         non_monotone,windows,windows_inside,window_q1,window_median,window_q3,windows_below_1,windows_between_ks,scanned\n\
+         2,navigation,6,4,1,1,6.250000,20.000000,45.000000,0.500000,0.666667,0.833333,2,7,3,0.500000,0.750000,9.375000,2,1,1\n"
     );
     // With k_max = 50 a none world may lie below 60: that share is undecided. A median that
     // reaches a none world is infinite, written inf.
@@ -171,7 +174,7 @@ fn the_summary_statistics_of_a_hand_made_input() {
     // No window inside the range: its quartiles are empty.
     assert!(
         critical_summary_csv(std::slice::from_ref(c))
-            .ends_with(",inf,inf,inf,0.500000,0.500000,,0,2,0,,,,0,0\n")
+            .ends_with(",inf,inf,inf,0.500000,0.500000,,0,2,0,,,,0,0,0\n")
     );
     // Rows read back as written; a none row takes k_max from the manifest.
     let plan = SweepPlan {
@@ -189,11 +192,11 @@ fn the_summary_statistics_of_a_hand_made_input() {
     for r in &input {
         assert_eq!(CriticalRow::parse(&r.line(false), &manifest.k, &manifest.eta).as_ref(), Some(r));
     }
-    assert_eq!(input[1].line(false), "2,navigation,1,none,,1,1.0,-2.5,3.0,0,1.0:100.0");
-    assert_eq!(input[2].line(false), "2,navigation,2,found,5.0,2,1.0,-2.5,3.0,2,2.5:2.75;4.25:5.0");
+    assert_eq!(input[1].line(false), "2,navigation,1,none,,1,1.0,-2.5,3.0,curves,0,1.0:100.0");
+    assert_eq!(input[2].line(false), "2,navigation,2,found,5.0,2,1.0,-2.5,3.0,curves,2,2.5:2.75;4.25:5.0");
     // A malformed windows column is no row.
-    for bad in ["1.0:", "2.0:1.0", "1.0:2.0;", "nan:2.0"] {
-        let line = format!("2,navigation,1,none,,1,1.0,-2.5,3.0,0,{bad}");
+    for bad in ["curves,0,1.0:", "curves,0,2.0:1.0", "curves,0,1.0:2.0;", "curves,0,nan:2.0", "traced,0,"] {
+        let line = format!("2,navigation,1,none,,1,1.0,-2.5,3.0,{bad}");
         assert_eq!(CriticalRow::parse(&line, &manifest.k, &manifest.eta), None, "{bad}");
     }
 }

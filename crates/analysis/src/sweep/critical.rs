@@ -16,7 +16,7 @@ use super::generator::paper_world;
 use super::plan::RowKey;
 use super::plan::{SweepField, SweepPlan, Unit};
 use super::trials::Row;
-use crate::continuation::{CriticalK, continue_in_k};
+use crate::continuation::{CriticalK, Method, continue_in_k};
 use crate::{Error, Result};
 
 /// The thresholds the summary reports the share of worlds below, after the paper's k values.
@@ -45,6 +45,10 @@ pub struct CriticalRow {
     pub target: [f64; 2],
     /// The second eigenvalue of the world's `Q = diag(1, lambda)`.
     pub lambda: f64,
+    /// Whether the branches came from the traced curves; false where `continue_in_k` fell
+    /// back to the search at every scanned k (`Method::Scan`), which sees only the windows
+    /// that hold a scanned k.
+    pub traced: bool,
     /// How many times the count of spurious stable equilibria rises with k above the first
     /// scanned value (`Continuation::spurious_rises`): 0 where it is monotone.
     pub rises: u32,
@@ -53,7 +57,8 @@ pub struct CriticalRow {
     pub windows: Vec<[f64; 2]>,
 }
 
-const HEADER: &str = "m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda,rises,windows";
+const HEADER: &str =
+    "m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda,method,rises,windows";
 
 /// The windows column: `lo:hi` per window, `;` between them, empty where there is none.
 fn windows_text(windows: &[[f64; 2]]) -> String {
@@ -101,7 +106,7 @@ impl Row for CriticalRow {
             CriticalK::NoneUpTo(_) => String::new(),
         };
         format!(
-            "{},{},{},{},{k},{},{:?},{:?},{:?},{},{}",
+            "{},{},{},{},{k},{},{:?},{:?},{:?},{},{},{}",
             self.m,
             self.field.name(),
             self.trial,
@@ -110,6 +115,7 @@ impl Row for CriticalRow {
             self.target[0],
             self.target[1],
             self.lambda,
+            if self.traced { "curves" } else { "scan" },
             self.rises,
             windows_text(&self.windows)
         )
@@ -118,7 +124,7 @@ impl Row for CriticalRow {
     /// A `none` row's k_max is the sweep's last k, which the manifest holds.
     fn parse(line: &str, k: &[f64], _eta: &[f64]) -> Option<CriticalRow> {
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 11 {
+        if f.len() != 12 {
             return None;
         }
         let num = |i: usize| f[i].parse::<f64>().ok().filter(|v| v.is_finite());
@@ -136,8 +142,13 @@ impl Row for CriticalRow {
             spurious_stable: f[5].parse().ok()?,
             target: [num(6)?, num(7)?],
             lambda: num(8)?,
-            rises: f[9].parse().ok()?,
-            windows: parse_windows(f[10])?,
+            traced: match f[9] {
+                "curves" => true,
+                "scan" => false,
+                _ => return None,
+            },
+            rises: f[10].parse().ok()?,
+            windows: parse_windows(f[11])?,
         })
     }
 }
@@ -173,6 +184,7 @@ pub fn run_critical_units(
                 spurious_stable: spurious_stable as u32,
                 target: [pw.world.target[0], pw.world.target[1]],
                 lambda: pw.lambda,
+                traced: c.method == Method::Curves,
                 rises: c.spurious_rises().len() as u32,
                 windows,
             })
@@ -216,6 +228,9 @@ pub struct CriticalCell {
     /// Windows that contain none of the scanned values of k: a search at those values alone
     /// misses them.
     pub between_ks: usize,
+    /// Worlds whose branches came from the search at every scanned k, not from the traced
+    /// curves (`CriticalRow::traced`).
+    pub scanned: usize,
 }
 
 impl CriticalCell {
@@ -296,6 +311,7 @@ pub fn critical_cells(rows: &[CriticalRow], ks: &[f64]) -> Result<Vec<CriticalCe
                 windows: windows.len(),
                 inside,
                 between_ks,
+                scanned: these.iter().filter(|r| !r.traced).count(),
             }
         })
         .collect())
@@ -309,7 +325,7 @@ pub fn critical_summary_csv(cells: &[CriticalCell]) -> String {
     for t in THRESHOLDS {
         s.push_str(&format!(",share_below_{t}"));
     }
-    s.push_str(",non_monotone,windows,windows_inside,window_q1,window_median,window_q3,windows_below_1,windows_between_ks\n");
+    s.push_str(",non_monotone,windows,windows_inside,window_q1,window_median,window_q3,windows_below_1,windows_between_ks,scanned\n");
     for c in cells {
         let [q1, q2, q3] = c.quartiles;
         s.push_str(&format!(
@@ -334,7 +350,7 @@ pub fn critical_summary_csv(cells: &[CriticalCell]) -> String {
                 s.push_str(&format!("{q:.6}"));
             }
         }
-        s.push_str(&format!(",{},{}\n", c.inside_shorter_than(1.0), c.between_ks));
+        s.push_str(&format!(",{},{},{}\n", c.inside_shorter_than(1.0), c.between_ks, c.scanned));
     }
     s
 }
