@@ -3,7 +3,9 @@
 # docs/reproduction/critical-k-1000-scan.csv, from a binary that searched at every integer k): 1000 worlds per m,
 # m = 2..7, both fields, as 64 shards run one after another at the lowest priority, so that
 # it can go on beside other work and across sessions. A finished shard is skipped, a partial
-# one resumes (--resume), and STATUS says how far it has come. When all 64 are there:
+# one resumes (--resume), and STATUS says how far it has come. Its rows have the first
+# edition's nine columns, so running or merging them takes a binary from before the rows
+# gained method, rises and windows (commit b1fbd00 or earlier). When all 64 are there:
 #   navfield merge docs/reproduction/critical-k-1000/kstar-part-*.csv \
 #       --out docs/reproduction/critical-k-1000-scan.csv --summary docs/reproduction/critical-k-1000-scan-summary.csv
 set -uo pipefail

@@ -222,6 +222,21 @@ pub fn run(args: ContinueArgs) -> anyhow::Result<ExitCode> {
         );
     }
     println!("  critical k: {}", c.critical_k.describe());
+    let windows = c.spurious_windows();
+    if !windows.is_empty() {
+        let spans: Vec<String> =
+            windows.iter().map(|[lo, hi]| format!("{}..{}", fmt_sig(*lo, 6), fmt_sig(*hi, 6))).collect();
+        let rises = c.spurious_rises().len();
+        println!(
+            "  a spurious stable equilibrium for k in {}{}",
+            spans.join(", "),
+            match rises {
+                0 => String::new(),
+                1 => " (their count rises once: not monotone in k)".to_string(),
+                n => format!(" (their count rises {n} times: not monotone in k)"),
+            }
+        );
+    }
     if let Some(f) = c.boundary_at_critical {
         println!("  at k*, {:.2}% of free starts leave through the workspace boundary", 100.0 * f);
     }

@@ -131,7 +131,10 @@ fn k_ranges_parse_and_bad_ones_are_refused() {
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.starts_with("k,id,type,unstable,target,x,y,basin_fraction\n"), "{text}");
     assert_eq!(text.lines().count(), 1 + 3 * 4);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("critical k: none up to k_max = 15"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("critical k: none up to k_max = 15"), "{stdout}");
+    // The spurious minima behind the flat obstacles live over the whole range.
+    assert!(stdout.contains("a spurious stable equilibrium for k in 5..15\n"), "{stdout}");
 }
 
 #[test]
