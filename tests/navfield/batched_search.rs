@@ -154,8 +154,10 @@ fn batched_search_finds_the_one_at_a_time_search_equilibria() {
 #[ignore]
 fn timing_on_paper_worlds() {
     // 80 searches: seed 2028, m = 7, trials 0..8, both fields, k = 2, 5, 10, 20, 50; each the
-    // best of 3.
-    let (mut serial, mut batched) = (Vec::new(), Vec::new());
+    // best of 3 (of 1 on the backends).
+    let (mut serial, mut batched, mut on_cpu, mut on_gpu) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let cpu = CpuBackend::default();
+    let gpu = crate::gpu::gpu();
     for t in 0..8u32 {
         let world = paper_world(2028, 7, t).unwrap().world;
         for kind in [navfield::FieldKind::Navigation, navfield::FieldKind::Corrected] {
@@ -167,10 +169,22 @@ fn timing_on_paper_worlds() {
                 };
                 serial.push(best(&|| find_equilibria_serial(&world, &field, &options).unwrap()));
                 batched.push(best(&|| find_equilibria(&world, &field, &options).unwrap()));
+                on_cpu.push(find_equilibria_on(&world, &field, &options, &cpu).unwrap().wall_seconds * 1e3);
+                if let Some(gpu) = &gpu {
+                    on_gpu
+                        .push(find_equilibria_on(&world, &field, &options, gpu).unwrap().wall_seconds * 1e3);
+                }
             }
         }
     }
-    for (name, mut v) in [("one at a time", serial), ("batched", batched)] {
+    let gpu_name = gpu.map_or("gpu: none".to_string(), |g| format!("on {}", g.name()));
+    let runs = [
+        ("one at a time", serial),
+        ("batched", batched),
+        ("on the cpu backend", on_cpu),
+        (&gpu_name, on_gpu),
+    ];
+    for (name, mut v) in runs.into_iter().filter(|(_, v)| !v.is_empty()) {
         v.sort_by(f64::total_cmp);
         println!(
             "m = 7, 80 searches, {name}: min {:.1} ms, median {:.1} ms, max {:.1} ms",
