@@ -144,3 +144,22 @@ fn a_window_shorter_than_the_scan_step_is_found() {
     let scanned = continue_with(&world, &field, &ks[..10], None, true, &|_| {}).unwrap();
     assert_eq!(scanned.critical_k, CriticalK::AtOrBelow(1.0));
 }
+
+#[test]
+fn a_closed_curve_whose_walk_passes_its_start_is_traced() {
+    // Seed 1, m = 2, trial 728, the navigation field: the curve through the spurious minimum
+    // at k = 1 is closed, and its walk came back to a point just past its start. The chord
+    // from there back to the start made a false turn of k (1 to 1.01 and back) and two
+    // branches at the minimum, so continue fell back to the scan.
+    let world = paper_world(1, 2, 728).unwrap().world;
+    let field = SweepField::Navigation.field(1.0);
+    let ks: Vec<f64> = (1..=10).map(f64::from).collect();
+    let (traced, scanned) = both(&world, &field, &ks);
+    assert_eq!(traced.method, Method::Curves);
+    let stable = |c: &Continuation| c.branches.iter().filter(|b| !b.target && b.unstable == 0).count();
+    assert_eq!((stable(&traced), stable(&scanned)), (1, 1));
+    let (CriticalK::At(a), CriticalK::At(b)) = (&traced.critical_k, &scanned.critical_k) else {
+        panic!("{:?} and {:?}", traced.critical_k, scanned.critical_k)
+    };
+    assert!((a - b).abs() <= 1e-3 * b && *a > 3.0 && *a < 4.0, "traced {a}, scanned {b}");
+}

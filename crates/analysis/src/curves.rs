@@ -240,6 +240,16 @@ fn walk(
                 }
                 let back = norm(&[x[0] - start[0], x[1] - start[1]]);
                 if travelled > 4.0 * step && back < step && t[0] * dir[0] + t[1] * dir[1] > 0.0 {
+                    // The last steps may have passed the start: without them the closing chord,
+                    // from the last point to the start, runs on along the curve rather than
+                    // back, and adds no false turn of k.
+                    while let [.., p, q] = points[..] {
+                        let ahead = (start[0] - q[0]) * (q[0] - p[0]) + (start[1] - q[1]) * (q[1] - p[1]);
+                        if points.len() <= 3 || ahead >= 0.0 {
+                            break;
+                        }
+                        points.pop();
+                    }
                     return Ok((points, WalkEnd::Closed));
                 }
                 step = (step * 1.5).min(step_max);
