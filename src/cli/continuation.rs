@@ -55,9 +55,10 @@ CSV (--out): k,id,type,unstable,target,x,y[,z],basin_fraction, one row per equil
 with the manifest OUT.json. Tipping CSV (--tipping, with --res):
 k_from,k_to,from,to,pixels,probability, one row per pair of basins that share starts (each
 from's probabilities sum to 1), with its manifest. JSON (--json): the provenance, ks, branches
-(id, target, born, died, unstable, first_k, last_k, types), critical_k (k_star, status), method,
-boundary_fractions, boundary_fraction_at_critical_k, and tipping (the CSV's rows; branch ids
-as numbers, outcomes as names)."
+(id, target, born, died, unstable, first_k, last_k, types), critical_k (k_star, status),
+spurious_windows ([lo, hi] intervals of k with a spurious stable equilibrium), spurious_rises
+(the k where their count rises), method, boundary_fractions, boundary_fraction_at_critical_k,
+and tipping (the CSV's rows; branch ids as numbers, outcomes as names)."
 )]
 pub struct ContinueArgs {
     /// The world file (TOML)
