@@ -71,15 +71,16 @@ m,field,trial,status,k_star,spurious_stable,target_x,target_y,lambda,method,rise
 status found, at-or-below (k_star is then the first k) or none (a spurious stable equilibrium
 remains at k_max; k_star empty); spurious_stable counts the spurious stable equilibria
 (branches) in the range, method is curves or scan (a fallback to the search at every k, which
-sees only windows that hold a scanned k), windows lists the intervals of k where one exists as lo:hi;lo:hi (cut at the first
-and last k), and rises counts the k where their number rises (0: monotone in k).
+sees only windows that hold a scanned k), windows lists the intervals of k where one exists
+as lo:hi;lo:hi (cut at the first and last k), and rises counts the k where their number
+rises (0: monotone in k).
 Summary: m,field,trials,found,at_or_below,none,k_star_q1,k_star_median,k_star_q3,
 share_below_20,share_below_40,share_below_60 (a none world counts as k* = inf, an at-or-below
 world at the first k; a share that those leave undecided is empty), non_monotone (worlds with
 a rise), windows, windows_inside (opened and closed inside the range), window_q1,
 window_median, window_q3 (their lengths), windows_below_1 (of those, shorter than 1),
-windows_between_ks (holding no scanned k), scanned (worlds whose method is scan). Shards, --resume and
-merge work as for the flow sweep.")]
+windows_between_ks (holding no scanned k), scanned (worlds whose method is scan). Shards,
+--resume and merge work as for the flow sweep.")]
 pub struct SweepArgs {
     /// Obstacle counts
     #[arg(long, default_value = DEFAULT_M)]

@@ -773,18 +773,11 @@ impl Continuation {
     /// there. k* is the end of the last window (`critical_k`).
     pub fn spurious_windows(&self) -> Vec<[f64; 2]> {
         let mut windows: Vec<[f64; 2]> = Vec::new();
-        let mut count = 0isize;
-        for (k, step) in self.spurious_events() {
-            let before = count;
-            count += step;
-            match (before, count) {
-                (0, c) if c > 0 => match windows.last_mut() {
-                    // A death and a birth at one k leave no gap: one window.
-                    Some(w) if w[1] == k => w[1] = f64::NAN,
-                    _ => windows.push([k, f64::NAN]),
-                },
-                (b, 0) if b > 0 => windows.last_mut().expect("a window is open")[1] = k,
-                _ => {}
+        for (k, before, after) in self.spurious_counts() {
+            if before == 0 && after > 0 {
+                windows.push([k, f64::NAN]);
+            } else if before > 0 && after == 0 {
+                windows.last_mut().expect("a window is open")[1] = k;
             }
         }
         windows
@@ -794,25 +787,19 @@ impl Continuation {
     /// equilibria rises: a birth, or a branch that turns stable, not matched by a death at the
     /// same k. The count is monotone in k (it never rises) exactly where this is empty.
     pub fn spurious_rises(&self) -> Vec<f64> {
-        let events = self.spurious_events();
-        let mut rises: Vec<f64> = Vec::new();
-        let mut i = 0;
-        while i < events.len() {
-            let k = events[i].0;
-            let net: isize = events[i..].iter().take_while(|e| e.0 == k).map(|e| e.1).sum();
-            i += events[i..].iter().take_while(|e| e.0 == k).count();
-            if net > 0 && k > self.ks[0] {
-                rises.push(k);
-            }
-        }
-        rises
+        self.spurious_counts()
+            .into_iter()
+            .filter(|&(k, b, a)| a > b && k > self.ks[0])
+            .map(|(k, ..)| k)
+            .collect()
     }
 
-    /// (k, +1) where a spurious stable branch begins and (k, -1) where it ends, within the
-    /// scanned range, in order of k with the ends first at equal k.
-    fn spurious_events(&self) -> Vec<(f64, isize)> {
+    /// The number of spurious stable branches just before and just after each k, within the
+    /// scanned range, where a branch begins or ends, in order of k: the births and deaths at
+    /// one k taken together, so that a death and a birth there change nothing.
+    fn spurious_counts(&self) -> Vec<(f64, isize, isize)> {
         let (first, last) = (self.ks[0], self.ks[self.ks.len() - 1]);
-        let mut events = Vec::new();
+        let mut events: Vec<(f64, isize)> = Vec::new();
         for b in self.branches.iter().filter(|b| !b.target && b.unstable == 0) {
             let (lo, hi) = (b.born.unwrap_or(first).max(first), b.died.unwrap_or(last).min(last));
             if lo < hi {
@@ -820,8 +807,17 @@ impl Continuation {
                 events.push((hi, -1));
             }
         }
-        events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        events
+        events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut counts: Vec<(f64, isize, isize)> = Vec::new();
+        let mut count = 0;
+        for (k, step) in events {
+            match counts.last_mut() {
+                Some(c) if c.0 == k => c.2 += step,
+                _ => counts.push((k, count, count + step)),
+            }
+            count = counts.last().expect("just pushed").2;
+        }
+        counts
     }
 
     /// CSV rows `k,id,type,unstable,target,x,y[,z],basin_fraction` with their header.
